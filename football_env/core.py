@@ -1,0 +1,147 @@
+"""The batched core: `reset` and `step` for B games at once.
+
+    params = EnvParams.for_team_size(11)
+    state = reset(params, num_games=256, seed=0)
+    for _ in range(1000):
+        actions = rng.uniform(-1, 1, (256, params.num_players, 2))   # home then away
+        state, out = step(state, actions, params)
+        home_obs, home_global = observe(state, params, HOME)
+
+`step` runs the compiled kernel over all games; finished episodes restart inside it (auto
+reset), so the state and observations after a `done` belong to the next episode and
+`out.final_score` holds the score the finished one ended with.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from football_env import kernels
+from football_env.params import FORMATION_11, EnvParams
+from football_env.state import EnvState
+
+
+@dataclass(frozen=True)
+class StepOutput:
+    """What one step produced, per game."""
+
+    rewards: np.ndarray  # [B, P] float32, home players then away players
+    goals: np.ndarray  # [B, 2] int64, goals scored this step by (home, away)
+    done: np.ndarray  # [B] bool, the episode ended with this step
+    final_score: np.ndarray  # [B, 2] int64, the score after this step (before any reset)
+
+    @property
+    def outcome(self) -> np.ndarray:
+        """[B, 2] float: 1 win, 0.5 draw, 0 loss from `final_score` (meaningful where done)."""
+        return outcome(self.final_score)
+
+
+def outcome(score: np.ndarray) -> np.ndarray:
+    """Game outcome per team from scores [..., 2]: win 1, draw 0.5, loss 0."""
+    diff = np.sign(score[..., 0] - score[..., 1]).astype(np.float64)
+    home = 0.5 + 0.5 * diff
+    return np.stack([home, 1.0 - home], axis=-1)
+
+
+def game_keys(seed: int, num_games: int, first_game: int = 0) -> np.ndarray:
+    """Per-game random keys [num_games] for games first_game, first_game + 1, ... of `seed`."""
+    keys = kernels.game_keys_kernel(np.uint64(seed % 2**64), first_game + num_games)
+    return np.ascontiguousarray(keys[first_game:])
+
+
+@functools.lru_cache(maxsize=64)
+def packed_params(params: EnvParams) -> np.ndarray:
+    pv = kernels.pack_params(params)
+    pv.flags.writeable = False
+    return pv
+
+
+def reset(params: EnvParams, num_games: int, seed: int = 0, first_game: int = 0) -> EnvState:
+    """Fresh episodes for `num_games` games; game k draws from stream (seed, first_game + k)."""
+    if num_games < 1:
+        raise ValueError(f"num_games must be >= 1, got {num_games}")
+    b, p = num_games, params.num_players
+    state = EnvState(
+        pos=np.zeros((b, p, 2)),
+        heading=np.zeros((b, p)),
+        vel=np.zeros((b, p, 2)),
+        last_action=np.zeros((b, p, 2)),
+        start_pos=np.zeros((b, p, 2)),
+        ball_pos=np.zeros((b, 2)),
+        ball_vel=np.zeros((b, 2)),
+        score=np.zeros((b, 2), dtype=np.int64),
+        t=np.zeros(b, dtype=np.int64),
+        rng_key=game_keys(seed, b, first_game),
+        rng_counter=np.zeros(b, dtype=np.uint64),
+    )
+    kernels.reset_kernel(*_state_args(state), FORMATION_11, packed_params(params))
+    return state
+
+
+def check_actions(actions: np.ndarray, shape: tuple[int, ...], what: str = "actions") -> np.ndarray:
+    """`actions` as a float64 array of `shape`, clipped to [-1, 1]; raise on bad input."""
+    arr = np.asarray(actions, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(
+            f"{what} must have shape {shape} ([..., 2] = [move, rotate]), got {arr.shape}"
+        )
+    if not np.isfinite(arr).all():
+        bad = np.argwhere(~np.isfinite(arr))[0].tolist()
+        raise ValueError(f"{what} contain NaN or inf (first at index {bad})")
+    return np.clip(arr, -1.0, 1.0)
+
+
+def step(
+    state: EnvState,
+    actions: np.ndarray,
+    params: EnvParams,
+    *,
+    auto_reset: bool = True,
+    inplace: bool = False,
+) -> tuple[EnvState, StepOutput]:
+    """Advance every game of `state` by one step.
+
+    `actions` [B, P, 2] holds `[move, rotate]` in [-1, 1] for home players then away players
+    (values outside are clipped; NaN raises). Returns the next state (`state` itself when
+    `inplace`) and the step's rewards, goals and done flags. Deterministic given the state.
+    """
+    b, p = state.num_games, params.num_players
+    acts = check_actions(actions, (b, p, 2))
+    nxt = state if inplace else state.copy()
+    out = StepOutput(
+        rewards=np.empty((b, p), dtype=np.float32),
+        goals=np.empty((b, 2), dtype=np.int64),
+        done=np.empty(b, dtype=np.bool_),
+        final_score=np.empty((b, 2), dtype=np.int64),
+    )
+    kernels.step_kernel(
+        *_state_args(nxt),
+        FORMATION_11,
+        packed_params(params),
+        acts,
+        auto_reset,
+        out.rewards,
+        out.goals,
+        out.done,
+        out.final_score,
+    )
+    return nxt, out
+
+
+def _state_args(state: EnvState) -> tuple[np.ndarray, ...]:
+    return (
+        state.pos,
+        state.heading,
+        state.vel,
+        state.last_action,
+        state.start_pos,
+        state.ball_pos,
+        state.ball_vel,
+        state.score,
+        state.t,
+        state.rng_key,
+        state.rng_counter,
+    )

@@ -1,0 +1,167 @@
+"""The observation contract: keys, feature layout, gymnasium spaces and `observe`.
+
+Every team sees the game in a canonical frame in which it attacks +x (the away team's view is
+the world rotated by pi). Per player, egocentric:
+
+| key              | shape             | features                                                  |
+|------------------|-------------------|-----------------------------------------------------------|
+| `self`           | `[9]`             | x/50, y/35, cos h, sin h, last move, last rotate,         |
+|                  |                   | start x/50, start y/35, time remaining (1 at kick-off)    |
+| `ball`           | `[5]`             | visible, ego x/50, ego y/50, ego vx/5, ego vy/5           |
+| `teammates`      | `[N_team - 1, 8]` | ego x/50, ego y/50, cos/sin of heading relative to own,   |
+|                  |                   | ego vx/2, ego vy/2, last move, last rotate                |
+| `teammates_mask` | `[N_team - 1]`    | 1 where inside the 180° cone (ego x > 0), else 0          |
+| `opponents`      | `[N_opp, 8]`      | as `teammates`                                            |
+| `opponents_mask` | `[N_opp]`         | as `teammates_mask`                                       |
+
+"Ego" vectors are expressed in the player's frame: x along its heading, y to its left.
+Entities outside the cone have all-zero features. Teammates are in shirt order without the
+player itself; opponents in shirt order.
+
+The critic's global state per team (same canonical frame):
+
+| key         | shape          | features                                                      |
+|-------------|----------------|---------------------------------------------------------------|
+| `ball`      | `[5]`          | x/50, y/35, vx/5, vy/5, time remaining                        |
+| `team`      | `[N_team, 10]` | x/50, y/35, cos h, sin h, vx/2, vy/2, start x/50, start y/35, |
+|             |                | last move, last rotate                                        |
+| `opponents` | `[N_opp, 10]`  | as `team`                                                     |
+
+Batched arrays add leading `[B, N_team]` (observations) or `[B]` (global state) axes.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+import numpy as np
+from gymnasium import spaces
+
+from football_env import kernels
+from football_env.core import packed_params
+from football_env.params import (
+    F_BALL,
+    F_ENTITY,
+    F_GLOBAL_BALL,
+    F_GLOBAL_ENTITY,
+    F_SELF,
+    HOME,
+    EnvParams,
+)
+from football_env.state import EnvState
+
+Observation = dict[str, np.ndarray]
+GlobalState = dict[str, np.ndarray]
+
+# Observation keys (per player).
+SELF: Final = "self"
+BALL: Final = "ball"
+TEAMMATES: Final = "teammates"
+TEAMMATES_MASK: Final = "teammates_mask"
+OPPONENTS: Final = "opponents"
+OPPONENTS_MASK: Final = "opponents_mask"
+OBS_KEYS: Final = (SELF, BALL, TEAMMATES, TEAMMATES_MASK, OPPONENTS, OPPONENTS_MASK)
+
+# Global-state keys (per team).
+G_BALL: Final = "ball"
+G_TEAM: Final = "team"
+G_OPPONENTS: Final = "opponents"
+GLOBAL_KEYS: Final = (G_BALL, G_TEAM, G_OPPONENTS)
+
+OBS_DTYPE = np.float32
+
+
+def obs_shapes(params: EnvParams, team: int) -> dict[str, tuple[int, ...]]:
+    """Per-player shape of each observation entry of `team`."""
+    own, opp = params.team_sizes if team == HOME else params.team_sizes[::-1]
+    return {
+        SELF: (F_SELF,),
+        BALL: (F_BALL,),
+        TEAMMATES: (own - 1, F_ENTITY),
+        TEAMMATES_MASK: (own - 1,),
+        OPPONENTS: (opp, F_ENTITY),
+        OPPONENTS_MASK: (opp,),
+    }
+
+
+def global_shapes(params: EnvParams, team: int) -> dict[str, tuple[int, ...]]:
+    """Shape of each global-state entry of `team` (one game)."""
+    own, opp = params.team_sizes if team == HOME else params.team_sizes[::-1]
+    return {
+        G_BALL: (F_GLOBAL_BALL,),
+        G_TEAM: (own, F_GLOBAL_ENTITY),
+        G_OPPONENTS: (opp, F_GLOBAL_ENTITY),
+    }
+
+
+def observation_space(params: EnvParams, team: int) -> spaces.Dict:
+    """The gymnasium space of one player's observation."""
+    entries: dict[str, spaces.Space] = {}
+    for key, shape in obs_shapes(params, team).items():
+        if key in (TEAMMATES_MASK, OPPONENTS_MASK):
+            entries[key] = spaces.Box(0.0, 1.0, shape=shape, dtype=OBS_DTYPE)
+        else:
+            entries[key] = spaces.Box(-np.inf, np.inf, shape=shape, dtype=OBS_DTYPE)
+    return spaces.Dict(entries)
+
+
+def action_space() -> spaces.Box:
+    """`[move, rotate]` in [-1, 1]²; positive rotate turns clockwise."""
+    return spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+
+
+def empty_observation(params: EnvParams, team: int, num_games: int) -> Observation:
+    """Uninitialised `[B, N_team, ...]` observation arrays of `team`."""
+    n_team = params.team_sizes[team]
+    return {
+        key: np.empty((num_games, n_team, *shape), dtype=OBS_DTYPE)
+        for key, shape in obs_shapes(params, team).items()
+    }
+
+
+def empty_global_state(params: EnvParams, team: int, num_games: int) -> GlobalState:
+    """Uninitialised `[B, ...]` global-state arrays of `team`."""
+    return {
+        key: np.empty((num_games, *shape), dtype=OBS_DTYPE)
+        for key, shape in global_shapes(params, team).items()
+    }
+
+
+def observe(
+    state: EnvState,
+    params: EnvParams,
+    team: int,
+    out: tuple[Observation, GlobalState] | None = None,
+) -> tuple[Observation, GlobalState]:
+    """`team`'s observations `[B, N_team, ...]` and global state `[B, ...]` of `state`.
+
+    With `out` (from `empty_observation` / `empty_global_state`, or views of a rollout
+    buffer of the same shapes), the arrays are written in place and returned.
+    """
+    if out is None:
+        obs = empty_observation(params, team, state.num_games)
+        glob = empty_global_state(params, team, state.num_games)
+    else:
+        obs, glob = out
+    kernels.observe_kernel(
+        state.pos,
+        state.heading,
+        state.vel,
+        state.last_action,
+        state.start_pos,
+        state.ball_pos,
+        state.ball_vel,
+        state.t,
+        packed_params(params),
+        team,
+        obs[SELF],
+        obs[BALL],
+        obs[TEAMMATES],
+        obs[TEAMMATES_MASK],
+        obs[OPPONENTS],
+        obs[OPPONENTS_MASK],
+        glob[G_BALL],
+        glob[G_TEAM],
+        glob[G_OPPONENTS],
+    )
+    return obs, glob

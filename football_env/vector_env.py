@@ -1,0 +1,150 @@
+"""`VectorFootballEnv`: B games behind one object, arrays shaped `[B, N_team, ...]` per team.
+
+This is the API rollout workers use: one call steps every game, each team's arrays come out
+ready for one batched forward pass of that team's policy.
+
+    env = VectorFootballEnv(num_games=64, params=EnvParams.for_team_size(11), seed=0)
+    out = env.reset()
+    while True:
+        home = policy(out.obs[HOME])            # [64, 11, 2]
+        away = bot(out.obs[AWAY])               # [64, 11, 2]
+        out = env.step(home, away)
+        out.reward[HOME], out.done, out.final_score[out.done]
+
+Finished games restart inside `step`; where `out.done` is set, `out.obs` already shows the new
+episode and `out.final_score` / `out.outcome` describe the one that ended.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from football_env import core
+from football_env.observation import (
+    GlobalState,
+    Observation,
+    action_space,
+    empty_global_state,
+    empty_observation,
+    observation_space,
+    observe,
+)
+from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
+from football_env.state import EnvState
+
+
+@dataclass(frozen=True)
+class VecStep:
+    """One step of all games. Tuples are indexed by team (`HOME`, `AWAY`)."""
+
+    obs: tuple[Observation, Observation]  # each key [B, N_team, ...]
+    global_state: tuple[GlobalState, GlobalState]  # each key [B, ...]
+    reward: tuple[np.ndarray, np.ndarray]  # [B, N_team] float32
+    done: np.ndarray  # [B] bool
+    goals: np.ndarray  # [B, 2] int64, goals of (home, away) in this step
+    score: np.ndarray  # [B, 2] int64, score of the episode now running
+    final_score: np.ndarray  # [B, 2] int64, score after this step, before any restart
+
+    @property
+    def outcome(self) -> np.ndarray:
+        """[B, 2] win 1 / draw 0.5 / loss 0 from `final_score`; meaningful where `done`."""
+        return core.outcome(self.final_score)
+
+
+class VectorFootballEnv:
+    """A batch of `num_games` football games stepped together.
+
+    With `copy=False` the returned arrays are buffers that the next `step` overwrites (the
+    fast path for rollout workers that copy into their own storage); the default hands out
+    fresh arrays, as gymnasium's vector envs do.
+    """
+
+    def __init__(
+        self,
+        num_games: int,
+        params: EnvParams | None = None,
+        *,
+        seed: int = 0,
+        copy: bool = True,
+    ) -> None:
+        if num_games < 1:
+            raise ValueError(f"num_games must be >= 1, got {num_games}")
+        self.params = params if params is not None else EnvParams()
+        self.num_games = num_games
+        self.copy = copy
+        self._seed = seed
+        self._actions = np.empty((num_games, self.params.num_players, 2))
+        self._buffers = tuple(
+            (
+                empty_observation(self.params, team, num_games),
+                empty_global_state(self.params, team, num_games),
+            )
+            for team in (HOME, AWAY)
+        )
+        self.state: EnvState = core.reset(self.params, num_games, seed)
+
+    @property
+    def team_sizes(self) -> tuple[int, int]:
+        return self.params.team_sizes
+
+    def observation_space(self, team: int) -> spaces.Dict:
+        """The space of one player's observation of `team`."""
+        return observation_space(self.params, team)
+
+    @property
+    def action_space(self) -> spaces.Box:
+        """The space of one player's action."""
+        return action_space()
+
+    def set_shaping(self, enabled: bool) -> None:
+        """Switch the shaped reward terms on or off (the trainer's curriculum)."""
+        self.params = self.params.replace(shaping=bool(enabled))
+
+    def reset(self, seed: int | None = None) -> VecStep:
+        """Start fresh episodes in every game (from `seed`, else the next seed in line)."""
+        self._seed = self._seed + 1 if seed is None else seed
+        self.state = core.reset(self.params, self.num_games, self._seed)
+        b = self.num_games
+        zeros = np.zeros((b, 2), dtype=np.int64)
+        rewards = tuple(np.zeros((b, n), dtype=np.float32) for n in self.team_sizes)
+        return self._output(rewards, np.zeros(b, dtype=bool), zeros, zeros.copy())
+
+    def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep:
+        """Step every game with `[B, N_team, 2]` actions per team."""
+        b = self.num_games
+        n_home, n_away = self.team_sizes
+        self._actions[:, :n_home] = core.check_actions(
+            home_actions, (b, n_home, 2), f"{TEAM_NAMES[HOME]} actions"
+        )
+        self._actions[:, n_home:] = core.check_actions(
+            away_actions, (b, n_away, 2), f"{TEAM_NAMES[AWAY]} actions"
+        )
+        _, out = core.step(self.state, self._actions, self.params, inplace=True)
+        rewards = (out.rewards[:, :n_home], out.rewards[:, n_home:])
+        return self._output(rewards, out.done, out.goals, out.final_score)
+
+    def _output(
+        self,
+        rewards: tuple[np.ndarray, ...],
+        done: np.ndarray,
+        goals: np.ndarray,
+        final_score: np.ndarray,
+    ) -> VecStep:
+        views = [observe(self.state, self.params, team, self._buffers[team]) for team in (0, 1)]
+        if self.copy:
+            views = [
+                ({k: v.copy() for k, v in obs.items()}, {k: v.copy() for k, v in glob.items()})
+                for obs, glob in views
+            ]
+        return VecStep(
+            obs=(views[0][0], views[1][0]),
+            global_state=(views[0][1], views[1][1]),
+            reward=(rewards[0], rewards[1]),
+            done=done,
+            goals=goals,
+            score=self.state.score.copy(),
+            final_score=final_score,
+        )
