@@ -108,8 +108,20 @@ def step(
     (values outside are clipped; NaN raises). Returns the next state (`state` itself when
     `inplace`) and the step's rewards, goals and done flags. Deterministic given the state.
     """
+    acts = check_actions(actions, (state.num_games, params.num_players, 2))
+    return advance(state, acts, params, auto_reset=auto_reset, inplace=inplace)
+
+
+def advance(
+    state: EnvState,
+    actions: np.ndarray,
+    params: EnvParams,
+    *,
+    auto_reset: bool = True,
+    inplace: bool = False,
+) -> tuple[EnvState, StepOutput]:
+    """`step` without input checks: `actions` must already be float64 [B, P, 2] in [-1, 1]."""
     b, p = state.num_games, params.num_players
-    acts = check_actions(actions, (b, p, 2))
     nxt = state if inplace else state.copy()
     out = StepOutput(
         rewards=np.empty((b, p), dtype=np.float32),
@@ -121,7 +133,7 @@ def step(
         *_state_args(nxt),
         FORMATION_11,
         packed_params(params),
-        acts,
+        actions,
         auto_reset,
         out.rewards,
         out.goals,

@@ -71,6 +71,25 @@ GLOBAL_KEYS: Final = (G_BALL, G_TEAM, G_OPPONENTS)
 OBS_DTYPE = np.float32
 
 
+def player_observation(
+    self_: np.ndarray,
+    ball: np.ndarray,
+    teammates: np.ndarray,
+    teammates_mask: np.ndarray,
+    opponents: np.ndarray,
+    opponents_mask: np.ndarray,
+) -> Observation:
+    """One player's observation dict from its entries, in `OBS_KEYS` order."""
+    return {
+        SELF: self_,
+        BALL: ball,
+        TEAMMATES: teammates,
+        TEAMMATES_MASK: teammates_mask,
+        OPPONENTS: opponents,
+        OPPONENTS_MASK: opponents_mask,
+    }
+
+
 def obs_shapes(params: EnvParams, team: int) -> dict[str, tuple[int, ...]]:
     """Per-player shape of each observation entry of `team`."""
     own, opp = params.team_sizes if team == HOME else params.team_sizes[::-1]

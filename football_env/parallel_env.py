@@ -24,7 +24,14 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from football_env import core
-from football_env.observation import Observation, action_space, observation_space, observe
+from football_env.observation import (
+    OBS_KEYS,
+    Observation,
+    action_space,
+    observation_space,
+    observe,
+    player_observation,
+)
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
 from football_env.state import EnvState
 
@@ -62,6 +69,7 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
             f"{TEAM_NAMES[AWAY]}_{i}" for i in range(n_away)
         ]
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
+        self._team_agents = (self.possible_agents[:n_home], self.possible_agents[n_home:])
         self._obs_spaces = {
             agent: observation_space(self.params, self._team(agent))
             for agent in self.possible_agents
@@ -103,38 +111,51 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
     ]:
         if self.game_state is None or not self.agents:
             raise RuntimeError("step() called before reset() or after the episode ended")
-        missing = [agent for agent in self.agents if agent not in actions]
-        unknown = [agent for agent in actions if agent not in self._index]
-        if missing or unknown:
+        if len(actions) != len(self.agents) or any(a not in actions for a in self.agents):
+            missing = [agent for agent in self.agents if agent not in actions]
+            unknown = [agent for agent in actions if agent not in self._index]
             raise ValueError(
                 f"actions must name every live agent: missing {missing}, unknown {unknown}"
             )
-        for agent, action in actions.items():
-            self._actions[0, self._index[agent]] = core.check_actions(
-                action, (2,), f"action of {agent}"
-            )
-        self.game_state, out = core.step(
+        self._actions[0] = self._stack_actions(actions)
+        self.game_state, out = core.advance(
             self.game_state, self._actions, self.params, auto_reset=False, inplace=True
         )
         done = bool(out.done[0])
         obs = self._observations()
-        rewards = {agent: float(out.rewards[0, self._index[agent]]) for agent in self.agents}
-        terminations = {agent: False for agent in self.agents}
-        truncations = {agent: done for agent in self.agents}
+        rewards = dict(zip(self.agents, out.rewards[0].tolist(), strict=True))
+        terminations = dict.fromkeys(self.agents, False)
+        truncations = dict.fromkeys(self.agents, done)
         infos = self._infos(out.goals[0], done)
         if done:
             self.agents = []
         return obs, rewards, terminations, truncations, infos
 
+    def _stack_actions(self, actions: dict[AgentID, np.ndarray]) -> np.ndarray:
+        """All agents' actions as one checked [P, 2] array (agents never leave mid-episode)."""
+        try:
+            stacked = np.array([actions[agent] for agent in self.possible_agents], np.float64)
+        except ValueError:
+            stacked = np.empty(0)
+        if stacked.shape != (len(self.possible_agents), 2):
+            for agent in self.possible_agents:
+                if np.shape(actions[agent]) != (2,):
+                    raise ValueError(
+                        f"action of {agent} must have shape (2,) = [move, rotate], "
+                        f"got {np.shape(actions[agent])}"
+                    )
+        return core.check_actions(stacked, (len(self.possible_agents), 2))
+
     def _observations(self) -> dict[AgentID, Observation]:
         assert self.game_state is not None
         result: dict[AgentID, Observation] = {}
-        n_home = self.params.team_sizes[0]
-        for team in (HOME, AWAY):
+        for team, agents in enumerate(self._team_agents):
             obs, _ = observe(self.game_state, self.params, team)
-            offset = 0 if team == HOME else n_home
-            for i in range(self.params.team_sizes[team]):
-                result[self.possible_agents[offset + i]] = {k: v[0, i] for k, v in obs.items()}
+            columns = [list(obs[key][0]) for key in OBS_KEYS]  # per key, a view per player
+            for agent, *entries in zip(agents, *columns, strict=True):
+                result[agent] = player_observation(*entries)
+        if len(self.agents) == len(result):
+            return result
         return {agent: result[agent] for agent in self.agents}
 
     def _infos(self, goals: np.ndarray, done: bool) -> dict[AgentID, dict[str, Any]]:
@@ -150,7 +171,11 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
             if done:
                 info["outcome"] = float(core.outcome(score[order])[0])
             per_team.append(info)
-        return {agent: dict(per_team[self._team(agent)]) for agent in self.agents}
+        return {
+            agent: per_team[team].copy()
+            for team, agents in enumerate(self._team_agents)
+            for agent in agents
+        }
 
     def state(self) -> np.ndarray:
         """The home team's global state, flattened (PettingZoo's optional `state()`)."""
