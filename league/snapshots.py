@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -249,7 +249,9 @@ class League:
             choices.append(OpponentChoice(opponent_id=LATEST_ID, kind=OpponentKind.LATEST))
         return choices
 
-    def _add(self, choice: OpponentChoice, *, weights: Weights | None, outcomes: Any) -> None:
+    def _add(
+        self, choice: OpponentChoice, *, weights: Weights | None, outcomes: Iterable[float]
+    ) -> None:
         if choice.opponent_id in self._index:
             raise ValueError(f"{choice.opponent_id!r} is already in the league")
         member = _Member(
