@@ -14,13 +14,14 @@ reset), so the state and observations after a `done` belong to the next episode 
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from football_env import kernels
-from football_env.params import FORMATION_11, EnvParams
+from football_env.kernels import packed_params
+from football_env.observation import GLOBAL_KEYS, OBS_KEYS, GlobalState, Observation
+from football_env.params import FORMATION_11, TEAM_NAMES, EnvParams
 from football_env.state import EnvState
 
 
@@ -52,13 +53,6 @@ def game_keys(seed: int, num_games: int, first_game: int = 0) -> np.ndarray:
     return np.ascontiguousarray(keys[first_game:])
 
 
-@functools.lru_cache(maxsize=64)
-def packed_params(params: EnvParams) -> np.ndarray:
-    pv = kernels.pack_params(params)
-    pv.flags.writeable = False
-    return pv
-
-
 def reset(params: EnvParams, num_games: int, seed: int = 0, first_game: int = 0) -> EnvState:
     """Fresh episodes for `num_games` games; game k draws from stream (seed, first_game + k)."""
     if num_games < 1:
@@ -82,16 +76,32 @@ def reset(params: EnvParams, num_games: int, seed: int = 0, first_game: int = 0)
 
 
 def check_actions(actions: np.ndarray, shape: tuple[int, ...], what: str = "actions") -> np.ndarray:
-    """`actions` as a float64 array of `shape`, clipped to [-1, 1]; raise on bad input."""
-    arr = np.asarray(actions, dtype=np.float64)
+    """`actions` as a C-contiguous float64 array of `shape`; raise a clear error otherwise.
+
+    Values are clipped to [-1, 1] and checked for NaN/inf inside the kernels.
+    """
+    arr = np.ascontiguousarray(actions, dtype=np.float64)
     if arr.shape != shape:
         raise ValueError(
             f"{what} must have shape {shape} ([..., 2] = [move, rotate]), got {arr.shape}"
         )
-    if not np.isfinite(arr).all():
-        bad = np.argwhere(~np.isfinite(arr))[0].tolist()
-        raise ValueError(f"{what} contain NaN or inf (first at index {bad})")
-    return np.clip(arr, -1.0, 1.0)
+    return arr
+
+
+def non_finite_error(flat_index: int, shape: tuple[int, ...], what: str = "actions") -> ValueError:
+    """The error for a NaN/inf action that a kernel found at `flat_index` of `shape`."""
+    where = [int(i) for i in np.unravel_index(flat_index, shape)]
+    return ValueError(f"{what} contain NaN or inf (first at index {where}); nothing was stepped")
+
+
+def team_non_finite_error(flat_index: int, num_games: int, params: EnvParams) -> ValueError:
+    """`non_finite_error` for [B, P, 2] actions, naming the team and its own player index."""
+    game, player, component = np.unravel_index(flat_index, (num_games, params.num_players, 2))
+    team = 0 if player < params.team_sizes[0] else 1
+    local = int(player) - team * params.team_sizes[0]
+    shape = (num_games, params.team_sizes[team], 2)
+    index = int(np.ravel_multi_index((game, local, component), shape))
+    return non_finite_error(index, shape, f"{TEAM_NAMES[team]} actions")
 
 
 def step(
@@ -105,8 +115,9 @@ def step(
     """Advance every game of `state` by one step.
 
     `actions` [B, P, 2] holds `[move, rotate]` in [-1, 1] for home players then away players
-    (values outside are clipped; NaN raises). Returns the next state (`state` itself when
-    `inplace`) and the step's rewards, goals and done flags. Deterministic given the state.
+    (values outside are clipped; NaN or a wrong shape raises and changes nothing). Returns the
+    next state (`state` itself when `inplace`) and the step's rewards, goals and done flags.
+    Deterministic given the state.
     """
     acts = check_actions(actions, (state.num_games, params.num_players, 2))
     return advance(state, acts, params, auto_reset=auto_reset, inplace=inplace)
@@ -119,28 +130,71 @@ def advance(
     *,
     auto_reset: bool = True,
     inplace: bool = False,
+    out: StepOutput | None = None,
 ) -> tuple[EnvState, StepOutput]:
-    """`step` without input checks: `actions` must already be float64 [B, P, 2] in [-1, 1]."""
-    b, p = state.num_games, params.num_players
+    """`step` without the shape check: `actions` must be C-contiguous float64 [B, P, 2].
+
+    `out` (from `empty_step_output`) is filled in place when given.
+    """
     nxt = state if inplace else state.copy()
-    out = StepOutput(
-        rewards=np.empty((b, p), dtype=np.float32),
-        goals=np.empty((b, 2), dtype=np.int64),
-        done=np.empty(b, dtype=np.bool_),
-        final_score=np.empty((b, 2), dtype=np.int64),
-    )
-    kernels.step_kernel(
+    if out is None:
+        out = empty_step_output(state.num_games, params.num_players)
+    code = kernels.step_kernel(
         *_state_args(nxt),
         FORMATION_11,
         packed_params(params),
         actions,
         auto_reset,
-        out.rewards,
-        out.goals,
-        out.done,
-        out.final_score,
+        *_output_args(out),
     )
+    if code >= 0:
+        raise non_finite_error(code, actions.shape)
     return nxt, out
+
+
+def advance_and_observe(
+    state: EnvState,
+    actions: np.ndarray,
+    params: EnvParams,
+    *,
+    views: tuple[tuple[Observation, GlobalState], tuple[Observation, GlobalState]],
+    auto_reset: bool = True,
+    out: StepOutput | None = None,
+) -> tuple[int, StepOutput]:
+    """`advance` in place, then both teams' observations into `views` ((obs, global) per team).
+
+    One compiled call for all of it, which matters for small batches. Returns -1, or the flat
+    index of the first non-finite action (then nothing was changed), and the step output.
+    """
+    if out is None:
+        out = empty_step_output(state.num_games, params.num_players)
+    (h_obs, h_glob), (a_obs, a_glob) = views
+    code = kernels.step_observe_kernel(
+        *_state_args(state),
+        FORMATION_11,
+        packed_params(params),
+        actions,
+        auto_reset,
+        *_output_args(out),
+        *(h_obs[key] for key in OBS_KEYS),
+        *(h_glob[key] for key in GLOBAL_KEYS),
+        *(a_obs[key] for key in OBS_KEYS),
+        *(a_glob[key] for key in GLOBAL_KEYS),
+    )
+    return code, out
+
+
+def empty_step_output(num_games: int, num_players: int) -> StepOutput:
+    return StepOutput(
+        rewards=np.empty((num_games, num_players), dtype=np.float32),
+        goals=np.empty((num_games, 2), dtype=np.int64),
+        done=np.empty(num_games, dtype=np.bool_),
+        final_score=np.empty((num_games, 2), dtype=np.int64),
+    )
+
+
+def _output_args(out: StepOutput) -> tuple[np.ndarray, ...]:
+    return out.rewards, out.goals, out.done, out.final_score
 
 
 def _state_args(state: EnvState) -> tuple[np.ndarray, ...]:

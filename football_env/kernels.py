@@ -8,6 +8,7 @@ compile.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -58,8 +59,9 @@ _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(
 _INV_2_53 = 1.0 / 9007199254740992.0
 
 
-def pack_params(params: EnvParams) -> np.ndarray:
-    """The params as the flat float64 vector the kernels read."""
+@functools.lru_cache(maxsize=64)
+def packed_params(params: EnvParams) -> np.ndarray:
+    """The params as the flat float64 vector the kernels read (cached, read-only)."""
     pv = np.zeros(P_SIZE, dtype=np.float64)
     pv[P_HALF_LENGTH] = params.half_length
     pv[P_HALF_WIDTH] = params.half_width
@@ -84,6 +86,7 @@ def pack_params(params: EnvParams) -> np.ndarray:
     pv[P_PLAYER_W] = params.player_reward_weight
     pv[P_EPISODE] = params.episode_length
     pv[P_N_HOME], pv[P_N_AWAY] = params.team_sizes
+    pv.flags.writeable = False
     return pv
 
 
@@ -192,7 +195,13 @@ def step_kernel(pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, s
     capped, moves and slows; then the goal check and the wall bounces. Writes per-player
     rewards [B, P], goals scored this step [B, 2], done [B] and the score at the end of
     finished episodes [B, 2]. Goals restart play; finished episodes restart when `auto_reset`.
+    Actions are clipped to [-1, 1]. Returns -1, or, without touching anything, the flat index
+    of the first non-finite action.
     """
+    flat = actions.reshape(-1)
+    for k in range(flat.size):
+        if not math.isfinite(flat[k]):
+            return k
     hl, hw, half_goal = pv[P_HALF_LENGTH], pv[P_HALF_WIDTH], pv[P_HALF_GOAL]
     radius, leg, push, kick = pv[P_RADIUS], pv[P_LEG], pv[P_PUSH], pv[P_KICK]
     max_ball, friction, stop, damping = pv[P_MAX_BALL], pv[P_FRICTION], pv[P_STOP], pv[P_DAMPING]
@@ -207,7 +216,8 @@ def step_kernel(pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, s
         # Players rotate, then move along the new heading; the shaping term `a` is the
         # displacement projected on the direction to the ball at the start of the step.
         for p in range(n_players):
-            m, r = actions[b, p, 0], actions[b, p, 1]
+            m = min(max(actions[b, p, 0], -1.0), 1.0)
+            r = min(max(actions[b, p, 1], -1.0), 1.0)
             h = _wrap(heading[b, p] - turn * r)
             x0, y0 = pos[b, p, 0], pos[b, p, 1]
             x = min(max(x0 + move * m * math.cos(h), -hl), hl)
@@ -282,6 +292,7 @@ def step_kernel(pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, s
         if done[b] and auto_reset:
             kickoff(b, True, pos, heading, vel, last_action, start_pos, ball_pos, ball_vel,
                     score, t, rng_key, rng_counter, formation, pv)  # fmt: skip
+    return -1
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
@@ -385,3 +396,26 @@ def _entity(out, mask, slot, f_ent, w, last_action, b, q, x, y, c, sn, inv_len, 
     out[o + 5] = vis * (w[q, 5] * c - w[q, 4] * sn) * inv_player
     out[o + 6] = vis * last_action[b, q, 0]
     out[o + 7] = vis * last_action[b, q, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def step_observe_kernel(pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, score,
+                        t, rng_key, rng_counter, formation, pv, actions, auto_reset,
+                        rewards, goals, done, final_score,
+                        h_self, h_ball, h_mates, h_m_mates, h_opps, h_m_opps,
+                        h_gb, h_gt, h_go,
+                        a_self, a_ball, a_mates, a_m_mates, a_opps, a_m_opps,
+                        a_gb, a_gt, a_go):  # fmt: skip
+    """`step_kernel`, then both teams' `observe_kernel`, in one call (one dispatch)."""
+    code = step_kernel(pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, score, t,
+                       rng_key, rng_counter, formation, pv, actions, auto_reset,
+                       rewards, goals, done, final_score)  # fmt: skip
+    if code >= 0:
+        return code
+    observe_kernel(pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, t, pv, 0,
+                   h_self, h_ball, h_mates, h_m_mates, h_opps, h_m_opps,
+                   h_gb, h_gt, h_go)  # fmt: skip
+    observe_kernel(pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, t, pv, 1,
+                   a_self, a_ball, a_mates, a_m_mates, a_opps, a_m_opps,
+                   a_gb, a_gt, a_go)  # fmt: skip
+    return -1

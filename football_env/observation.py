@@ -32,13 +32,13 @@ Batched arrays add leading `[B, N_team]` (observations) or `[B]` (global state) 
 
 from __future__ import annotations
 
+import functools
 from typing import Final
 
 import numpy as np
 from gymnasium import spaces
 
 from football_env import kernels
-from football_env.core import packed_params
 from football_env.params import (
     F_BALL,
     F_ENTITY,
@@ -129,39 +129,45 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
 
+@functools.lru_cache(maxsize=256)
+def _batched_shapes(
+    params: EnvParams, team: int, num_games: int
+) -> tuple[tuple[tuple[str, tuple[int, ...]], ...], tuple[tuple[str, tuple[int, ...]], ...]]:
+    n_team = params.team_sizes[team]
+    obs = tuple((k, (num_games, n_team, *v)) for k, v in obs_shapes(params, team).items())
+    glob = tuple((k, (num_games, *v)) for k, v in global_shapes(params, team).items())
+    return obs, glob
+
+
 def empty_observation(params: EnvParams, team: int, num_games: int) -> Observation:
     """Uninitialised `[B, N_team, ...]` observation arrays of `team`."""
-    n_team = params.team_sizes[team]
-    return {
-        key: np.empty((num_games, n_team, *shape), dtype=OBS_DTYPE)
-        for key, shape in obs_shapes(params, team).items()
-    }
+    shapes, _ = _batched_shapes(params, team, num_games)
+    return {key: np.empty(shape, dtype=OBS_DTYPE) for key, shape in shapes}
 
 
 def empty_global_state(params: EnvParams, team: int, num_games: int) -> GlobalState:
     """Uninitialised `[B, ...]` global-state arrays of `team`."""
-    return {
-        key: np.empty((num_games, *shape), dtype=OBS_DTYPE)
-        for key, shape in global_shapes(params, team).items()
-    }
+    _, shapes = _batched_shapes(params, team, num_games)
+    return {key: np.empty(shape, dtype=OBS_DTYPE) for key, shape in shapes}
 
 
 def observe(
     state: EnvState,
     params: EnvParams,
     team: int,
-    out: tuple[Observation, GlobalState] | None = None,
+    out: tuple[Observation | None, GlobalState | None] | None = None,
 ) -> tuple[Observation, GlobalState]:
     """`team`'s observations `[B, N_team, ...]` and global state `[B, ...]` of `state`.
 
-    With `out` (from `empty_observation` / `empty_global_state`, or views of a rollout
-    buffer of the same shapes), the arrays are written in place and returned.
+    With `out` (from `empty_observation` / `empty_global_state`, or C-contiguous views of a
+    rollout buffer of the same shapes), the arrays are written in place and returned; a
+    `None` in `out` is allocated.
     """
-    if out is None:
+    obs, glob = (None, None) if out is None else out
+    if obs is None:
         obs = empty_observation(params, team, state.num_games)
+    if glob is None:
         glob = empty_global_state(params, team, state.num_games)
-    else:
-        obs, glob = out
     kernels.observe_kernel(
         state.pos,
         state.heading,
@@ -171,7 +177,7 @@ def observe(
         state.ball_pos,
         state.ball_vel,
         state.t,
-        packed_params(params),
+        kernels.packed_params(params),
         team,
         obs[SELF],
         obs[BALL],

@@ -28,6 +28,8 @@ from football_env.observation import (
     OBS_KEYS,
     Observation,
     action_space,
+    empty_global_state,
+    empty_observation,
     observation_space,
     observe,
     player_observation,
@@ -77,6 +79,9 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
         self._action_space = action_space()
         self._seeds = np.random.default_rng()
         self._actions = np.zeros((1, self.params.num_players, 2))
+        # Buffers that never leave the adapter (observations handed out are always fresh).
+        self._step_out = core.empty_step_output(1, self.params.num_players)
+        self._globals = tuple(empty_global_state(self.params, team, 1) for team in (HOME, AWAY))
         self.agents: list[AgentID] = []
         self.game_state: EnvState | None = None
 
@@ -118,11 +123,20 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
                 f"actions must name every live agent: missing {missing}, unknown {unknown}"
             )
         self._actions[0] = self._stack_actions(actions)
-        self.game_state, out = core.advance(
-            self.game_state, self._actions, self.params, auto_reset=False, inplace=True
+        fresh = tuple(empty_observation(self.params, team, 1) for team in (HOME, AWAY))
+        views = ((fresh[HOME], self._globals[HOME]), (fresh[AWAY], self._globals[AWAY]))
+        code, out = core.advance_and_observe(
+            self.game_state,
+            self._actions,
+            self.params,
+            views=views,
+            auto_reset=False,
+            out=self._step_out,
         )
+        if code >= 0:
+            raise core.team_non_finite_error(code, 1, self.params)
         done = bool(out.done[0])
-        obs = self._observations()
+        obs = self._split(fresh)
         rewards = dict(zip(self.agents, out.rewards[0].tolist(), strict=True))
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, done)
@@ -135,7 +149,7 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
         """All agents' actions as one checked [P, 2] array (agents never leave mid-episode)."""
         try:
             stacked = np.array([actions[agent] for agent in self.possible_agents], np.float64)
-        except ValueError:
+        except (ValueError, TypeError):
             stacked = np.empty(0)
         if stacked.shape != (len(self.possible_agents), 2):
             for agent in self.possible_agents:
@@ -148,29 +162,33 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
 
     def _observations(self) -> dict[AgentID, Observation]:
         assert self.game_state is not None
+        return self._split(
+            tuple(
+                observe(self.game_state, self.params, team, (None, self._globals[team]))[0]
+                for team in (HOME, AWAY)
+            )
+        )
+
+    def _split(self, team_obs: tuple[Observation, ...]) -> dict[AgentID, Observation]:
+        """Per-agent observation dicts from each team's `[1, N_team, ...]` arrays."""
         result: dict[AgentID, Observation] = {}
-        for team, agents in enumerate(self._team_agents):
-            obs, _ = observe(self.game_state, self.params, team)
+        for agents, obs in zip(self._team_agents, team_obs, strict=True):
             columns = [list(obs[key][0]) for key in OBS_KEYS]  # per key, a view per player
             for agent, *entries in zip(agents, *columns, strict=True):
                 result[agent] = player_observation(*entries)
-        if len(self.agents) == len(result):
-            return result
-        return {agent: result[agent] for agent in self.agents}
+        return result
 
     def _infos(self, goals: np.ndarray, done: bool) -> dict[AgentID, dict[str, Any]]:
         assert self.game_state is not None
-        score = self.game_state.score[0]
-        per_team = []
-        for team in (HOME, AWAY):
-            order = slice(None) if team == HOME else slice(None, None, -1)
-            info: dict[str, Any] = {
-                "score": tuple(int(v) for v in score[order]),
-                "goals": tuple(int(v) for v in goals[order]),
-            }
-            if done:
-                info["outcome"] = float(core.outcome(score[order])[0])
-            per_team.append(info)
+        home, away = self.game_state.score[0].tolist()
+        home_goals, away_goals = goals.tolist()
+        per_team: list[dict[str, Any]] = [
+            {"score": (home, away), "goals": (home_goals, away_goals)},
+            {"score": (away, home), "goals": (away_goals, home_goals)},
+        ]
+        if done:
+            per_team[HOME]["outcome"] = 0.5 + 0.5 * float(np.sign(home - away))
+            per_team[AWAY]["outcome"] = 1.0 - per_team[HOME]["outcome"]
         return {
             agent: per_team[team].copy()
             for team, agents in enumerate(self._team_agents)

@@ -106,6 +106,14 @@ class EnvParams:
         if not 0.0 < self.goal_width <= self.pitch_width:
             raise ValueError(f"goal_width must be in (0, pitch_width], got {self.goal_width}")
 
+    def __hash__(self) -> int:
+        # Params key several caches on the hot path; hash the fields once.
+        cached: int | None = self.__dict__.get("_hash")
+        if cached is None:
+            cached = hash(dataclasses.astuple(self))
+            object.__setattr__(self, "_hash", cached)
+        return cached
+
     @classmethod
     def for_team_size(cls, team_size: int, **overrides: object) -> EnvParams:
         """Params for an n-vs-n game."""

@@ -77,14 +77,14 @@ class VectorFootballEnv:
         self.copy = copy
         self._seed = seed
         self._actions = np.empty((num_games, self.params.num_players, 2))
-        self._buffers = tuple(
-            (
-                empty_observation(self.params, team, num_games),
-                empty_global_state(self.params, team, num_games),
-            )
-            for team in (HOME, AWAY)
-        )
+        self._buffers = (self._empty_views(HOME), self._empty_views(AWAY))
         self.state: EnvState = core.reset(self.params, num_games, seed)
+
+    def _empty_views(self, team: int) -> tuple[Observation, GlobalState]:
+        return (
+            empty_observation(self.params, team, self.num_games),
+            empty_global_state(self.params, team, self.num_games),
+        )
 
     @property
     def team_sizes(self) -> tuple[int, int]:
@@ -122,9 +122,13 @@ class VectorFootballEnv:
         self._actions[:, n_home:] = core.check_actions(
             away_actions, (b, n_away, 2), f"{TEAM_NAMES[AWAY]} actions"
         )
-        _, out = core.step(self.state, self._actions, self.params, inplace=True)
+        code, out = core.advance_and_observe(
+            self.state, self._actions, self.params, views=self._buffers
+        )
+        if code >= 0:
+            raise core.team_non_finite_error(code, b, self.params)
         rewards = (out.rewards[:, :n_home], out.rewards[:, n_home:])
-        return self._output(rewards, out.done, out.goals, out.final_score)
+        return self._output(rewards, out.done, out.goals, out.final_score, observed=True)
 
     def _output(
         self,
@@ -132,8 +136,11 @@ class VectorFootballEnv:
         done: np.ndarray,
         goals: np.ndarray,
         final_score: np.ndarray,
+        observed: bool = False,
     ) -> VecStep:
-        views = [observe(self.state, self.params, team, self._buffers[team]) for team in (0, 1)]
+        views = list(self._buffers)
+        if not observed:
+            views = [observe(self.state, self.params, team, views[team]) for team in (0, 1)]
         if self.copy:
             views = [
                 ({k: v.copy() for k, v in obs.items()}, {k: v.copy() for k, v in glob.items()})
