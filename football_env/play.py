@@ -1,0 +1,188 @@
+"""Play handcrafted teams against each other: a batch of games, a result table, a video.
+
+    python -m football_env.play --home naive --away teamwork --team-size 11 --games 20 \\
+        --seed 0 --video outputs/match.mp4
+
+All `--games` games run at once in one `VectorFootballEnv` for one episode. The table gives the
+home team's wins, draws and losses, its average outcome (win 1, draw 0.5, loss 0) with the
+standard error of that mean, the goals per game of each side and the simulation speed in
+game-steps per second (teams' decisions included). With `--video`, game 0 is played again on
+its own and written as MP4 or GIF (by extension); with deterministic teams it is the same game
+as game 0 of the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from football_env import core
+from football_env.params import AWAY, HOME, MAX_TEAM_SIZE, EnvParams
+from football_env.render import VIDEO_FORMATS, TeamPolicy, record_match, write_video
+from football_env.teams import TEAM_REGISTRY, make_team
+from football_env.vector_env import VectorFootballEnv
+
+_KEY_WIDTH = 15  # width of the key column of the result table
+
+
+@dataclass(frozen=True)
+class MatchSummary:
+    """Results of a batch of games, from the home team's side."""
+
+    games: int
+    wins: int
+    draws: int
+    losses: int
+    mean_outcome: float  # win 1, draw 0.5, loss 0
+    outcome_stderr: float  # standard error of `mean_outcome`; nan for one game
+    home_goals_per_game: float
+    away_goals_per_game: float
+
+
+def summarise(final_score: np.ndarray) -> MatchSummary:
+    """Summary of games with final scores [G, 2] (home, away goals)."""
+    final_score = np.asarray(final_score)
+    if final_score.ndim != 2 or final_score.shape[1] != 2 or len(final_score) == 0:
+        raise ValueError(f"final_score must be [G, 2] with G >= 1, got {final_score.shape}")
+    home_outcome = core.outcome(final_score)[:, HOME]  # [G]
+    games = len(final_score)
+    stderr = float(home_outcome.std(ddof=1) / np.sqrt(games)) if games > 1 else float("nan")
+    return MatchSummary(
+        games=games,
+        wins=int((home_outcome == 1.0).sum()),
+        draws=int((home_outcome == 0.5).sum()),
+        losses=int((home_outcome == 0.0).sum()),
+        mean_outcome=float(home_outcome.mean()),
+        outcome_stderr=stderr,
+        home_goals_per_game=float(final_score[:, HOME].mean()),
+        away_goals_per_game=float(final_score[:, AWAY].mean()),
+    )
+
+
+def play_games(
+    params: EnvParams, home: TeamPolicy, away: TeamPolicy, *, num_games: int, seed: int
+) -> tuple[np.ndarray, float]:
+    """Play one episode of `num_games` games at once; return final scores [G, 2] and seconds."""
+    env = VectorFootballEnv(num_games, params, seed=seed, copy=False)
+    out = env.reset(seed=seed)
+    start = time.perf_counter()
+    for _ in range(params.episode_length):
+        out = env.step(home.act(out.obs[HOME]), away.act(out.obs[AWAY]))
+    elapsed = time.perf_counter() - start
+    if not out.done.all():
+        raise RuntimeError("games did not end after episode_length steps")
+    return out.final_score.copy(), elapsed
+
+
+def format_table(
+    summary: MatchSummary,
+    *,
+    names: tuple[str, str],
+    params: EnvParams,
+    seed: int,
+    steps_per_second: float,
+) -> str:
+    """The result table printed by the CLI."""
+    home, away = names
+    n_home, n_away = params.team_sizes
+    rows = [
+        ("match", f"{home} (home, {n_home}) vs {away} (away, {n_away})"),
+        ("games", f"{summary.games} x {params.episode_length} steps, seed {seed}"),
+        ("home W/D/L", f"{summary.wins} / {summary.draws} / {summary.losses}"),
+        (
+            "home outcome",
+            f"{summary.mean_outcome:.3f} ± {summary.outcome_stderr:.3f}"
+            "  (mean ± s.e.; win 1, draw 0.5, loss 0)",
+        ),
+        ("home goals/game", f"{summary.home_goals_per_game:.2f}"),
+        ("away goals/game", f"{summary.away_goals_per_game:.2f}"),
+        ("game-steps/s", f"{steps_per_second:,.0f}"),
+    ]
+    return "\n".join(_row(key, value) for key, value in rows)
+
+
+def _row(key: str, value: str) -> str:
+    return f"{key:<{_KEY_WIDTH}}  {value}"
+
+
+def _team_size(text: str) -> int:
+    try:
+        size = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"team size must be an integer, got {text!r}") from None
+    if not 1 <= size <= MAX_TEAM_SIZE:
+        raise argparse.ArgumentTypeError(f"team size must be in 1..{MAX_TEAM_SIZE}, got {size}")
+    return size
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="football-play",
+        description="Play handcrafted football teams against each other and report the results.",
+    )
+    names = list(TEAM_REGISTRY)
+    parser.add_argument("--home", choices=names, default="naive", help="home team (left)")
+    parser.add_argument("--away", choices=names, default="teamwork", help="away team (right)")
+    parser.add_argument("--team-size", type=_team_size, default=11, help="players per side (1..11)")
+    parser.add_argument("--home-size", type=_team_size, help="home players, overrides --team-size")
+    parser.add_argument("--away-size", type=_team_size, help="away players, overrides --team-size")
+    parser.add_argument("--games", type=_positive, default=20, help="games played at once")
+    parser.add_argument("--steps", type=_positive, help="episode length (default 400)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--video", type=Path, help=f"write game 0 to this file ({' or '.join(VIDEO_FORMATS)})"
+    )
+    parser.add_argument("--fps", type=_positive, default=20, help="video frames per second")
+    parser.add_argument("--scale", type=float, default=8.0, help="video pixels per pitch unit")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.video is not None and args.video.suffix.lower() not in VIDEO_FORMATS:
+        parser.error(
+            f"--video {args.video}: unknown extension {args.video.suffix!r}, "
+            f"use one of {', '.join(VIDEO_FORMATS)}"
+        )
+    if args.scale <= 0:
+        parser.error(f"--scale must be positive, got {args.scale}")
+    sizes = (args.home_size or args.team_size, args.away_size or args.team_size)
+    params = EnvParams(team_sizes=sizes)
+    if args.steps is not None:
+        params = params.replace(episode_length=args.steps)
+    names = (args.home, args.away)
+
+    def teams() -> tuple[TeamPolicy, TeamPolicy]:
+        home = make_team(args.home, params, HOME, seed=args.seed)
+        away = make_team(args.away, params, AWAY, seed=args.seed + 1)
+        return home, away
+
+    final_score, seconds = play_games(params, *teams(), num_games=args.games, seed=args.seed)
+    speed = args.games * params.episode_length / seconds
+    summary = summarise(final_score)
+    print(format_table(summary, names=names, params=params, seed=args.seed, steps_per_second=speed))
+    if args.video is not None:
+        frames = record_match(params, *teams(), seed=args.seed, scale=args.scale, team_names=names)
+        count = write_video(frames, args.video, fps=args.fps)
+        print(_row("video", f"{args.video} ({count} frames, game 0)"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
