@@ -18,6 +18,9 @@ and direction a (degrees, from the head direction towards +y) lies at
 | `f r 0`, `f r t 10` ... `f r b 30`      | 5 m behind the right goal line (x = +57.5)         |
 
 `LANDMARKS` holds the 53 flags and 2 goals by name; `LINES` the four touch and goal lines.
+A seen line `(l X) DIST DIR` gives the distance along the line of sight to where it meets the
+line, and DIR = the angle between the two, in (-90, 90] (90 looking straight at it). From
+inside the pitch the head's global direction is then `line_head_direction(name, DIR)`.
 """
 
 from __future__ import annotations
@@ -82,7 +85,8 @@ def _build_landmarks() -> dict[str, tuple[float, float]]:
 LANDMARKS: Mapping[str, tuple[float, float]] = MappingProxyType(_build_landmarks())
 GOALS = ("g l", "g r")
 
-# Each line as its two end points ((x0, y0), (x1, y1)).
+# Each line as its two end points ((x0, y0), (x1, y1)), and the direction (degrees) of its
+# normal pointing out of the pitch.
 LINES: Mapping[str, tuple[tuple[float, float], tuple[float, float]]] = MappingProxyType(
     {
         "l t": ((-HALF_LENGTH, -HALF_WIDTH), (HALF_LENGTH, -HALF_WIDTH)),
@@ -91,3 +95,20 @@ LINES: Mapping[str, tuple[tuple[float, float], tuple[float, float]]] = MappingPr
         "l r": ((HALF_LENGTH, -HALF_WIDTH), (HALF_LENGTH, HALF_WIDTH)),
     }
 )
+LINE_NORMALS: Mapping[str, float] = MappingProxyType(
+    {"l t": -90.0, "l b": 90.0, "l l": 180.0, "l r": 0.0}
+)
+
+
+def line_head_direction(name: str, direction: float) -> float:
+    """Global head direction (degrees, in [-180, 180)) of a player inside the pitch that sees
+    line `name` at `direction`, as the server computes it (visualsenderplayer.cpp `sendLine`).
+
+    The server reports `direction` = a - 90 for a in (0, 90) and a + 90 for a in (-90, 0], where
+    a = normal - head is the angle from the line of sight to the line's outward normal.
+
+    >>> line_head_direction("l b", -32.0)  # a = 58: looking 32 degrees towards +y
+    32.0
+    """
+    to_normal = direction + 90.0 if direction <= 0.0 else direction - 90.0
+    return (LINE_NORMALS[name] - to_normal + 180.0) % 360.0 - 180.0

@@ -140,7 +140,8 @@ class SeenLandmark:
 
 @dataclass(frozen=True)
 class SeenLine:
-    """A pitch line `(l b)`: distance and direction to where the line of sight crosses it."""
+    """A pitch line `(l b)`: distance along the line of sight to where it meets the line, and
+    the angle between sight and line (see `rcss_bridge.landmarks.line_head_direction`)."""
 
     name: str
     distance: float
@@ -215,7 +216,7 @@ class GlobalBall:
 
 @dataclass(frozen=True)
 class GlobalPlayer:
-    """True player state in the trainer's view; `body` and `neck` in integer degrees, global."""
+    """True player state in the trainer's view: `body` global, `neck` relative to the body."""
 
     team: str
     unum: int

@@ -74,10 +74,12 @@ from rcss_bridge.sexp import (
     as_text,
     clip,
     expect_len,
+    named_int,
+    named_items,
     parse_sexp,
     to_text,
 )
-from rcss_bridge.visual import as_card, as_play_mode, as_side, parse_arm, sub_int, sub_items
+from rcss_bridge.visual import as_card, as_play_mode, as_side, parse_arm
 
 logger = logging.getLogger(__name__)
 
@@ -161,7 +163,7 @@ _COUNT_NAMES = frozenset(BodyCounts.__dataclass_fields__)
 def _sense_body(expr: list[SExpr]) -> SenseBody:
     if len(expr) < 2:
         raise ProtocolError("missing time")
-    items = sub_items(expr[2:], "sense_body")
+    items = named_items(expr[2:], "sense_body")
     for required in ("view_mode", "stamina", "speed"):
         if required not in items:
             raise ProtocolError(f"sense_body without ({required} ...)")
@@ -169,12 +171,12 @@ def _sense_body(expr: list[SExpr]) -> SenseBody:
     expect_len(view, 2, "(view_mode QUALITY WIDTH)")
     if len(stamina) not in (2, 3) or len(speed) not in (1, 2):
         raise ProtocolError("expected (stamina STAMINA EFFORT [CAPACITY]) (speed AMOUNT [DIR])")
-    counts = BodyCounts(**{name: sub_int(items, name) for name in _COUNT_NAMES & items.keys()})
+    counts = BodyCounts(**{name: named_int(items, name) for name in _COUNT_NAMES & items.keys()})
     head_angle = items.get("head_angle", [0])
     expect_len(head_angle, 1, "(head_angle ANGLE)")
-    focus = sub_items(items.get("focus", []), "focus")
-    tackle = sub_items(items.get("tackle", []), "tackle")
-    foul = sub_items(items.get("foul", []), "foul")
+    focus = named_items(items.get("focus", []), "focus")
+    tackle = named_items(items.get("tackle", []), "tackle")
+    foul = named_items(items.get("foul", []), "foul")
     card = foul.get("card", ["none"])
     expect_len(card, 1, "(card none|yellow|red)")
     focus_point = items.get("focus_point")
@@ -193,11 +195,11 @@ def _sense_body(expr: list[SExpr]) -> SenseBody:
         counts=counts,
         arm=parse_arm(items["arm"]) if "arm" in items else None,
         focus_target=_focus_target(focus.get("target", ["none"])),
-        focus_count=sub_int(focus, "count"),
-        tackle_expires=sub_int(tackle, "expires"),
-        tackle_count=sub_int(tackle, "count"),
+        focus_count=named_int(focus, "count"),
+        tackle_expires=named_int(tackle, "expires"),
+        tackle_count=named_int(tackle, "count"),
         collisions=_collisions(items.get("collision", ["none"])),
-        foul_charged=sub_int(foul, "charged"),
+        foul_charged=named_int(foul, "charged"),
         card=None if card == ["none"] else as_card(card[0]),
         focus_point=None
         if focus_point is None
@@ -311,7 +313,10 @@ def _ok(expr: list[SExpr]) -> Message:
                 raise ProtocolError("(team SIDE NAME)")
             teams[as_side(item[1])] = as_text(item[2])
         return TeamNames(left=teams.get("l"), right=teams.get("r"))
-    values = tuple(to_text(arg) if isinstance(arg, list) else arg for arg in args)
+    values = tuple(
+        to_text(arg) if isinstance(arg, list) else str(arg) if isinstance(arg, str) else arg
+        for arg in args
+    )
     return Ok(command=command, args=values)
 
 

@@ -211,3 +211,25 @@ def as_list(value: SExpr) -> list[SExpr]:
 def expect_len(items: list[SExpr], length: int, form: str) -> None:
     if len(items) != length:
         raise ProtocolError(f"expected {form}")
+
+
+def named_items(args: list[SExpr], where: str) -> dict[str, list[SExpr]]:
+    """`(NAME VALUE...)` items by name, each with its values as a list.
+
+    >>> named_items([["movable", 0], ["target", 10, 43]], "arm")
+    {'movable': [0], 'target': [10, 43]}
+    """
+    items: dict[str, list[SExpr]] = {}
+    for item in args:
+        item = as_list(item)
+        if not item:
+            raise ProtocolError(f"empty item in {where}")
+        items[as_symbol(item[0])] = item[1:]
+    return items
+
+
+def named_int(items: dict[str, list[SExpr]], name: str) -> int:
+    """The single integer of item `name` in `named_items` output (0 if it is missing)."""
+    value = items.get(name, [0])
+    expect_len(value, 1, f"({name} N)")
+    return as_int(value[0])

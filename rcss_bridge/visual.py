@@ -49,6 +49,8 @@ from rcss_bridge.sexp import (
     describe,
     expect_len,
     format_atom,
+    named_int,
+    named_items,
 )
 
 _LONG_KINDS = {
@@ -98,34 +100,16 @@ def as_play_mode(value: SExpr) -> PlayMode:
 
 def parse_arm(args: list[SExpr]) -> ArmState:
     """The items `(movable N) (expires N) (target DIST DIR) (count N)` of an `arm`."""
-    sub = sub_items(args, "arm")
-    target = sub.get("target", [0, 0])
+    items = named_items(args, "arm")
+    target = items.get("target", [0, 0])
     expect_len(target, 2, "(target DIST DIR)")
     return ArmState(
-        movable=sub_int(sub, "movable"),
-        expires=sub_int(sub, "expires"),
+        movable=named_int(items, "movable"),
+        expires=named_int(items, "expires"),
         target_dist=as_float(target[0]),
         target_dir=as_float(target[1]),
-        count=sub_int(sub, "count"),
+        count=named_int(items, "count"),
     )
-
-
-def sub_items(args: list[SExpr], where: str) -> dict[str, list[SExpr]]:
-    """`(NAME VALUE...)` items by name, each with its values as a list."""
-    sub: dict[str, list[SExpr]] = {}
-    for item in args:
-        item = as_list(item)
-        if not item:
-            raise ProtocolError(f"empty item in {where}")
-        sub[as_symbol(item[0])] = item[1:]
-    return sub
-
-
-def sub_int(sub: dict[str, list[SExpr]], name: str) -> int:
-    """The single integer of item `name` (0 if the item is missing)."""
-    value = sub.get(name, [0])
-    expect_len(value, 1, f"({name} N)")
-    return as_int(value[0])
 
 
 def _object_kind(obj: SExpr) -> tuple[str, list[SExpr], list[SExpr]]:

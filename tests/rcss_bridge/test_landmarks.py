@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import numpy as np
 import pytest
 
-from rcss_bridge.landmarks import GOALS, LANDMARKS, LINES
+from rcss_bridge.landmarks import GOALS, LANDMARKS, LINES, line_head_direction
 from rcss_bridge.messages import FullState, See, SeeGlobal
 from rcss_bridge.protocol import parse_message
 
@@ -90,8 +90,9 @@ def test_seen_flags_match_the_exact_pose_in_fullstate(transcripts):
     assert fullstate_mismatches(transcripts, moved) != []
 
 
-def fit_pose(see: See) -> tuple[np.ndarray, np.ndarray]:
-    """Rigid 2D fit of the seen named flags: residual distances [N] and seen distances [N]."""
+def fit_pose(see: See) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """Rigid 2D fit of the seen named flags: position [2], head direction (degrees), residual
+    distances [N] and seen distances [N]."""
     named = [(lm.name, lm) for lm in see.landmarks if lm.name in LANDMARKS]
     angles = np.radians([lm.direction for _, lm in named])  # [N]
     distances = np.array([lm.distance for _, lm in named])  # [N]
@@ -103,7 +104,7 @@ def fit_pose(see: See) -> tuple[np.ndarray, np.ndarray]:
     rotation = np.array([[math.cos(head), -math.sin(head)], [math.sin(head), math.cos(head)]])
     position = world.mean(0) - rotation @ seen.mean(0)
     residuals = np.linalg.norm(seen @ rotation.T + position - world, axis=1)  # [N]
-    return residuals, distances
+    return position, math.degrees(head), residuals, distances
 
 
 def test_every_see_fits_one_pose(transcripts):
@@ -115,8 +116,24 @@ def test_every_see_fits_one_pose(transcripts):
         assert isinstance(see, See)
         if sum(lm.name in LANDMARKS for lm in see.landmarks) < 3:
             continue
-        residuals, distances = fit_pose(see)
+        _, _, residuals, distances = fit_pose(see)
         # half a degree of rounding moves a flag 0.9 % of its distance sideways; allow twice that
         assert np.all(residuals <= 0.02 * distances + 0.3), datagram.where()
         fitted += 1
     assert fitted == 36
+
+
+def test_seen_lines_give_the_head_direction(transcripts):
+    checked = 0
+    for datagram in transcripts.all_received():
+        see = parse_message(datagram.text) if datagram.text.startswith("(see ") else None
+        if not isinstance(see, See) or sum(lm.name in LANDMARKS for lm in see.landmarks) < 3:
+            continue
+        position, head, _, _ = fit_pose(see)
+        if abs(position[0]) >= 52.5 or abs(position[1]) >= 34.0:
+            continue  # the line normals flip outside the pitch
+        for line in see.lines:
+            error = (line_head_direction(line.name, line.direction) - head + 180.0) % 360.0 - 180.0
+            assert abs(error) < 1.5, (datagram.where(), line)
+            checked += 1
+    assert checked == 34

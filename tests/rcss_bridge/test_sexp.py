@@ -3,12 +3,14 @@ recorded transcripts."""
 
 from __future__ import annotations
 
+import doctest
 import re
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rcss_bridge import commands, landmarks, playmodes, sexp
 from rcss_bridge.sexp import (
     CLIP_CHARS,
     ProtocolError,
@@ -161,3 +163,8 @@ def test_number_reading_matches_the_reference_grammar(token):
     parsed = parse_sexp(f"(x {token})")[1]
     assert parsed == expected
     assert type(parsed) is type(expected)
+
+
+@pytest.mark.parametrize("module", [sexp, commands, playmodes, landmarks])
+def test_docstring_examples(module):
+    assert doctest.testmod(module).failed == 0
