@@ -1,7 +1,9 @@
 """Opponent schemes: self-play, a Polyak-averaged opponent with freezing, and a league of
-past snapshots sampled with p ∝ w^ψ. Plain seeded, checkpointable classes (no Ray here)."""
+past snapshots sampled with p ∝ w^ψ, and a fixed handcrafted opponent. Plain seeded,
+checkpointable classes (no Ray here)."""
 
 from league.config import (
+    FixedConfig,
     LeagueConfig,
     PolyakConfig,
     SchemeConfig,
@@ -19,6 +21,7 @@ from league.core import (
     handcrafted_id,
     snapshot_id,
 )
+from league.fixed import FixedOpponent
 from league.formulas import (
     game_outcome,
     polyak_update,
@@ -34,6 +37,8 @@ from league.snapshots import League
 __all__ = [
     "LATEST_ID",
     "POLYAK_ID",
+    "FixedConfig",
+    "FixedOpponent",
     "GameResult",
     "League",
     "LeagueConfig",

@@ -101,11 +101,31 @@ class LeagueConfig:
         object.__setattr__(self, "handcrafted", names)
 
 
-SchemeConfig = SelfPlayConfig | PolyakConfig | LeagueConfig
+@dataclass(frozen=True)
+class FixedConfig:
+    """Every game against one handcrafted team (`football_env.teams` name)."""
+
+    NAME: ClassVar[str] = "fixed"
+
+    team: str = "random"
+    window: int = 1000  # games in the logged win rate of the bot against the learner
+
+    def __post_init__(self) -> None:
+        from football_env.teams import TEAM_REGISTRY
+
+        if self.team not in TEAM_REGISTRY:
+            raise ValueError(
+                f"FixedConfig.team must be one of {sorted(TEAM_REGISTRY)}, got {self.team!r}"
+            )
+        _check_int("FixedConfig", "window", self.window, low=1)
+
+
+SchemeConfig = SelfPlayConfig | PolyakConfig | LeagueConfig | FixedConfig
 CONFIG_TYPES: dict[str, type[SchemeConfig]] = {
     SelfPlayConfig.NAME: SelfPlayConfig,
     PolyakConfig.NAME: PolyakConfig,
     LeagueConfig.NAME: LeagueConfig,
+    FixedConfig.NAME: FixedConfig,
 }
 NAME_KEY = "name"  # the key of `config_from_dict` mappings that picks the scheme
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from league.checkpoint import check_keys
-from league.config import LeagueConfig, PolyakConfig, SchemeConfig, SelfPlayConfig
+from league.config import FixedConfig, LeagueConfig, PolyakConfig, SchemeConfig, SelfPlayConfig
 from league.core import (
     METRIC_GAMES_TOTAL,
     GameResult,
@@ -30,6 +30,7 @@ from league.core import (
     Weights,
     metric_games,
 )
+from league.fixed import FixedOpponent
 from league.polyak import PolyakOpponent
 from league.self_play import SelfPlay
 from league.snapshots import League
@@ -45,8 +46,11 @@ def make_scheme(config: SchemeConfig, *, seed: int = 0) -> OpponentScheme:
         return PolyakOpponent.from_config(config, seed=seed)
     if isinstance(config, LeagueConfig):
         return League.from_config(config, seed=seed)
+    if isinstance(config, FixedConfig):
+        return FixedOpponent.from_config(config, seed=seed)
     raise TypeError(
-        f"config must be a SelfPlayConfig, PolyakConfig or LeagueConfig, got {type(config)}"
+        "config must be a SelfPlayConfig, PolyakConfig, LeagueConfig or FixedConfig, "
+        f"got {type(config)}"
     )
 
 

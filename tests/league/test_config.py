@@ -86,7 +86,7 @@ def test_config_from_dict() -> None:
 
 def test_config_from_dict_rejects_unknown_names_and_keys() -> None:
     with pytest.raises(
-        ValueError, match=r"name='leage' is not one of \['league', 'polyak', 'self_play'\]"
+        ValueError, match=r"name='leage' is not one of \['fixed', 'league', 'polyak', 'self_play'\]"
     ):
         config_from_dict({"name": "leage"})
     with pytest.raises(

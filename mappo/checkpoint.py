@@ -1,0 +1,94 @@
+"""Checkpoint files: atomic writes, the last K kept, safe and strict loading.
+
+A checkpoint is a dict of tensors, numbers, strings and containers, saved with `torch.save` and
+loaded with `weights_only=True` (no pickled code runs). It carries a format tag, so a foreign
+or corrupt file fails with a clear `CheckpointError` instead of a stack trace, and a write never
+replaces a good file with a partial one (write to a temporary file, fsync, rename).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+FORMAT = "football-marl/checkpoint"
+FORMAT_VERSION = 1
+_NAME = re.compile(r"^checkpoint_(\d{8})\.pt$")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot be used (missing, corrupt, foreign or too new)."""
+
+
+def checkpoint_name(iteration: int) -> str:
+    return f"checkpoint_{iteration:08d}.pt"
+
+
+def save_checkpoint(
+    directory: str | Path, iteration: int, payload: dict[str, Any], *, keep: int = 3
+) -> Path:
+    """Write `payload` as `directory/checkpoint_<iteration>.pt` atomically; keep the last `keep`."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / checkpoint_name(iteration)
+    content = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "iteration": iteration,
+        **payload,
+    }
+    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp_", suffix=".pt")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(content, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    for old in list_checkpoints(directory)[:-keep] if keep > 0 else []:
+        old.unlink(missing_ok=True)
+    return path
+
+
+def list_checkpoints(directory: str | Path) -> list[Path]:
+    """Checkpoint files in `directory`, oldest first."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        return []
+    return sorted(p for p in directory.iterdir() if _NAME.match(p.name))
+
+
+def latest_checkpoint(directory: str | Path) -> Path | None:
+    found = list_checkpoints(directory)
+    return found[-1] if found else None
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Load and check a checkpoint file, or the newest one in a directory."""
+    path = Path(path)
+    if path.is_dir():
+        newest = latest_checkpoint(path)
+        if newest is None:
+            raise CheckpointError(f"no checkpoint_*.pt files in {path}")
+        path = newest
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {path} does not exist")
+    try:
+        content = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # torch raises many types for corrupt or foreign files
+        raise CheckpointError(f"{path} is not a readable checkpoint: {error}") from error
+    if not isinstance(content, dict) or content.get("format") != FORMAT:
+        raise CheckpointError(f"{path} is not a {FORMAT} file")
+    if content.get("format_version", 0) > FORMAT_VERSION:
+        raise CheckpointError(
+            f"{path} has format version {content['format_version']}, this code reads "
+            f"up to {FORMAT_VERSION}"
+        )
+    return content

@@ -1,0 +1,248 @@
+"""`Learner`: the MA-PPO update over batches of trajectories, with versioned weights.
+
+    learner = Learner(network=NetworkConfig(), ppo=PPOConfig())
+    worker.set_weights(learner.weights(), learner.version)
+    metrics = learner.update(trajectories)      # losses/*, train/*, env/*
+    learner.save(path)                          # everything needed to continue exactly
+
+Advantages: the critic gives one value per player, V(s, i) from the team's global state (see
+`mappo.networks.critic`), so each player's GAE uses its own reward, shaping terms included.
+Values are computed by the learner from the stored global states with its current weights
+(workers carry no critic). With value normalisation the critic predicts normalised values.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from mappo import batch as B
+from mappo import losses
+from mappo import metrics as M
+from mappo.config import NetworkConfig, PPOConfig
+from mappo.curriculum import CurriculumConfig, ShapingCurriculum
+from mappo.networks.critic import Critic
+from mappo.networks.policy import Policy
+from mappo.trajectory import Trajectory
+
+log = logging.getLogger(__name__)
+
+Weights = dict[str, torch.Tensor]
+
+
+def default_device() -> torch.device:
+    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+
+
+class Learner:
+    def __init__(
+        self,
+        *,
+        network: NetworkConfig | None = None,
+        ppo: PPOConfig | None = None,
+        curriculum: CurriculumConfig | None = None,
+        device: str | torch.device | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.network = network or NetworkConfig()
+        self.ppo = ppo or PPOConfig()
+        self.device = torch.device(device) if device is not None else default_device()
+        torch.manual_seed(seed)
+        self.policy = Policy(self.network).to(self.device)
+        self.critic = Critic(self.network).to(self.device)
+        self.value_norm = losses.ValueNormalizer().to(self.device)
+        self.policy_opt = torch.optim.Adam(
+            self.policy.parameters(), lr=self.ppo.lr, eps=self.ppo.adam_eps
+        )
+        self.critic_opt = torch.optim.Adam(
+            self.critic.parameters(), lr=self.ppo.lr, eps=self.ppo.adam_eps
+        )
+        self.curriculum = ShapingCurriculum(curriculum)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.version = 0
+        self.agent_steps = 0
+        self.episodes = 0
+
+    # -- weights -------------------------------------------------------------------------
+
+    def weights(self) -> Weights:
+        """A CPU copy of the policy's weights of the current `version`."""
+        return {k: v.detach().to("cpu", copy=True) for k, v in self.policy.state_dict().items()}
+
+    @property
+    def shaping(self) -> bool:
+        return self.curriculum.shaping
+
+    # -- update --------------------------------------------------------------------------
+
+    def update(self, trajectories: Sequence[Trajectory]) -> dict[str, float]:
+        """One PPO update (epochs × minibatches) on `trajectories`; returns metrics."""
+        begin = time.perf_counter()
+        batch = B.stack(trajectories, self.device)
+        advantages, returns, values = self._advantages(batch)
+        stats: dict[str, list[float]] = {}
+        for _ in range(self.ppo.epochs):
+            for ks, ms in B.chunk_minibatches(batch, self.ppo.num_minibatches, self.generator):
+                _extend(stats, self._policy_step(batch, advantages, ks, ms))
+            for ts, bs in B.game_minibatches(
+                batch.length, batch.num_games, self.ppo.num_minibatches, self.generator
+            ):
+                _extend(stats, self._critic_step(batch, returns, values, ts, bs))
+        lag = [self.version - t.policy_version for t in trajectories]
+        self.version += 1
+        results = [r for t in trajectories for r in t.results]
+        self.episodes += len(results)
+        steps = sum(t.agent_steps for t in trajectories)
+        self.agent_steps += steps
+        switched = self.curriculum.record(results)
+        if switched:
+            log.info("reward shaping switched off at version %d", self.version)
+        elapsed = time.perf_counter() - begin
+        metrics = {key: float(np.mean(values_)) for key, values_ in stats.items()}
+        metrics.update(
+            {
+                M.ITERATION: float(self.version),
+                M.AGENT_STEPS: float(self.agent_steps),
+                M.EPISODES: float(self.episodes),
+                M.POLICY_LAG: float(np.mean(lag)),
+                M.UPDATE_SECONDS: elapsed,
+                M.LEARN_AGENT_STEPS_PER_S: steps / elapsed,
+                M.ENV_SHAPING: float(self.curriculum.shaping),
+                M.ENV_SCORING_RATE: self.curriculum.scoring_fraction,
+                M.ENV_RETURN: float(batch.rewards.mean()),
+                M.ACTION_STD: float(self.policy.action_log_std().exp().mean()),
+                M.EXPLAINED_VARIANCE: losses.explained_variance(
+                    y_pred=self.value_norm.denormalize(values[:-1])
+                    if self.ppo.value_norm
+                    else values[:-1],
+                    y_true=returns,
+                ),
+            }
+        )
+        return metrics
+
+    @torch.no_grad()
+    def _advantages(self, batch: B.Batch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """GAE advantages and returns `[T, M]` and the critic's (normalised) values `[T+1, M]`."""
+        values = self.critic(batch.global_state).reshape(batch.length + 1, -1)  # [T + 1, M]
+        raw = self.value_norm.denormalize(values) if self.ppo.value_norm else values
+        advantages, returns = losses.gae(
+            rewards=batch.rewards,
+            values=raw[:-1],
+            dones=batch.dones,
+            last_value=raw[-1],
+            gamma=self.ppo.gamma,
+            lam=self.ppo.gae_lambda,
+        )
+        if self.ppo.value_norm:
+            self.value_norm.update(returns)
+        return advantages, returns, values
+
+    def _policy_step(
+        self, batch: B.Batch, advantages: torch.Tensor, ks: torch.Tensor, ms: torch.Tensor
+    ) -> dict[str, float]:
+        L = batch.chunk_length
+        obs = {key: B.gather_chunks(value, ks, ms, L) for key, value in batch.obs.items()}
+        state = batch.lstm_states[ks.to(self.device), :, :, ms.to(self.device)]  # [C, 2, l, S]
+        h, c = state[:, 0].transpose(0, 1).contiguous(), state[:, 1].transpose(0, 1).contiguous()
+        log_probs, entropy = self.policy.evaluate(
+            obs,
+            B.gather_chunks(batch.actions, ks, ms, L),
+            (h, c),
+            B.gather_chunks(batch.starts, ks, ms, L),
+        )
+        adv = B.gather_chunks(advantages, ks, ms, L)
+        if self.ppo.normalize_advantages:
+            adv = losses.normalize_advantages(advantages=adv)
+        loss, info = losses.ppo_clip_loss(
+            log_probs=log_probs,
+            old_log_probs=B.gather_chunks(batch.log_probs, ks, ms, L),
+            advantages=adv,
+            clip=self.ppo.clip,
+        )
+        total = loss - self.ppo.entropy_coef * entropy.mean()
+        grad_norm = _step(self.policy_opt, self.policy, total, self.ppo.max_grad_norm)
+        return {
+            M.POLICY_LOSS: float(loss.detach()),
+            M.ENTROPY: float(entropy.detach().mean()),
+            M.APPROX_KL: float(info.approx_kl),
+            M.CLIP_FRACTION: float(info.clip_fraction),
+            M.GRAD_NORM_POLICY: grad_norm,
+        }
+
+    def _critic_step(
+        self,
+        batch: B.Batch,
+        returns: torch.Tensor,
+        values: torch.Tensor,
+        ts: torch.Tensor,
+        bs: torch.Tensor,
+    ) -> dict[str, float]:
+        ts, bs = ts.to(self.device), bs.to(self.device)
+        state = {key: value[ts, bs] for key, value in batch.global_state.items()}  # [G, ...]
+        n = batch.team_size
+        rows = bs[:, None] * n + torch.arange(n, device=self.device)  # [G, N]
+        target = returns[ts[:, None], rows]  # [G, N]
+        if self.ppo.value_norm:
+            target = self.value_norm.normalize(target)
+        loss = losses.value_loss(
+            values=self.critic(state),
+            old_values=values[ts[:, None], rows],
+            returns=target,
+            clip=self.ppo.value_clip,
+            huber_delta=self.ppo.huber_delta,
+        )
+        grad_norm = _step(
+            self.critic_opt, self.critic, self.ppo.value_coef * loss, self.ppo.max_grad_norm
+        )
+        return {M.VALUE_LOSS: float(loss.detach()), M.GRAD_NORM_CRITIC: grad_norm}
+
+    # -- checkpoints ---------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue exactly (tensors, numbers, strings, containers)."""
+        return {
+            "policy": self.policy.state_dict(),
+            "critic": self.critic.state_dict(),
+            "value_norm": self.value_norm.state_dict(),
+            "policy_opt": self.policy_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "curriculum": self.curriculum.state_dict(),
+            "generator": self.generator.get_state(),
+            "version": self.version,
+            "agent_steps": self.agent_steps,
+            "episodes": self.episodes,
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.policy.load_state_dict(state["policy"])
+        self.critic.load_state_dict(state["critic"])
+        self.value_norm.load_state_dict(state["value_norm"])
+        self.policy_opt.load_state_dict(state["policy_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.curriculum.load_state_dict(state["curriculum"])
+        self.generator.set_state(state["generator"])
+        self.version = int(state["version"])
+        self.agent_steps = int(state["agent_steps"])
+        self.episodes = int(state["episodes"])
+
+
+def _step(
+    optimizer: torch.optim.Optimizer, module: nn.Module, loss: torch.Tensor, clip: float
+) -> float:
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    norm = nn.utils.clip_grad_norm_(module.parameters(), clip)
+    optimizer.step()
+    return float(norm)
+
+
+def _extend(stats: dict[str, list[float]], new: Mapping[str, float]) -> None:
+    for key, value in new.items():
+        stats.setdefault(key, []).append(value)

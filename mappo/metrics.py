@@ -1,0 +1,42 @@
+"""Metric names, each defined once. Namespaces follow DESIGN.md: `losses/*`, `train/*`, `env/*`,
+`eval/<team>/*`, `league/*` (the league's own names live in `league.core`)."""
+
+from __future__ import annotations
+
+from typing import Final
+
+# losses/*: one PPO update.
+POLICY_LOSS: Final = "losses/policy"
+VALUE_LOSS: Final = "losses/value"
+ENTROPY: Final = "losses/entropy"
+APPROX_KL: Final = "losses/approx_kl"
+CLIP_FRACTION: Final = "losses/clip_fraction"
+GRAD_NORM_POLICY: Final = "losses/grad_norm_policy"
+GRAD_NORM_CRITIC: Final = "losses/grad_norm_critic"
+EXPLAINED_VARIANCE: Final = "losses/explained_variance"
+ACTION_STD: Final = "losses/action_std"
+
+# train/*: throughput and bookkeeping.
+ITERATION: Final = "train/iteration"
+AGENT_STEPS: Final = "train/agent_steps"
+AGENT_STEPS_PER_S: Final = "train/agent_steps_per_s"
+LEARN_AGENT_STEPS_PER_S: Final = "train/learn_agent_steps_per_s"
+EPISODES: Final = "train/episodes"
+POLICY_LAG: Final = "train/policy_lag"
+LEARNER_BUSY: Final = "train/learner_busy_fraction"
+UPDATE_SECONDS: Final = "train/update_seconds"
+WORKER_SECONDS: Final = "train/worker_fragment_seconds"
+WORKER_AGENT_STEPS_PER_S: Final = "train/worker_agent_steps_per_s"
+WORKER_GAMES: Final = "train/worker_games"
+
+# env/*: what the games look like.
+ENV_GOALS_FOR: Final = "env/goals_for_per_game"
+ENV_GOALS_AGAINST: Final = "env/goals_against_per_game"
+ENV_SCORING_RATE: Final = "env/scoring_game_fraction"
+ENV_SHAPING: Final = "env/shaping_on"
+ENV_RETURN: Final = "env/mean_step_reward"
+
+
+def eval_metric(team: str, stat: str) -> str:
+    """`eval/<team>/<stat>`, stat one of score, win, draw, loss, goals_for, goals_against."""
+    return f"eval/{team}/{stat}"

@@ -1,0 +1,95 @@
+"""Players: whoever decides one team's actions in a batch of games — a policy or a bot.
+
+Both take the team's observation arrays `[B, N_team, ...]` and the episode-start flags `[B]`
+and return actions `[B, N_team, 2]`; a `PolicyPlayer` runs ONE forward pass for all players of
+all games and carries their LSTM states.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from football_env.observation import OBS_KEYS, Observation
+from football_env.params import EnvParams
+from football_env.teams import Team, make_team
+from mappo.networks.policy import LSTMState, Policy
+
+
+class Player(Protocol):
+    def act(self, obs: Observation, starts: np.ndarray) -> np.ndarray:
+        """Actions [B, N_team, 2] for observations [B, N_team, ...] and starts [B]."""
+        ...
+
+
+class PolicyPlayer:
+    """A policy playing every player of one team in `num_games` games."""
+
+    def __init__(
+        self,
+        policy: Policy,
+        *,
+        num_games: int,
+        team_size: int,
+        generator: torch.Generator | None = None,
+        deterministic: bool = False,
+    ) -> None:
+        self.policy = policy
+        self.num_games, self.team_size = num_games, team_size
+        self.generator = generator
+        self.deterministic = deterministic
+        self.lstm: LSTMState = policy.initial_state(num_games * team_size)
+        self.log_prob: np.ndarray | None = None  # [M] of the last `act`
+
+    def act(
+        self, obs: Observation, starts: np.ndarray, flat: Observation | None = None
+    ) -> np.ndarray:
+        """`flat`, if given, holds `obs` already reshaped to `[M, ...]` (C-contiguous)."""
+        if flat is None:
+            m = self.num_games * self.team_size
+            flat = {key: obs[key].reshape(m, *obs[key].shape[2:]) for key in OBS_KEYS}
+        player_starts = np.repeat(starts, self.team_size).astype(np.float32)
+        action, log_prob, self.lstm = self.policy.act(
+            {key: torch.from_numpy(flat[key]) for key in OBS_KEYS},
+            self.lstm,
+            starts=torch.from_numpy(player_starts),
+            deterministic=self.deterministic,
+            generator=self.generator,
+        )
+        self.log_prob = log_prob.numpy()
+        return action.numpy().reshape(self.num_games, self.team_size, 2)
+
+
+class BotPlayer:
+    """A handcrafted team; its memory is cleared when all games start a new episode."""
+
+    def __init__(self, team: Team) -> None:
+        self.team = team
+
+    def act(self, obs: Observation, starts: np.ndarray) -> np.ndarray:
+        if starts.all():
+            self.team.reset()
+        return self.team.act(obs)
+
+
+def make_player(
+    who: Policy | str,
+    *,
+    params: EnvParams,
+    team: int,
+    num_games: int,
+    seed: int = 0,
+    deterministic: bool = False,
+) -> PolicyPlayer | BotPlayer:
+    """A player for `team` from a policy or a handcrafted team name."""
+    if isinstance(who, str):
+        return BotPlayer(make_team(who, params, team, seed=seed))
+    return PolicyPlayer(
+        who,
+        num_games=num_games,
+        team_size=params.team_sizes[team],
+        generator=torch.Generator().manual_seed(seed),
+        deterministic=deterministic,
+    )

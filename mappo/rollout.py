@@ -1,0 +1,243 @@
+"""`RolloutWorker`: B games of the batched env, one forward pass per team per step.
+
+    worker = RolloutWorker(env_params=EnvParams.for_team_size(2), num_games=16, seed=0)
+    worker.set_weights(learner.weights(), version=learner.version)
+    worker.set_opponent(scheme.sample(), weights=None)      # self-play, a snapshot or a bot
+    while True:
+        trajectories, metrics = worker.collect()            # one fragment per learning side
+        learner.update(trajectories)
+
+The learning team plays home in every game (the canonical frames make the sides equivalent).
+All games start together and last the same number of steps, so episodes stay aligned: a new
+opponent set with `set_opponent` takes over at the next episode start, and LSTM states reset
+for all games at once.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from football_env.observation import OBS_KEYS, obs_shapes
+from football_env.params import AWAY, HOME, EnvParams
+from football_env.teams import make_team
+from football_env.vector_env import VecStep, VectorFootballEnv
+from league.core import LATEST_ID, GameResult, OpponentChoice, OpponentKind, Weights
+from mappo import metrics as M
+from mappo.config import NetworkConfig
+from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
+from mappo.players import BotPlayer, PolicyPlayer
+from mappo.trajectory import Trajectory
+
+SELF_PLAY = OpponentChoice(LATEST_ID, OpponentKind.LATEST)
+
+
+@dataclass
+class _Side:
+    """One team of the worker's games: who plays it, and whether it learns from them."""
+
+    team: int
+    player: PolicyPlayer | BotPlayer
+    learning: bool  # its experience goes into trajectories
+
+
+class RolloutWorker:
+    """Collects fixed-length `Trajectory` fragments with batched team inference."""
+
+    def __init__(
+        self,
+        *,
+        env_params: EnvParams,
+        num_games: int,
+        network: NetworkConfig | None = None,
+        fragment_length: int = 400,
+        chunk_length: int = 25,
+        both_sides: bool = False,
+        seed: int = 0,
+        worker_id: int = 0,
+    ) -> None:
+        if fragment_length % chunk_length != 0:
+            raise ValueError(
+                f"fragment_length ({fragment_length}) must be a multiple of "
+                f"chunk_length ({chunk_length})"
+            )
+        if both_sides and env_params.team_sizes[0] != env_params.team_sizes[1]:
+            raise ValueError("both_sides needs equal team sizes")
+        self.env_params = env_params
+        self.num_games = num_games
+        self.fragment_length = fragment_length
+        self.chunk_length = chunk_length
+        self.both_sides = both_sides
+        self.worker_id = worker_id
+        self.seed = seed
+        network = network or NetworkConfig()
+        self.policy = Policy(network).eval()
+        self._opponent_policy = Policy(network).eval()
+        self._opponent_key: tuple[str, int | None] | None = None
+        self.version = -1
+        self._generator = torch.Generator().manual_seed(seed)
+        self.env = VectorFootballEnv(num_games, env_params, seed=seed, copy=False)
+        self._out: VecStep = self.env.reset(seed=seed)
+        self._starts = np.ones(num_games, dtype=bool)  # [B] the next step starts an episode
+        self._pending: tuple[OpponentChoice, Weights | None] | None = None
+        self.opponent = SELF_PLAY
+        self._sides = (self._side(HOME, learning=True), self._side(AWAY, learning=both_sides))
+
+    # -- configuration -------------------------------------------------------------------
+
+    def set_weights(self, weights: Mapping[str, torch.Tensor], version: int) -> None:
+        """Load the learner's policy weights of `version` (used by the learning side)."""
+        self.policy.load_state_dict(weights)
+        self.version = version
+
+    def set_shaping(self, enabled: bool) -> None:
+        """Switch the shaped reward terms (the learner's curriculum decides)."""
+        self.env.set_shaping(enabled)
+
+    def set_opponent(self, choice: OpponentChoice, weights: Weights | None = None) -> None:
+        """Play `choice` from the next episode start on (`weights` for a WEIGHTS opponent)."""
+        if choice.kind is OpponentKind.WEIGHTS and weights is None:
+            raise ValueError(f"opponent {choice.opponent_id} needs its weights")
+        self._pending = (choice, weights)
+
+    # -- collection ----------------------------------------------------------------------
+
+    def collect(self) -> tuple[list[Trajectory], dict[str, float]]:
+        """Play `fragment_length` steps in every game; one trajectory per learning side."""
+        if self.version < 0:
+            raise RuntimeError("set_weights() before collect()")
+        begin = time.perf_counter()
+        if self._pending is not None and self._starts.all():
+            self._apply_opponent(*self._pending)
+            self._pending = None
+        learners = [side for side in self._sides if side.learning]
+        buffers = [self._empty_buffers(side.team) for side in learners]
+        results: list[list[GameResult]] = [[] for _ in learners]
+        for t in range(self.fragment_length):
+            actions = []
+            for side in self._sides:
+                k = learners.index(side) if side.learning else -1
+                actions.append(self._act(side, t, buffers[k] if k >= 0 else None))
+            self._out = self.env.step(actions[HOME], actions[AWAY])
+            for buf, res, side in zip(buffers, results, learners, strict=True):
+                buf["rewards"][t] = self._out.reward[side.team].reshape(-1)
+                buf["dones"][t] = self._out.done
+                res.extend(self._results(side.team))
+            self._starts = self._out.done.copy()
+        trajectories = []
+        for buf, res, side in zip(buffers, results, learners, strict=True):
+            for key, value in self._out.global_state[side.team].items():
+                buf["global_state"][key][-1] = value
+            trajectories.append(self._trajectory(buf, side, tuple(res)))
+        elapsed = time.perf_counter() - begin
+        steps = self.fragment_length * self.num_games * self.env_params.num_players
+        finished = results[0]
+        metrics = {
+            M.WORKER_SECONDS: elapsed,
+            M.WORKER_AGENT_STEPS_PER_S: steps / elapsed,
+            M.WORKER_GAMES: float(len(finished)),
+        }
+        if finished:
+            metrics[M.ENV_GOALS_FOR] = float(np.mean([r.goals_for for r in finished]))
+            metrics[M.ENV_GOALS_AGAINST] = float(np.mean([r.goals_against for r in finished]))
+        return trajectories, metrics
+
+    # -- internals -----------------------------------------------------------------------
+
+    def _side(self, team: int, *, learning: bool, policy: Policy | None = None) -> _Side:
+        player = PolicyPlayer(
+            policy or self.policy,
+            num_games=self.num_games,
+            team_size=self.env_params.team_sizes[team],
+            generator=self._generator,
+        )
+        return _Side(team, player, learning)
+
+    def _apply_opponent(self, choice: OpponentChoice, weights: Weights | None) -> None:
+        if choice.kind is OpponentKind.HANDCRAFTED:
+            assert choice.team_name is not None
+            bot = make_team(choice.team_name, self.env_params, AWAY, seed=self.seed + 1)
+            away = _Side(AWAY, BotPlayer(bot), learning=False)
+        elif choice.kind is OpponentKind.WEIGHTS:
+            key = (choice.opponent_id, choice.version)
+            if key != self._opponent_key:
+                assert weights is not None
+                self._opponent_policy.load_state_dict(weights)
+                self._opponent_key = key
+            away = self._side(AWAY, learning=False, policy=self._opponent_policy)
+        else:
+            away = self._side(AWAY, learning=self.both_sides)
+        self._sides = (self._sides[HOME], away)
+        self.opponent = choice
+
+    def _act(self, side: _Side, t: int, buf: dict | None) -> np.ndarray:
+        """Actions `[B, N_team, 2]` of one team for step t, recording them when learning."""
+        obs = self._out.obs[side.team]
+        if buf is None or not isinstance(side.player, PolicyPlayer):
+            return side.player.act(obs, self._starts)
+        flat = {key: buf["obs"][key][t] for key in OBS_KEYS}  # [M, ...] views of the buffer
+        for key in OBS_KEYS:
+            flat[key][...] = obs[key].reshape(flat[key].shape)
+        for key, value in self._out.global_state[side.team].items():
+            buf["global_state"][key][t] = value
+        buf["starts"][t] = self._starts
+        if t % self.chunk_length == 0:
+            h, c = side.player.lstm
+            buf["lstm"][t // self.chunk_length] = torch.stack([h, c]).numpy()
+        actions = side.player.act(obs, self._starts, flat=flat)
+        buf["actions"][t] = actions.reshape(-1, 2)
+        buf["log_probs"][t] = side.player.log_prob
+        return actions
+
+    def _results(self, team: int) -> list[GameResult]:
+        done = np.flatnonzero(self._out.done)
+        own, other = (0, 1) if team == HOME else (1, 0)
+        return [
+            GameResult.from_goals(
+                opponent_id=self.opponent.opponent_id,
+                goals_for=int(self._out.final_score[b, own]),
+                goals_against=int(self._out.final_score[b, other]),
+                policy_version=self.version,
+            )
+            for b in done
+        ]
+
+    def _empty_buffers(self, team: int) -> dict:
+        t, b = self.fragment_length, self.num_games
+        m = b * self.env_params.team_sizes[team]
+        shapes = obs_shapes(self.env_params, team)
+        glob = self._out.global_state[team]
+        lstm = self.policy.config.lstm_size
+        return {
+            "obs": {k: np.empty((t, m, *shapes[k]), np.float32) for k in OBS_KEYS},
+            "global_state": {k: np.empty((t + 1, *v.shape), np.float32) for k, v in glob.items()},
+            "actions": np.empty((t, m, 2), np.float32),
+            "log_probs": np.empty((t, m), np.float32),
+            "rewards": np.empty((t, m), np.float32),
+            "dones": np.empty((t, b), bool),
+            "starts": np.empty((t, b), bool),
+            "lstm": np.empty((t // self.chunk_length, 2, NUM_LSTM_LAYERS, m, lstm), np.float32),
+        }
+
+    def _trajectory(self, buf: dict, side: _Side, results: tuple[GameResult, ...]) -> Trajectory:
+        trajectory = Trajectory(
+            obs=buf["obs"],
+            global_state=buf["global_state"],
+            actions=buf["actions"],
+            log_probs=buf["log_probs"],
+            rewards=buf["rewards"],
+            dones=buf["dones"],
+            starts=buf["starts"],
+            lstm_states=buf["lstm"],
+            chunk_length=self.chunk_length,
+            policy_version=self.version,
+            team_size=self.env_params.team_sizes[side.team],
+            opponent_id=self.opponent.opponent_id,
+            results=results,
+        )
+        trajectory.validate()
+        return trajectory

@@ -1,0 +1,196 @@
+"""`LocalRunner`: the whole training loop in one process, for tests, debugging and small runs.
+
+    runner = LocalRunner(env_params=EnvParams.for_team_size(1), opponent=FixedConfig("random"))
+    history = runner.run(iterations=50)      # collect -> update -> evaluate -> checkpoint
+
+It wires the same objects the Ray system wraps as actors: rollout workers (here called one
+after another), one learner, one league manager.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from football_env.params import EnvParams
+from league import LeagueManager, SchemeConfig, SelfPlayConfig
+from mappo import metrics as M
+from mappo.checkpoint import load_checkpoint, save_checkpoint
+from mappo.config import NetworkConfig, PPOConfig
+from mappo.curriculum import CurriculumConfig
+from mappo.evaluation import evaluate
+from mappo.learner import Learner
+from mappo.rollout import RolloutWorker
+from mappo.trajectory import Trajectory
+
+log = logging.getLogger(__name__)
+
+LogFn = Callable[[dict[str, float], int], None]
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """How much to collect per update, and when to evaluate and checkpoint."""
+
+    num_workers: int = 1
+    games_per_worker: int = 16
+    fragment_length: int = 400
+    chunk_length: int = 25
+    both_sides: bool = False  # self-play: learn from both teams' experience
+    eval_every: int = 10  # iterations; 0 disables
+    eval_games: int = 50
+    eval_opponents: tuple[str, ...] = ("random", "naive", "teamwork")
+    checkpoint_every: int = 10  # iterations; 0 disables
+    keep_checkpoints: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("num_workers", "games_per_worker", "fragment_length", "chunk_length"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"run.{name} must be a positive int, got {value!r}")
+        if self.fragment_length % self.chunk_length:
+            raise ValueError(
+                f"run.fragment_length ({self.fragment_length}) must be a multiple of "
+                f"run.chunk_length ({self.chunk_length})"
+            )
+
+
+class LocalRunner:
+    def __init__(
+        self,
+        *,
+        env_params: EnvParams,
+        network: NetworkConfig | None = None,
+        ppo: PPOConfig | None = None,
+        curriculum: CurriculumConfig | None = None,
+        opponent: SchemeConfig | None = None,
+        run: RunConfig | None = None,
+        out_dir: str | Path | None = None,
+        seed: int = 0,
+        device: str | None = None,
+        log_fn: LogFn | None = None,
+    ) -> None:
+        self.env_params = env_params
+        self.run_config = run = run or RunConfig()
+        self.network = network or NetworkConfig()
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+        self.seed = seed
+        self.log_fn = log_fn
+        self.learner = Learner(
+            network=self.network, ppo=ppo, curriculum=curriculum, device=device, seed=seed
+        )
+        self.league = LeagueManager.from_config(opponent or SelfPlayConfig(), seed=seed)
+        self.league.on_learner_update(self.learner.weights(), self.learner.version)
+        self.workers = [
+            RolloutWorker(
+                env_params=env_params,
+                num_games=run.games_per_worker,
+                network=self.network,
+                fragment_length=run.fragment_length,
+                chunk_length=run.chunk_length,
+                both_sides=run.both_sides,
+                seed=seed * 1000 + i,
+                worker_id=i,
+            )
+            for i in range(run.num_workers)
+        ]
+
+    @property
+    def checkpoint_dir(self) -> Path | None:
+        return self.out_dir / "checkpoints" if self.out_dir is not None else None
+
+    def collect(self) -> tuple[list[Trajectory], dict[str, float]]:
+        """One fragment from every worker, each against an opponent the league picks."""
+        weights, version = self.learner.weights(), self.learner.version
+        trajectories: list[Trajectory] = []
+        metrics: dict[str, float] = {}
+        for worker in self.workers:
+            served = self.league.fetch_weights(self.league.sample().opponent_id)
+            worker.set_opponent(served.choice, served.weights)
+            worker.set_weights(weights, version)
+            worker.set_shaping(self.learner.shaping)
+            fragment, worker_metrics = worker.collect()
+            self.league.record(fragment[0].results)  # the home side's view of each game
+            trajectories.extend(fragment)
+            metrics.update(worker_metrics)
+        return trajectories, metrics
+
+    def iterate(self) -> dict[str, float]:
+        """collect -> update -> (evaluate) -> (checkpoint); returns the iteration's metrics."""
+        begin = time.perf_counter()
+        trajectories, metrics = self.collect()
+        collected = time.perf_counter()
+        metrics.update(self.learner.update(trajectories))
+        self.league.on_learner_update(self.learner.weights(), self.learner.version)
+        metrics.update(self.league.metrics())
+        steps = sum(t.agent_steps for t in trajectories)
+        metrics[M.AGENT_STEPS_PER_S] = steps / (time.perf_counter() - begin)
+        metrics[M.LEARNER_BUSY] = (time.perf_counter() - collected) / (time.perf_counter() - begin)
+        iteration = self.learner.version
+        run = self.run_config
+        if run.eval_every and iteration % run.eval_every == 0:
+            metrics.update(self.evaluate())
+        if run.checkpoint_every and iteration % run.checkpoint_every == 0:
+            self.save()
+        if self.log_fn is not None:
+            self.log_fn(metrics, iteration)
+        log.info(
+            "iteration %d: %.0f agent-steps/s, policy loss %.4f, value loss %.4f",
+            iteration,
+            metrics[M.AGENT_STEPS_PER_S],
+            metrics.get(M.POLICY_LOSS, float("nan")),
+            metrics.get(M.VALUE_LOSS, float("nan")),
+        )
+        return metrics
+
+    def run(self, iterations: int) -> list[dict[str, float]]:
+        """Iterate until the learner reaches `iterations` updates (resumed runs continue)."""
+        history = []
+        while self.learner.version < iterations:
+            history.append(self.iterate())
+        return history
+
+    def evaluate(self, games: int | None = None) -> dict[str, float]:
+        """`eval/<team>/*` against every evaluation opponent."""
+        metrics: dict[str, float] = {}
+        policy = self.learner.policy.to("cpu") if self.learner.device.type != "cpu" else None
+        eval_policy = self.workers[0].policy
+        eval_policy.load_state_dict(self.learner.weights())
+        for opponent in self.run_config.eval_opponents:
+            result = evaluate(
+                eval_policy,
+                opponent,
+                games=games or self.run_config.eval_games,
+                params=self.env_params,
+                seed=self.seed + self.learner.version,
+            )
+            metrics.update(result.as_metrics(opponent))
+        del policy
+        return metrics
+
+    # -- checkpoints ---------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"learner": self.learner.state_dict(), "league": self.league.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.learner.load_state_dict(state["learner"])
+        self.league.load_state_dict(state["league"])
+
+    def save(self) -> Path | None:
+        if self.checkpoint_dir is None:
+            return None
+        return save_checkpoint(
+            self.checkpoint_dir,
+            self.learner.version,
+            self.state_dict(),
+            keep=self.run_config.keep_checkpoints,
+        )
+
+    def resume(self, path: str | Path) -> None:
+        """Continue from a checkpoint file or directory (the newest file in it)."""
+        self.load_state_dict(load_checkpoint(path))

@@ -1,0 +1,78 @@
+"""`Trajectory`: one fragment of experience, the unit that flows from workers to the learner.
+
+A fragment holds T steps of B games from one team's side (the learning team's, and in
+both-sides self-play also the other team's). Players of all games form one flat axis of
+M = B · N_team rows, row m = b · N_team + i, exactly as the policy saw them in its batched
+forward pass. Everything is numpy, so fragments travel through Ray's object store without
+copies and without torch in the message.
+
+Values are not stored: the learner evaluates its critic on `global_state` (T + 1 steps, the
+last one for bootstrapping) with its current weights.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from league.core import GameResult
+
+
+@dataclass
+class Trajectory:
+    obs: dict[str, np.ndarray]  # [T, M, ...] per observation key, float32
+    global_state: dict[str, np.ndarray]  # [T + 1, B, ...] per global-state key, float32
+    actions: np.ndarray  # [T, M, 2] float32, squashed actions as returned by `Policy.act`
+    log_probs: np.ndarray  # [T, M] float32, log-probs under the behaviour policy
+    rewards: np.ndarray  # [T, M] float32
+    dones: np.ndarray  # [T, B] bool, the episode ended with step t
+    starts: np.ndarray  # [T, B] bool, step t is the first step of an episode
+    lstm_states: np.ndarray  # [T // L, 2, layers, M, S] float32, (h, c) before steps 0, L, ...
+    chunk_length: int  # L: recurrent minibatch chunks start at multiples of L
+    policy_version: int  # learner version of the weights that acted
+    team_size: int  # N_team
+    opponent_id: str
+    results: tuple[GameResult, ...] = field(default=())  # games that ended in this fragment
+
+    @property
+    def length(self) -> int:
+        return int(self.actions.shape[0])
+
+    @property
+    def num_games(self) -> int:
+        return int(self.dones.shape[1])
+
+    @property
+    def num_players(self) -> int:
+        return int(self.actions.shape[1])
+
+    @property
+    def agent_steps(self) -> int:
+        return self.length * self.num_players
+
+    def player_starts(self) -> np.ndarray:
+        """`starts` per player row, `[T, M]`."""
+        return np.repeat(self.starts, self.team_size, axis=1)
+
+    def validate(self) -> None:
+        """Raise `ValueError` if the arrays disagree with each other."""
+        t, m = self.length, self.num_players
+        b = self.num_games
+        if m != b * self.team_size:
+            raise ValueError(f"{m} player rows but {b} games x {self.team_size} players")
+        expected = {"log_probs": (t, m), "rewards": (t, m), "dones": (t, b), "starts": (t, b)}
+        for name, shape in expected.items():
+            if getattr(self, name).shape != shape:
+                actual = getattr(self, name).shape
+                raise ValueError(f"trajectory.{name} has shape {actual}, expected {shape}")
+        if t % self.chunk_length != 0:
+            raise ValueError(f"length {t} is not a multiple of chunk_length {self.chunk_length}")
+        if self.lstm_states.shape[0] != t // self.chunk_length:
+            raise ValueError("lstm_states needs one entry per chunk")
+        for key, value in self.obs.items():
+            if value.shape[:2] != (t, m):
+                raise ValueError(f"obs[{key!r}] has leading shape {value.shape[:2]}, {(t, m)}")
+        for key, value in self.global_state.items():
+            if value.shape[:2] != (t + 1, b):
+                raise ValueError(f"global_state[{key!r}] leading shape {value.shape[:2]}")
