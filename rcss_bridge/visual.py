@@ -152,6 +152,8 @@ def _numbers(values: list[SExpr]) -> tuple[list[float], list[SExpr]]:
 
 def _state_flags(flags: list[SExpr]) -> tuple[bool, bool, bool, Card | None]:
     """Tackling, kicking, foul-charged and card from the trailing `t k f y r` symbols."""
+    if not flags:
+        return False, False, False, None
     for flag in flags:
         if type(flag) is not str or flag not in _STATE_FLAGS:
             raise ProtocolError(f"unknown player flag {describe(flag)}")
