@@ -116,7 +116,7 @@ class Learner:
                 M.ENV_SHAPING: float(self.curriculum.shaping),
                 M.ENV_SCORING_RATE: self.curriculum.scoring_fraction,
                 M.ENV_RETURN: float(batch.rewards.mean()),
-                M.ACTION_STD: float(self.policy.action_log_std().exp().mean()),
+                M.ACTION_STD: float(self.policy.action_log_std().detach().exp().mean()),
                 M.EXPLAINED_VARIANCE: losses.explained_variance(
                     y_pred=self.value_norm.denormalize(values[:-1])
                     if self.ppo.value_norm
