@@ -1,0 +1,114 @@
+"""Evaluation: `summarise` on hand-worked goals, handcrafted matches, a policy on either side."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import torch
+
+from football_env.params import EnvParams
+from mappo.config import NetworkConfig
+from mappo.evaluation import EvalResult, evaluate, summarise
+from mappo.networks import Policy
+
+NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread() -> Iterator[None]:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def test_summarise_wins_and_draws() -> None:
+    # goals 2-1, 0-0, 1-1, 3-0: outcomes 1, 0.5, 0.5, 1 -> W 2, D 2, L 0, mean 0.75.
+    # Deviations ±0.25: sample variance 4 · 0.0625 / 3 = 0.083333, std 0.288675,
+    # stderr = 0.288675 / sqrt(4) = 0.144338.
+    result = summarise(np.array([2, 0, 1, 3]), np.array([1, 0, 1, 0]))
+    assert (result.games, result.wins, result.draws, result.losses) == (4, 2, 2, 0)
+    assert result.score == 0.75
+    assert result.score_stderr == pytest.approx(0.144338, abs=1e-6)
+    assert (result.goals_for, result.goals_against) == (1.5, 0.5)
+
+
+def test_summarise_a_win_a_draw_and_a_loss() -> None:
+    # goals 0-1, 1-1, 2-0: outcomes 0, 0.5, 1 -> mean 0.5, sample std 0.5,
+    # stderr = 0.5 / sqrt(3) = 0.288675.
+    result = summarise(np.array([0, 1, 2]), np.array([1, 1, 0]))
+    assert (result.wins, result.draws, result.losses) == (1, 1, 1)
+    assert result.score == 0.5
+    assert result.score_stderr == pytest.approx(0.288675, abs=1e-6)
+    assert (result.goals_for, result.goals_against) == (1.0, 2 / 3)
+
+
+def test_summarise_one_game_has_no_stderr() -> None:
+    result = summarise(np.array([0]), np.array([2]))
+    assert (result.games, result.losses, result.score) == (1, 1, 0.0)
+    assert math.isnan(result.score_stderr)
+
+
+def test_as_metrics_names_and_fractions() -> None:
+    result = summarise(np.array([2, 0, 1, 3]), np.array([1, 0, 1, 0]))
+    assert result.as_metrics("naive") == {
+        "eval/naive/score": 0.75,
+        "eval/naive/win": 0.5,
+        "eval/naive/draw": 0.5,
+        "eval/naive/loss": 0.0,
+        "eval/naive/goals_for": 1.5,
+        "eval/naive/goals_against": 0.5,
+    }
+
+
+def check_counts(result: EvalResult, games: int) -> None:
+    assert result.games == games
+    assert result.wins + result.draws + result.losses == games
+    assert result.score == pytest.approx((result.wins + 0.5 * result.draws) / games)
+
+
+def test_naive_beats_random_from_either_side() -> None:
+    home = evaluate("naive", "random", games=8, team_size=1, seed=0)
+    check_counts(home, 8)
+    assert home.score >= 0.75
+    assert home.wins > home.losses
+    assert home.goals_for > home.goals_against
+    away = evaluate("random", "naive", games=8, team_size=1, seed=0)
+    check_counts(away, 8)
+    assert away.score <= 0.25
+    assert away.goals_against > away.goals_for
+
+
+def test_evaluation_is_reproducible_from_its_seed() -> None:
+    first = evaluate("random", "random", games=4, team_size=1, seed=3)
+    assert evaluate("random", "random", games=4, team_size=1, seed=3) == first
+
+
+def test_a_policy_plays_either_side() -> None:
+    """A random-init policy loses to `naive` whether it plays home or away."""
+    torch.manual_seed(0)
+    policy = Policy(NET).eval()
+    home = evaluate(policy, "naive", games=4, team_size=1, seed=1)
+    check_counts(home, 4)
+    assert home.goals_against > home.goals_for
+    away = evaluate("naive", policy, games=4, team_size=1, seed=1)
+    check_counts(away, 4)
+    assert away.goals_for > away.goals_against
+    both = evaluate(policy, policy, games=2, team_size=2, seed=1, deterministic=True)
+    check_counts(both, 2)
+    assert evaluate(policy, policy, games=2, team_size=2, seed=1, deterministic=True) == both
+
+
+def test_params_set_the_game_and_shaping_does_not_matter() -> None:
+    params = EnvParams(team_sizes=(2, 1), episode_length=60)
+    shaped = evaluate("naive", "random", games=3, params=params)
+    check_counts(shaped, 3)
+    assert evaluate("naive", "random", games=3, params=params.replace(shaping=False)) == shaped
+
+
+def test_team_size_or_params_is_required() -> None:
+    with pytest.raises(ValueError, match="team_size or params"):
+        evaluate("naive", "random", games=2)
