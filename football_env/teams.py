@@ -1,0 +1,509 @@
+"""Handcrafted teams: fixed opponents for evaluation and the first rungs of a league.
+
+A team maps its observation dict (`[B, N_team, ...]` arrays, see `football_env.observation`)
+to actions `[B, N_team, 2]`, vectorised over games and players. Bots read observations
+only, never the true state, so they also run on the RoboCup server bridge, which fills the
+same keys; the canonical frame (the team attacks +x) lets one bot play either side.
+
+| name       | players do                                                                   |
+|------------|------------------------------------------------------------------------------|
+| `random`   | uniform `[move, rotate]` in [-1, 1]² from a seeded generator                 |
+| `naive`    | each player chases the ball it sees: it runs round the ball to a spot behind |
+|            | it on the goal-ball line, faces the opponents' goal and runs through the     |
+|            | ball, so that its legs kick it goalwards, and never moves so as to kick the  |
+|            | ball the wrong way. A ball out of sight is remembered for a few steps, then  |
+|            | the player turns on the spot to look for it                                  |
+| `teamwork` | players share what they see. `defender_count(n) = n // 2` of them (the first |
+|            | shirts; shirt 0 keeps goal when there are three or more) hold a semicircle   |
+|            | before their own goal, turned to face a ball in their half, and clear a ball |
+|            | that comes within `clear_distance` of their spot forwards and out to the     |
+|            | nearer sideline; the others attack like `naive`. A team of one is `naive`    |
+
+    team = make_team("teamwork", params, AWAY, seed=0)
+    out = env.reset()
+    while True:
+        out = env.step(home_policy(out.obs[HOME]), team.act(out.obs[AWAY]))
+
+A bot object plays one batch of games (its memory is `[B, N_team]`); `reset()` clears it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import KW_ONLY, dataclass, fields, replace
+from typing import Any, Final, Protocol
+
+import numpy as np
+
+from football_env.observation import BALL, SELF, Observation
+from football_env.params import BALL_SPEED_SCALE, LENGTH_SCALE, WIDTH_SCALE, EnvParams
+
+RANDOM: Final = "random"
+NAIVE: Final = "naive"
+TEAMWORK: Final = "teamwork"
+
+ACTION_DTYPE = np.float32
+MAX_ORBIT_ANGLE = 1.35  # rad: a circling player keeps the ball at most this far off its heading
+
+
+class Team(Protocol):
+    """A controller of one team in a batch of B games."""
+
+    def act(self, obs: Observation) -> np.ndarray:
+        """Actions `[B, N_team, 2]` (`[move, rotate]` in [-1, 1]) for `obs` `[B, N_team, ...]`."""
+        ...
+
+    def reset(self) -> None:
+        """Forget any memory (call it when the games start afresh)."""
+        ...
+
+
+# Geometry: pure functions on [..., 2] arrays in the canonical frame; angles counter-clockwise.
+
+
+def ego_to_world(*, ego: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
+    """World vectors [..., 2] of ego vectors [..., 2] seen with heading (cos, sin) [...]."""
+    x, y = ego[..., 0], ego[..., 1]
+    return np.stack([x * cos - y * sin, x * sin + y * cos], axis=-1)
+
+
+def world_to_ego(*, vec: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
+    """Ego vectors [..., 2] (x along the heading, y to its left) of world vectors [..., 2]."""
+    x, y = vec[..., 0], vec[..., 1]
+    return np.stack([x * cos + y * sin, y * cos - x * sin], axis=-1)
+
+
+def norm(vec: np.ndarray) -> np.ndarray:
+    """Lengths [...] of vectors [..., 2]."""
+    return np.asarray(np.hypot(vec[..., 0], vec[..., 1]))
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products [...] of vectors [..., 2]."""
+    return np.asarray(a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1])
+
+
+def unit(vec: np.ndarray) -> np.ndarray:
+    """`vec` [..., 2] scaled to length 1 ((1, 0) where it is zero)."""
+    length = norm(vec)[..., None]
+    return np.where(length > 1e-9, vec / np.maximum(length, 1e-9), np.array([1.0, 0.0]))
+
+
+def turn_towards(*, ego_direction: np.ndarray, params: EnvParams) -> np.ndarray:
+    """`rotate` [...] that turns towards `ego_direction` [..., 2], by at most one step's turn.
+
+    Positive rotate turns clockwise, so a direction on the left (ego y > 0) gives rotate < 0.
+    """
+    angle = np.arctan2(ego_direction[..., 1], ego_direction[..., 0])
+    return np.asarray(np.clip(-angle / params.turn_speed, -1.0, 1.0))
+
+
+def steer(*, ego_target: np.ndarray, params: EnvParams, backwards: bool = False) -> np.ndarray:
+    """`[move, rotate]` [..., 2] that turns towards and runs to the point at `ego_target`.
+
+    The move follows the new heading, scaled by the cosine of the angle still left. With
+    `backwards`, a target behind is reached walking backwards (the player keeps facing
+    ahead) and the move shrinks within a step of the target, to stop on it.
+    """
+    back = backwards & (ego_target[..., 0] < 0.0)
+    target = np.where(back[..., None], -ego_target, ego_target)
+    rotate = turn_towards(ego_direction=target, params=params)
+    move = np.cos(np.arctan2(target[..., 1], target[..., 0]) + params.turn_speed * rotate)
+    if backwards:
+        move = move * np.clip(norm(target) / params.move_speed, 0.0, 1.0)
+    return np.stack([np.where(back, -move, move), rotate], axis=-1)
+
+
+def predict_ball(
+    *, ball: np.ndarray, ball_vel: np.ndarray, steps: np.ndarray, friction: float
+) -> np.ndarray:
+    """Where a free ball at `ball` [..., 2] with velocity `ball_vel` [..., 2] is after `steps`.
+
+    Each step the ball moves by its velocity, which then shrinks by `friction`: after k steps
+    it has gone `v (1 - friction^k) / (1 - friction)`. Walls and players are ignored.
+    """
+    return np.asarray(ball + ball_vel * ((1.0 - friction ** steps[..., None]) / (1.0 - friction)))
+
+
+def segment_distance(*, start: np.ndarray, end: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Distance [...] from `point` to the segment from `start` to `end` (all [..., 2])."""
+    seg = end - start
+    length2 = np.maximum(dot(seg, seg), 1e-12)
+    frac = np.clip(dot(point - start, seg) / length2, 0.0, 1.0)
+    return np.asarray(norm(start + frac[..., None] * seg - point))
+
+
+def approach_point(
+    *,
+    pos: np.ndarray,
+    ball: np.ndarray,
+    direction: np.ndarray,
+    orbit_radius: float,
+    lane: float,
+    lead: float,
+    clearance: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where a player at `pos` [..., 2] should run to push `ball` [..., 2] along `direction`.
+
+    `direction` [..., 2] is a unit vector. A player is *aligned* when it is behind the ball
+    (less than 1 ahead of it along `direction`) and within `lane` of the line through the
+    ball along `direction`; it runs at the point `lead` beyond the ball. Any other player
+    runs to the spot `orbit_radius` behind the ball when the straight way there passes at
+    least `clearance` from the ball (so that its legs stay off it), or else along the
+    tangent to that circle that leads round to the back of the ball, with the ball in
+    sight. Returns the target [..., 2] and `aligned` [...].
+    """
+    rel = pos - ball
+    along = dot(rel, direction)
+    side = rel[..., 1] * direction[..., 0] - rel[..., 0] * direction[..., 1]  # left of the line
+    aligned = (along < 1.0) & (np.abs(side) < lane)
+    spot = ball - orbit_radius * direction
+    clear = segment_distance(start=pos, end=spot, point=ball) >= clearance
+    dist = np.maximum(norm(rel), 1e-9)
+    off = np.arcsin(np.minimum(orbit_radius / dist, np.sin(MAX_ORBIT_ANGLE)))
+    # Left of the line the way round to the back is counter-clockwise about the ball, so the
+    # player passes the ball on its right (heading clockwise of the ball); and vice versa.
+    heading = np.arctan2(-rel[..., 1], -rel[..., 0]) - np.where(side >= 0.0, off, -off)
+    reach = np.maximum(np.sqrt(np.maximum(dist**2 - orbit_radius**2, 0.0)), 2.0)
+    tangent = pos + reach[..., None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    target = np.where(clear[..., None], spot, tangent)
+    return np.where(aligned[..., None], ball + lead * direction, target), aligned
+
+
+def kick_guard(
+    *,
+    ego_ball: np.ndarray,
+    actions: np.ndarray,
+    ego_direction: np.ndarray,
+    params: EnvParams,
+    tolerance: float,
+) -> np.ndarray:
+    """`actions` [..., 2] with the move changed where it would kick the ball the wrong way.
+
+    The legs kick when, after the move, the ball is within `radius` of the leg line and
+    less than `leg_length + radius` along it; the kick goes along the new heading.
+    `ego_ball` [..., 2] is the ball in the player's frame before the action, and
+    `ego_direction` [..., 2] (unit) the way it should go. Where the new heading is more than
+    `tolerance` off that way, a move that would kick becomes the nearest one that does not.
+    """
+    move, rotate = actions[..., 0], actions[..., 1]
+    turn, speed, band = params.turn_speed * rotate, params.move_speed, params.radius
+    c, s = np.cos(turn), -np.sin(turn)  # the heading turns clockwise by `turn`
+    ahead = ego_ball[..., 0] * c + ego_ball[..., 1] * s  # the ball along the new heading
+    aside = ego_ball[..., 1] * c - ego_ball[..., 0] * s
+    wrong = ego_direction[..., 0] * c + ego_direction[..., 1] * s < np.cos(tolerance)
+    # A move m leaves the ball `ahead - speed * m` in front of the leg line, so the
+    # moves in [low, high] kick (widened a little against rounding).
+    low = (ahead - band) / speed - 0.03
+    high = (ahead + band) / speed + 0.03
+    kicks = wrong & (move >= low) & (move <= high) & (np.abs(aside) < params.leg_length + band)
+    take_low = (low >= -1.0) & ((high > 1.0) | (move - low <= high - move))
+    fixed = np.clip(np.where(take_low, low, high), -1.0, 1.0)
+    return np.stack([np.where(kicks, fixed, move), rotate], axis=-1)
+
+
+def defender_count(team_size: int) -> int:
+    """How many of a `teamwork` team's players defend: half, rounded down (11 -> 5, 2 -> 1)."""
+    return team_size // 2
+
+
+def defender_spots(
+    *,
+    bearing: np.ndarray,
+    count: int,
+    radius: float,
+    keeper_radius: float,
+    spacing: float,
+    max_angle: float,
+    half_length: float,
+) -> np.ndarray:
+    """Spots [..., count, 2] of `count` defenders before the own goal at (-half_length, 0).
+
+    The defenders stand `spacing` apart on the semicircle of `radius` about the goal
+    centre, in the y order of FORMATION_11's shirts, with the middle of the line at
+    `bearing` [..., count] (radians from +x, as each defender reckons it; moved in so that
+    the line ends within +-`max_angle`). With three or more, the first is a keeper
+    `keeper_radius` out at that bearing.
+    """
+    keeper = int(count >= 3)
+    offsets = (np.arange(count - keeper) - (count - keeper - 1) / 2) * (spacing / radius)
+    limit = max(max_angle - (offsets[-1] if len(offsets) else 0.0), 0.0)
+    angles = np.clip(bearing, -limit, limit) + np.concatenate([np.zeros(keeper), offsets])
+    radii = np.array([keeper_radius] * keeper + [radius] * (count - keeper))
+    return np.stack([radii * np.cos(angles) - half_length, radii * np.sin(angles)], axis=-1)
+
+
+# What the players know.
+
+
+@dataclass(frozen=True)
+class View:
+    """What a team's observation tells about each of its players, in its canonical frame."""
+
+    pos: np.ndarray  # [B, N, 2]
+    cos: np.ndarray  # [B, N] of the heading
+    sin: np.ndarray  # [B, N]
+    start: np.ndarray  # [B, N, 2] kick-off position of the current play
+    sees_ball: np.ndarray  # [B, N] bool
+    ball: np.ndarray  # [B, N, 2] where the player believes the ball is (0 when unknown)
+    ball_vel: np.ndarray  # [B, N, 2]
+    knows_ball: np.ndarray  # [B, N] bool: seen now, or remembered
+
+    @classmethod
+    def read(cls, obs: Observation) -> View:
+        """Each player's own sighting (`SELF` absolute features plus the ego `BALL` vector)."""
+        me, ball = obs[SELF].astype(np.float64), obs[BALL].astype(np.float64)
+        pos = np.stack([me[..., 0] * LENGTH_SCALE, me[..., 1] * WIDTH_SCALE], axis=-1)
+        cos, sin, sees = me[..., 2], me[..., 3], ball[..., 0] > 0.5
+        return cls(
+            pos=pos,
+            cos=cos,
+            sin=sin,
+            start=np.stack([me[..., 6] * LENGTH_SCALE, me[..., 7] * WIDTH_SCALE], axis=-1),
+            sees_ball=sees,
+            ball=pos + ego_to_world(ego=ball[..., 1:3] * LENGTH_SCALE, cos=cos, sin=sin),
+            ball_vel=ego_to_world(ego=ball[..., 3:5] * BALL_SPEED_SCALE, cos=cos, sin=sin),
+            knows_ball=sees,
+        )
+
+    def ego(self, point: np.ndarray) -> np.ndarray:
+        """Ego offsets [B, N, 2] of world points [B, N, 2]."""
+        return world_to_ego(vec=point - self.pos, cos=self.cos, sin=self.sin)
+
+    def ego_direction(self, vec: np.ndarray) -> np.ndarray:
+        """World directions [B, N, 2] turned into the players' frames."""
+        return world_to_ego(vec=vec, cos=self.cos, sin=self.sin)
+
+    def take(self, players: slice) -> View:
+        """The part of the view about `players` (a slice of the player axis)."""
+        return View(**{f.name: getattr(self, f.name)[:, players] for f in fields(self)})
+
+    def shared(self) -> View:
+        """Every player sees the ball where a teammate does (the first in shirt order)."""
+        games, first = np.arange(self.pos.shape[0]), np.argmax(self.sees_ball, axis=1)
+        mine = self.sees_ball[..., None]
+        sees = self.sees_ball | self.sees_ball.any(axis=1, keepdims=True)
+        ball = np.where(mine, self.ball, self.ball[games, first][:, None])
+        vel = np.where(mine, self.ball_vel, self.ball_vel[games, first][:, None])
+        return replace(self, sees_ball=sees, ball=ball, ball_vel=vel, knows_ball=sees)
+
+
+class BallMemory:
+    """Each player's last sighting of the ball, rolled on (friction, no walls) for a while.
+
+    A sighting is kept for `steps` steps after the ball goes out of sight and dropped at a
+    kick-off (seen as a change of the player's start position) or on `reset`.
+    """
+
+    def __init__(self, *, steps: int, friction: float) -> None:
+        self.steps, self.friction = steps, friction
+        self._state: tuple[np.ndarray, ...] | None = None  # ball, velocity, age, start
+
+    def reset(self) -> None:
+        self._state = None
+
+    def update(self, view: View) -> View:
+        """`view` with the remembered ball filled in where it is out of sight."""
+        if self._state is None or self._state[0].shape != view.pos.shape:
+            never = np.full(view.pos.shape[:-1], np.inf)
+            self._state = (np.zeros_like(view.pos), np.zeros_like(view.pos), never, view.start)
+        ball, vel, age, start = self._state
+        seen = view.sees_ball[..., None]
+        ball = np.where(seen, view.ball, ball + vel)
+        vel = np.where(seen, view.ball_vel, vel * self.friction)
+        kickoff = np.any(start != view.start, axis=-1)
+        age = np.where(view.sees_ball, 0.0, np.where(kickoff, np.inf, age + 1.0))
+        self._state = (ball, vel, age, view.start)
+        return replace(view, ball=ball, ball_vel=vel, knows_ball=age <= self.steps)
+
+
+# The teams.
+
+
+class RandomTeam:
+    """Uniform actions in [-1, 1]² from `np.random.default_rng((seed, team))`."""
+
+    def __init__(self, params: EnvParams, team: int, *, seed: int = 0) -> None:
+        self.num_players = params.team_sizes[team]
+        self._seed = (seed, team)
+        self.rng = np.random.default_rng(self._seed)
+
+    def act(self, obs: Observation) -> np.ndarray:
+        b, n = _batch_shape(obs, self.num_players)
+        return self.rng.uniform(-1.0, 1.0, (b, n, 2)).astype(ACTION_DTYPE)
+
+    def reset(self) -> None:
+        """Restart the random stream, so that a reset team repeats its actions."""
+        self.rng = np.random.default_rng(self._seed)
+
+
+@dataclass(eq=False)
+class NaiveTeam:
+    """Every player chases the ball and dribbles it at the opponents' goal (deterministic)."""
+
+    params: EnvParams
+    team: int
+    _: KW_ONLY
+    seed: int = 0  # unused
+    close_distance: float = 5.0  # this near, an aligned player faces the goal before it runs
+    face_tolerance: float = 0.6  # ... and runs once its heading is this near (rad)
+    orbit_radius: float = 5.5  # `approach_point`
+    lane: float = 4.0  # `approach_point`
+    lead: float = 8.0  # `approach_point`
+    clearance: float = 4.5  # `approach_point`
+    kick_tolerance: float = 1.0  # `kick_guard` avoids kicks more than this off the aim (rad)
+    aim_margin: float = 4.0  # the aim on the goal line stays this far inside the posts
+    horizon: float = 20.0  # at most this many steps of ball motion are anticipated
+    memory_steps: int = 4  # a ball out of sight is remembered this long
+
+    def __post_init__(self) -> None:
+        self.num_players = self.params.team_sizes[self.team]
+        self.memory = BallMemory(steps=self.memory_steps, friction=self.params.friction)
+
+    def act(self, obs: Observation) -> np.ndarray:
+        _batch_shape(obs, self.num_players)
+        return self.attack(self.memory.update(View.read(obs))).astype(ACTION_DTYPE)
+
+    def reset(self) -> None:
+        """Forget where the ball was."""
+        self.memory.reset()
+
+    def attack(self, view: View) -> np.ndarray:
+        """Dribble a known ball at the goal, else look for it: actions [B, N, 2]."""
+        p, ball = self.params, self.anticipate(view)
+        post = p.goal_width / 2 - self.aim_margin
+        aim = np.stack(
+            [np.full_like(ball[..., 0], p.half_length), np.clip(ball[..., 1], -post, post)], -1
+        )
+        chase = self.dribble(view, ball, unit(aim - ball))
+        turn = np.stack([np.zeros_like(ball[..., 0]), np.ones_like(ball[..., 0])], axis=-1)
+        return np.where(view.knows_ball[..., None], chase, turn)  # turning clockwise to look
+
+    def anticipate(self, view: View) -> np.ndarray:
+        """Where each player can meet the ball it knows of [B, N, 2] (inside the pitch)."""
+        p = self.params
+        steps = np.clip(norm(view.ball - view.pos) / p.move_speed, 0, self.horizon)
+        ball = predict_ball(
+            ball=view.ball, ball_vel=view.ball_vel, steps=steps, friction=p.friction
+        )
+        return np.clip(ball, [-p.half_length, -p.half_width], [p.half_length, p.half_width])
+
+    def dribble(self, view: View, ball: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """Actions [B, N, 2] that push `ball` [B, N, 2] along unit `direction` [B, N, 2]."""
+        p = self.params
+        target, aligned = approach_point(
+            pos=view.pos,
+            ball=ball,
+            direction=direction,
+            orbit_radius=self.orbit_radius,
+            lane=self.lane,
+            lead=self.lead,
+            clearance=self.clearance,
+        )
+        run = steer(ego_target=view.ego(target), params=p)
+        ego_dir = view.ego_direction(direction)
+        rotate = turn_towards(ego_direction=ego_dir, params=p)
+        left = np.abs(np.arctan2(ego_dir[..., 1], ego_dir[..., 0]) + p.turn_speed * rotate)
+        face = np.stack([(left < self.face_tolerance).astype(np.float64), rotate], axis=-1)
+        close = aligned & (norm(ball - view.pos) < self.close_distance)
+        return kick_guard(
+            ego_ball=view.ego(view.ball),
+            actions=np.where(close[..., None], face, run),
+            ego_direction=ego_dir,
+            params=p,
+            tolerance=self.kick_tolerance,
+        )
+
+
+@dataclass(eq=False, kw_only=True)
+class TeamworkTeam(NaiveTeam):
+    """Defenders before the own goal, attackers as in `NaiveTeam`; all share sightings.
+
+    The first `defenders` shirts stand at `defender_spots` (facing the ball, or +x while no
+    one knows where it is), with the line turned to the ball's bearing from the goal centre
+    while the ball is within `mark_distance` of it. A defender whose spot is within
+    `clear_distance` of the ball clears it: it dribbles it off `clear_angle` from +x towards
+    the nearer sideline. Shared sightings keep defenders, who face upfield, informed.
+    """
+
+    defenders: int | None = None  # None: defender_count(team size)
+    semicircle_radius: float = 18.0
+    keeper_radius: float = 3.0
+    spacing: float = 7.0  # between neighbours on the semicircle
+    max_angle: float = 1.3  # the line ends within this angle from +x (rad)
+    mark_distance: float = 45.0
+    clear_distance: float = 30.0
+    clear_angle: float = 0.5  # rad
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        n = self.num_players
+        self.defenders = defender_count(n) if self.defenders is None else self.defenders
+        if not 0 <= self.defenders <= n:
+            raise ValueError(f"defenders must be in 0..{n}, got {self.defenders}")
+        self.spots = self.line(np.zeros(self.defenders))  # [D, 2] with the ball far or unknown
+
+    def act(self, obs: Observation) -> np.ndarray:
+        _batch_shape(obs, self.num_players)
+        view = self.memory.update(View.read(obs).shared())
+        d = self.spots.shape[0]
+        attack = self.attack(view.take(slice(d, None)))
+        if not d:
+            return attack.astype(ACTION_DTYPE)
+        defend = self.defend(view.take(slice(0, d)))
+        return np.concatenate([defend, attack], axis=1).astype(ACTION_DTYPE)
+
+    def line(self, bearing: np.ndarray) -> np.ndarray:
+        """The defenders' spots [..., D, 2] for a line centred on `bearing` [..., D]."""
+        return defender_spots(
+            bearing=bearing,
+            count=int(self.defenders or 0),
+            radius=self.semicircle_radius,
+            keeper_radius=self.keeper_radius,
+            spacing=self.spacing,
+            max_angle=self.max_angle,
+            half_length=self.params.half_length,
+        )
+
+    def defend(self, view: View) -> np.ndarray:
+        """Clear a ball near the spot, else hold the spot: actions [B, D, 2]."""
+        p, ball = self.params, self.anticipate(view)
+        from_goal = ball + np.array([p.half_length, 0.0])
+        marking = view.knows_ball & (norm(from_goal) < self.mark_distance)
+        bearing = np.where(marking, np.arctan2(from_goal[..., 1], from_goal[..., 0]), 0.0)
+        spots = self.line(bearing)  # [B, D, 2]
+        side = np.where(ball[..., 1] >= 0.0, np.sin(self.clear_angle), -np.sin(self.clear_angle))
+        away = np.stack([np.full_like(side, np.cos(self.clear_angle)), side], axis=-1)
+        clear = self.dribble(view, ball, away)
+        hold = steer(ego_target=view.ego(spots), params=p, backwards=True)
+        look = np.where(view.knows_ball[..., None], view.ball - view.pos, np.array([1.0, 0.0]))
+        rotate = turn_towards(ego_direction=view.ego_direction(look), params=p)
+        stand = np.stack([hold[..., 0], rotate], axis=-1)
+        on_spot = norm(spots - view.pos) < p.move_speed
+        hold = np.where(on_spot[..., None], stand, hold)
+        near = view.knows_ball & (norm(ball - spots) < self.clear_distance)
+        return np.where(near[..., None], clear, hold)
+
+
+def _batch_shape(obs: Observation, num_players: int) -> tuple[int, int]:
+    b, n = obs[SELF].shape[:2]
+    if n != num_players:
+        raise ValueError(f"observation has {n} players per game, the team has {num_players}")
+    return b, n
+
+
+TEAM_REGISTRY: Final[dict[str, Callable[..., Team]]] = {
+    RANDOM: RandomTeam,
+    NAIVE: NaiveTeam,
+    TEAMWORK: TeamworkTeam,
+}
+
+
+def make_team(name: str, params: EnvParams, team: int, *, seed: int = 0, **options: Any) -> Team:
+    """The handcrafted team `name` playing `team` (`HOME` or `AWAY`) in `params`' games.
+
+    `options` are keyword parameters of the team's class (e.g. `clear_distance=20.0`).
+    """
+    if name not in TEAM_REGISTRY:
+        raise ValueError(f"unknown team {name!r}; valid names: {', '.join(TEAM_REGISTRY)}")
+    return TEAM_REGISTRY[name](params, team, seed=seed, **options)
