@@ -10,9 +10,9 @@ same keys; the canonical frame (the team attacks +x) lets one bot play either si
 | `random`   | uniform `[move, rotate]` in [-1, 1]² from a seeded generator                 |
 | `naive`    | each player chases the ball it sees: it runs round the ball to a spot behind |
 |            | it on the goal-ball line, faces the opponents' goal and runs through the     |
-|            | ball, so that its legs kick it goalwards, and never moves so as to kick the  |
-|            | ball the wrong way. A ball out of sight is remembered for a few steps, then  |
-|            | the player turns on the spot to look for it                                  |
+|            | ball, so that its legs kick it goalwards; it holds back moves that would     |
+|            | kick the ball far off its aim. A ball out of sight is remembered for a few   |
+|            | steps, then the player turns on the spot to look for it                      |
 | `teamwork` | players share what they see. `defender_count(n) = n // 2` of them (the first |
 |            | shirts; shirt 0 keeps goal when there are three or more) hold a semicircle   |
 |            | before their own goal, turned to face a ball in their half, and clear a ball |
@@ -279,12 +279,13 @@ class View:
         return View(**{f.name: getattr(self, f.name)[:, players] for f in fields(self)})
 
     def shared(self) -> View:
-        """Every player sees the ball where a teammate does (the first in shirt order)."""
-        games, first = np.arange(self.pos.shape[0]), np.argmax(self.sees_ball, axis=1)
+        """Every player knows the ball where a teammate sees it (from the nearest sighting)."""
+        dist = np.where(self.sees_ball, norm(self.ball - self.pos), np.inf)
+        games, nearest = np.arange(self.pos.shape[0]), np.argmin(dist, axis=1)  # [B]
         mine = self.sees_ball[..., None]
         sees = self.sees_ball | self.sees_ball.any(axis=1, keepdims=True)
-        ball = np.where(mine, self.ball, self.ball[games, first][:, None])
-        vel = np.where(mine, self.ball_vel, self.ball_vel[games, first][:, None])
+        ball = np.where(mine, self.ball, self.ball[games, nearest][:, None])
+        vel = np.where(mine, self.ball_vel, self.ball_vel[games, nearest][:, None])
         return replace(self, sees_ball=sees, ball=ball, ball_vel=vel, knows_ball=sees)
 
 

@@ -4,6 +4,7 @@ strength ordering teamwork > naive > random over batches of 11v11 games."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -216,7 +217,7 @@ def test_ball_memory_rolls_a_lost_ball_on_and_forgets_it():
     assert memory.update(unseen).knows_ball[0, 0]
     assert not memory.update(unseen).knows_ball[0, 0]  # the third step out of sight
     memory.update(seen)
-    kickoff = View(**{**unseen.__dict__, "start": unseen.start + 1.0})
+    kickoff = replace(unseen, start=unseen.start + 1.0)  # a new play: fresh start spots
     assert not memory.update(kickoff).knows_ball[0, 0]
 
 
@@ -351,6 +352,15 @@ def test_team_rejects_observations_of_another_team_size():
     obs, _ = observe(reset(params, 2), params, AWAY)
     with pytest.raises(ValueError, match="3 players per game, the team has 2"):
         NaiveTeam(params, HOME).act(obs)
+
+
+def test_options_reach_the_team_and_are_checked():
+    params = EnvParams.for_team_size(4)
+    team = make_team("teamwork", params, AWAY, clear_distance=12.5, defenders=3)
+    assert isinstance(team, TeamworkTeam)
+    assert (team.clear_distance, team.spots.shape) == (12.5, (3, 2))
+    with pytest.raises(ValueError, match=r"defenders must be in 0\.\.4"):
+        make_team("teamwork", params, AWAY, defenders=5)
 
 
 def test_teamwork_with_one_player_plays_naive():
