@@ -75,7 +75,7 @@ def world_to_ego(*, vec: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.nda
 
 def norm(vec: np.ndarray) -> np.ndarray:
     """Lengths [...] of vectors [..., 2]."""
-    return np.asarray(np.hypot(vec[..., 0], vec[..., 1]))
+    return np.asarray(np.sqrt(vec[..., 0] ** 2 + vec[..., 1] ** 2))
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
