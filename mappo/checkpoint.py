@@ -52,7 +52,9 @@ def save_checkpoint(
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    for old in list_checkpoints(directory)[:-keep] if keep > 0 else []:
+    # Keep the file just written and the newest `keep - 1` others (by iteration).
+    others = [p for p in list_checkpoints(directory) if p != path]
+    for old in others[: max(len(others) - (keep - 1), 0)] if keep > 0 else []:
         old.unlink(missing_ok=True)
     return path
 

@@ -85,7 +85,7 @@ class Learner:
         """One PPO update (epochs × minibatches) on `trajectories`; returns metrics."""
         begin = time.perf_counter()
         batch = B.stack(trajectories, self.device)
-        advantages, returns, values = self._advantages(batch)
+        advantages, returns, values, raw_values = self._advantages(batch)
         stats: dict[str, list[float]] = {}
         for _ in range(self.ppo.epochs):
             for ks, ms in B.chunk_minibatches(batch, self.ppo.num_minibatches, self.generator):
@@ -118,18 +118,19 @@ class Learner:
                 M.ENV_RETURN: float(batch.rewards.mean()),
                 M.ACTION_STD: float(self.policy.action_log_std().detach().exp().mean()),
                 M.EXPLAINED_VARIANCE: losses.explained_variance(
-                    y_pred=self.value_norm.denormalize(values[:-1])
-                    if self.ppo.value_norm
-                    else values[:-1],
-                    y_true=returns,
+                    y_pred=raw_values[:-1], y_true=returns
                 ),
             }
         )
         return metrics
 
     @torch.no_grad()
-    def _advantages(self, batch: B.Batch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """GAE advantages and returns `[T, M]` and the critic's (normalised) values `[T+1, M]`."""
+    def _advantages(
+        self, batch: B.Batch
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """GAE advantages and returns `[T, M]`, and the critic's values `[T + 1, M]` as it
+        predicts them (normalised with value norm) and in return units (before this batch
+        updates the normaliser)."""
         values = self.critic(batch.global_state).reshape(batch.length + 1, -1)  # [T + 1, M]
         raw = self.value_norm.denormalize(values) if self.ppo.value_norm else values
         advantages, returns = losses.gae(
@@ -142,7 +143,7 @@ class Learner:
         )
         if self.ppo.value_norm:
             self.value_norm.update(returns)
-        return advantages, returns, values
+        return advantages, returns, values, raw
 
     def _policy_step(
         self, batch: B.Batch, advantages: torch.Tensor, ks: torch.Tensor, ms: torch.Tensor

@@ -157,8 +157,7 @@ class LocalRunner:
     def evaluate(self, games: int | None = None) -> dict[str, float]:
         """`eval/<team>/*` against every evaluation opponent."""
         metrics: dict[str, float] = {}
-        policy = self.learner.policy.to("cpu") if self.learner.device.type != "cpu" else None
-        eval_policy = self.workers[0].policy
+        eval_policy = self.workers[0].policy  # a CPU copy; the learner's stays on its device
         eval_policy.load_state_dict(self.learner.weights())
         for opponent in self.run_config.eval_opponents:
             result = evaluate(
@@ -169,7 +168,6 @@ class LocalRunner:
                 seed=self.seed + self.learner.version,
             )
             metrics.update(result.as_metrics(opponent))
-        del policy
         return metrics
 
     # -- checkpoints ---------------------------------------------------------------------

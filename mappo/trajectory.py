@@ -68,8 +68,12 @@ class Trajectory:
                 raise ValueError(f"trajectory.{name} has shape {actual}, expected {shape}")
         if t % self.chunk_length != 0:
             raise ValueError(f"length {t} is not a multiple of chunk_length {self.chunk_length}")
-        if self.lstm_states.shape[0] != t // self.chunk_length:
-            raise ValueError("lstm_states needs one entry per chunk")
+        states = self.lstm_states.shape
+        if len(states) != 5 or states[0] != t // self.chunk_length or states[1:4:2] != (2, m):
+            raise ValueError(
+                f"lstm_states has shape {states}, expected [{t // self.chunk_length}, 2, layers, "
+                f"{m}, size] (one (h, c) per chunk and player)"
+            )
         for key, value in self.obs.items():
             if value.shape[:2] != (t, m):
                 raise ValueError(f"obs[{key!r}] has leading shape {value.shape[:2]}, {(t, m)}")

@@ -169,13 +169,6 @@ def test_a_failed_write_keeps_the_previous_file(tmp_path: Path, monkeypatch) -> 
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary file left
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="checkpoint.py save_checkpoint: pruning sorts by iteration and deletes all but the "
-    "`keep` highest, so a checkpoint of an iteration older than those (e.g. a run resumed from "
-    "an older file into the same directory) is deleted right after it is written and the "
-    "returned path does not exist",
-)
 def test_the_file_just_written_is_never_pruned(tmp_path: Path) -> None:
     for iteration in (5, 6, 7):
         save_checkpoint(tmp_path, iteration, payload(), keep=3)

@@ -180,12 +180,6 @@ def test_curriculum_switches_shaping_off_and_survives_a_reload(batches) -> None:
     assert metrics[M.ENV_SCORING_RATE] == 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="learner.py (update, EXPLAINED_VARIANCE): the values are denormalised with the "
-    "value normaliser *after* _advantages updated it on this batch, not with the statistics "
-    "the values were predicted under (those used for GAE)",
-)
 def test_explained_variance_compares_the_values_used_for_gae(batches) -> None:
     learner = make_learner()
     critic, value_norm = copy.deepcopy(learner.critic), copy.deepcopy(learner.value_norm)

@@ -168,12 +168,6 @@ def test_run_config_validation() -> None:
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
-@pytest.mark.xfail(
-    strict=True,
-    reason="runner.py LocalRunner.evaluate: `self.learner.policy.to('cpu')` moves the "
-    "learner's policy to the CPU in place (nn.Module.to) and never back, so the next update "
-    "on a CUDA learner mixes devices",
-)
 def test_evaluation_leaves_a_cuda_learner_on_its_device(tmp_path: Path) -> None:
     runner = make_runner(tmp_path, device="cuda", eval_every=1)
     runner.run(iterations=2)

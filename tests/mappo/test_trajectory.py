@@ -204,7 +204,7 @@ def broken(fragment: Trajectory, name: str) -> Trajectory:
         ("starts", "starts"),
         ("team_size", "player rows"),
         ("chunk_length", "multiple of chunk_length"),
-        ("lstm_chunks", "one entry per chunk"),
+        ("lstm_chunks", "one \\(h, c\\) per chunk"),
         ("obs", "obs\\['self'\\]"),
         ("global_state", "global_state\\['ball'\\]"),
     ],
@@ -216,11 +216,6 @@ def test_validate_rejects_inconsistent_arrays(
         broken(fragment, name).validate()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Trajectory.validate checks only lstm_states.shape[0]; a player axis that disagrees "
-    "with M passes, and batch.stack would then misalign the LSTM states of stacked fragments",
-)
 def test_validate_rejects_lstm_states_of_the_wrong_players(fragment: Trajectory) -> None:
     extra = np.zeros_like(fragment.lstm_states[:, :, :, :1])  # one row too many
     wrong = dataclasses.replace(
