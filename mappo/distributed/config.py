@@ -1,0 +1,140 @@
+"""`RaySystemConfig` and the small pure decisions of the Ray system: which resources the
+actors ask for and which fragments go into the next update.
+
+No Ray import here: these functions take plain numbers, so they are tested without a cluster.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Final, Literal
+
+LearnerGpu = Literal["auto", "always", "never"]
+LEARNER_GPU_MODES: tuple[LearnerGpu, ...] = ("auto", "always", "never")
+
+# Metric names of the Ray system that `mappo.metrics` does not have (yet).
+POLICY_LAG_MAX: Final = "train/policy_lag_max"  # largest lag in the update's batch
+DROPPED_FRAGMENTS: Final = "train/dropped_fragments"  # stale fragments dropped so far
+WORKER_RESTARTS: Final = "train/worker_restarts"  # dead rollout workers replaced so far
+
+_RESOURCE_STEP = 1e-4  # Ray keeps fractional resources to 4 decimal places
+
+
+@dataclass(frozen=True)
+class RaySystemConfig:
+    """Where the Ray system runs and how it feeds the learner.
+
+    - `address`: None starts an embedded local cluster (`ray.init()`); "auto" or a
+      "host:port" joins a running one. A Ray instance already initialised in this process (a
+      Hydra Ray launcher job, a test fixture) is used as it is, whatever this says.
+    - `num_workers`: rollout worker actors.
+    - `num_cpus`: CPUs of the embedded cluster (None: all of this machine); only with
+      `address=None`, a joined cluster has its own.
+    - `batch_fragments`: fragments per learner update (None: `num_workers`, one per worker, as
+      `LocalRunner` does).
+    - `max_policy_lag`: fragments collected by a policy more than this many versions behind
+      the learner are dropped (0: strictly on-policy).
+    - `learner_gpu`: "auto" gives the learner one GPU when the cluster has one, "always"
+      requires one, "never" keeps it on CPU.
+    """
+
+    address: str | None = None
+    num_workers: int = 10
+    num_cpus: int | None = None
+    batch_fragments: int | None = None
+    max_policy_lag: int = 4
+    learner_gpu: str = "auto"
+
+    def __post_init__(self) -> None:
+        if self.address is not None and (not isinstance(self.address, str) or not self.address):
+            raise ValueError(
+                f"system.address must be None, 'auto' or 'host:port', got {self.address!r}"
+            )
+        _check_int("num_workers", self.num_workers, low=1)
+        if self.num_cpus is not None:
+            _check_int("num_cpus", self.num_cpus, low=1)
+            if self.address is not None:
+                raise ValueError(
+                    "system.num_cpus sizes the embedded cluster (address=None); a joined "
+                    f"cluster ({self.address!r}) has its own CPUs"
+                )
+        if self.batch_fragments is not None:
+            _check_int("batch_fragments", self.batch_fragments, low=1)
+        _check_int("max_policy_lag", self.max_policy_lag, low=0)
+        if self.learner_gpu not in LEARNER_GPU_MODES:
+            raise ValueError(
+                f"system.learner_gpu must be one of {LEARNER_GPU_MODES}, got {self.learner_gpu!r}"
+            )
+
+    @property
+    def fragments_per_update(self) -> int:
+        return self.batch_fragments if self.batch_fragments is not None else self.num_workers
+
+
+def _check_int(key: str, value: object, *, low: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ValueError(f"system.{key} must be an integer >= {low}, got {value!r}")
+
+
+def learner_num_gpus(*, mode: str, cluster_resources: Mapping[str, float]) -> int:
+    """GPUs the learner actor asks for: 1 or 0.
+
+    An actor asking for a GPU that the cluster does not have waits forever, so "auto" asks
+    only when `cluster_resources` (as `ray.cluster_resources()` gives them) hold one, and
+    "always" fails at once without one.
+    """
+    if mode not in LEARNER_GPU_MODES:
+        raise ValueError(f"learner_gpu must be one of {LEARNER_GPU_MODES}, got {mode!r}")
+    has_gpu = cluster_resources.get("GPU", 0.0) >= 1
+    if mode == "always" and not has_gpu:
+        raise RuntimeError(
+            "system.learner_gpu='always' but the Ray cluster has no GPU "
+            f"(resources: {dict(cluster_resources)}); use 'auto' or 'never'"
+        )
+    return 1 if has_gpu and mode != "never" else 0
+
+
+def split_cpus(*, total: float, num_workers: int) -> tuple[float, float]:
+    """CPUs of the learner and of each rollout worker, fitted into `total` cluster CPUs.
+
+    Each wants one. When `total < 1 + num_workers` the learner keeps one CPU (half of
+    `total` if that is less) and the workers share the rest equally, rounded down to Ray's
+    resource step, so that every actor starts instead of waiting for CPUs that never come.
+    """
+    if num_workers < 1:
+        raise ValueError(f"num_workers must be >= 1, got {num_workers}")
+    if not total > 0:
+        raise RuntimeError(f"the Ray cluster has no CPUs (total {total})")
+    learner = min(1.0, total / 2)
+    worker = min(1.0, (total - learner) / num_workers)
+    return learner, _round_down(worker)
+
+
+def _round_down(value: float) -> float:
+    # the small epsilon keeps exact quotients (3 / 10 = 0.29999...) at their decimal value
+    return math.floor(value / _RESOURCE_STEP + 1e-6) * _RESOURCE_STEP
+
+
+def select_batch(
+    *,
+    versions: Sequence[int],
+    learner_version: int,
+    batch_fragments: int,
+    max_policy_lag: int,
+) -> tuple[list[int], list[int]]:
+    """Which waiting fragments go into the next update, and which are too stale to keep.
+
+    `versions[i]` is the policy version that collected waiting fragment i. A fragment is stale
+    when its lag `learner_version - versions[i]` is outside `[0, max_policy_lag]`. Of the
+    others, the `batch_fragments` freshest are chosen (ties: the earlier arrival first), or
+    none while fewer are waiting. Returns `(chosen, stale)`, lists of indices into `versions`.
+    """
+    stale = [i for i, v in enumerate(versions) if not 0 <= learner_version - v <= max_policy_lag]
+    dropped = set(stale)
+    fresh = sorted(
+        (i for i in range(len(versions)) if i not in dropped), key=lambda i: -versions[i]
+    )
+    chosen = fresh[:batch_fragments] if len(fresh) >= batch_fragments else []
+    return chosen, stale

@@ -1,0 +1,383 @@
+"""`RayRunner`: the training loop of `LocalRunner` over Ray actors, with the same surface.
+
+    runner = RayRunner(env_params=EnvParams.for_team_size(11), system=RaySystemConfig())
+    history = runner.run(iterations=1000)    # gather fragments -> update -> evaluate -> save
+    runner.close()                           # kills the actors (and an embedded cluster)
+
+The driver keeps one `collect` call in flight per worker and resubmits it the moment it
+returns, so workers never wait for the learner or for each other. It reads only each call's
+small `FragmentInfo`; the trajectories stay in the object store until the learner resolves
+their references. See the package docstring for the whole data flow.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import ray
+from ray.actor import ActorHandle
+from ray.exceptions import RayActorError
+
+from football_env.params import EnvParams
+from league import SchemeConfig, SelfPlayConfig, make_scheme
+from mappo import metrics as M
+from mappo.checkpoint import load_checkpoint, save_checkpoint
+from mappo.config import NetworkConfig, PPOConfig
+from mappo.curriculum import CurriculumConfig
+from mappo.distributed.actors import (
+    FragmentInfo,
+    Published,
+    UpdateResult,
+    start_league,
+    start_learner,
+    start_rollout_worker,
+    submit_evaluation,
+)
+from mappo.distributed.config import (
+    DROPPED_FRAGMENTS,
+    POLICY_LAG_MAX,
+    WORKER_RESTARTS,
+    RaySystemConfig,
+    learner_num_gpus,
+    select_batch,
+    split_cpus,
+)
+from mappo.distributed.session import LearnerView, connect
+from mappo.runner import LogFn, RunConfig
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class _InFlight:
+    """A collect call the driver waits for (keyed by its `FragmentInfo` reference)."""
+
+    slot: int  # the worker's place in `RayRunner.workers`
+    trajectories: ray.ObjectRef  # -> list[Trajectory], never fetched by the driver
+    generation: int  # the runner's generation when submitted (resume starts a new one)
+
+
+@dataclass(frozen=True)
+class _Fragment:
+    info: FragmentInfo
+    trajectories: ray.ObjectRef
+
+
+class RayRunner:
+    """Rollout worker actors, one learner actor and one league actor, driven from here.
+
+    Arguments as `LocalRunner`'s, plus `system`; the number of workers is
+    `system.num_workers` (`run.num_workers` is not used).
+    """
+
+    def __init__(
+        self,
+        *,
+        env_params: EnvParams,
+        network: NetworkConfig | None = None,
+        ppo: PPOConfig | None = None,
+        curriculum: CurriculumConfig | None = None,
+        opponent: SchemeConfig | None = None,
+        run: RunConfig | None = None,
+        system: RaySystemConfig | None = None,
+        out_dir: str | Path | None = None,
+        seed: int = 0,
+        device: str | None = None,
+        log_fn: LogFn | None = None,
+    ) -> None:
+        self.env_params = env_params
+        self.run_config = run or RunConfig()
+        self.system = system = system or RaySystemConfig()
+        self.network = network or NetworkConfig()
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+        self.seed = seed
+        self.log_fn = log_fn
+        self._owns_ray = connect(system)
+        resources = ray.cluster_resources()
+        num_gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=resources)
+        learner_cpus, self.worker_cpus = split_cpus(
+            total=resources.get("CPU", 0.0), num_workers=system.num_workers
+        )
+        if self.worker_cpus < 1:
+            log.warning(
+                "the cluster has %g CPUs for the learner and %d rollout workers: each worker "
+                "asks for %g CPUs instead of 1 (they share cores)",
+                resources.get("CPU", 0.0),
+                system.num_workers,
+                self.worker_cpus,
+            )
+        self.league = start_league(make_scheme(opponent or SelfPlayConfig(), seed=seed))
+        self.learner_actor = start_learner(
+            num_cpus=learner_cpus,
+            num_gpus=num_gpus,
+            network=self.network,
+            ppo=ppo,
+            curriculum=curriculum,
+            device=device or ("cuda" if num_gpus else "cpu"),
+            seed=seed,
+            num_threads=max(1, int(learner_cpus)),
+        )
+        self._published: Published = ray.get(self.learner_actor.publish.remote())
+        # the league must know the initial policy before any worker samples from it
+        ray.get(self.league.on_learner_update.remote(self._published.weights, 0))
+        self._spawned = 0  # worker actors started so far; each one's seed offset
+        self.workers: list[ActorHandle] = [self._spawn() for _ in range(system.num_workers)]
+        self._inflight: dict[ray.ObjectRef, _InFlight] = {}
+        self._buffer: list[_Fragment] = []  # arrived, not yet used, of this generation
+        self._generation = 0
+        self._pending_eval: list[ray.ObjectRef] = []
+        self._clock: float | None = None  # when the previous iteration ended
+        self.collected_agent_steps = 0  # by all fragments that arrived, used or not
+        self.arrived_fragments = 0
+        self.dropped_fragments = 0
+        self.worker_restarts = 0
+        self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
+        for slot in range(len(self.workers)):
+            self._submit(slot)
+
+    # -- the learner, as far as the driver knows it ------------------------------------------
+
+    @property
+    def learner(self) -> LearnerView:
+        """`version`, `shaping`, `weights()`, `state_dict()`, as `LocalRunner.learner` has them."""
+        return LearnerView(self.learner_actor, lambda: self._published)
+
+    @property
+    def version(self) -> int:
+        """The learner's version (updates done), as last published."""
+        return self._published.version
+
+    @property
+    def checkpoint_dir(self) -> Path | None:
+        return self.out_dir / "checkpoints" if self.out_dir is not None else None
+
+    # -- workers -------------------------------------------------------------------------
+
+    def _spawn(self) -> ActorHandle:
+        index = self._spawned
+        self._spawned += 1
+        run = self.run_config
+        return start_rollout_worker(
+            num_cpus=self.worker_cpus,
+            league=self.league,
+            env_params=self.env_params,
+            network=self.network,
+            num_games=run.games_per_worker,
+            fragment_length=run.fragment_length,
+            chunk_length=run.chunk_length,
+            both_sides=run.both_sides,
+            seed=self.seed * 1000 + index,
+            worker_index=index,
+        )
+
+    def _submit(self, slot: int) -> None:
+        trajectories, info = self.workers[slot].collect.remote(self._published)
+        self._inflight[info] = _InFlight(slot, trajectories, self._generation)
+
+    def _receive(self, ref: ray.ObjectRef) -> None:
+        """Take in a finished collect call and put its worker back to work."""
+        flight = self._inflight.pop(ref)
+        try:
+            info: FragmentInfo = ray.get(ref)
+        except RayActorError as error:
+            self._replace(flight.slot, error)
+            return
+        self._submit(flight.slot)
+        self.collected_agent_steps += info.agent_steps
+        self.arrived_fragments += 1
+        if flight.generation == self._generation:
+            self._buffer.append(_Fragment(info, flight.trajectories))
+
+    def _replace(self, slot: int, error: Exception) -> None:
+        log.warning("rollout worker in slot %d died (%s); starting a new one", slot, error)
+        ray.kill(self.workers[slot], no_restart=True)
+        self.workers[slot] = self._spawn()
+        self.worker_restarts += 1
+        self._submit(slot)
+
+    def _wait(self, until: ray.ObjectRef | None = None) -> bool:
+        """Receive the next finished collect call(s); True once `until` is ready instead."""
+        refs = list(self._inflight) if until is None else [until, *self._inflight]
+        ready, _ = ray.wait(refs, num_returns=1)
+        if until is not None and ready[0] == until:
+            return True
+        self._receive(ready[0])
+        return False
+
+    def _gather(self) -> list[_Fragment]:
+        """The next update's fragments: the freshest that are ready, stale ones dropped."""
+        while True:
+            chosen, stale = select_batch(
+                versions=[f.info.policy_version for f in self._buffer],
+                learner_version=self.version,
+                batch_fragments=self.system.fragments_per_update,
+                max_policy_lag=self.system.max_policy_lag,
+            )
+            if stale:
+                self.dropped_fragments += len(stale)
+                log.debug("dropped %d fragments older than the lag bound", len(stale))
+            taken = set(chosen) | set(stale)
+            batch = [self._buffer[i] for i in chosen]
+            self._buffer = [f for i, f in enumerate(self._buffer) if i not in taken]
+            if batch:
+                return batch
+            self._wait()
+
+    # -- the loop ------------------------------------------------------------------------
+
+    def iterate(self) -> dict[str, float]:
+        """gather -> update (workers keep collecting) -> (evaluate) -> (checkpoint)."""
+        begin = self._clock if self._clock is not None else time.perf_counter()
+        collected_before = self.collected_agent_steps
+        batch = self._gather()
+        update = self.learner_actor.update.remote([f.trajectories for f in batch])
+        while not self._wait(until=update):
+            pass
+        result: UpdateResult = ray.get(update)
+        self._published = result.published
+        self.learner_seconds += result.seconds
+        self.league.on_learner_update.remote(result.published.weights, self.version)
+        league_metrics = self.league.metrics.remote()  # runs after on_learner_update
+        metrics = dict(result.metrics)
+        metrics.update(_mean_metrics([f.info.metrics for f in batch]))
+        metrics.update(ray.get(league_metrics))
+        lags = [self.version - 1 - f.info.policy_version for f in batch]
+        iteration = self.version
+        run = self.run_config
+        if run.eval_every and iteration % run.eval_every == 0:
+            self._pending_eval.extend(self._submit_evaluation())
+        metrics.update(self._finished_evaluation(wait=False))
+        if run.checkpoint_every and iteration % run.checkpoint_every == 0:
+            self.save()
+        end = time.perf_counter()
+        metrics[POLICY_LAG_MAX] = float(max(lags))
+        metrics[DROPPED_FRAGMENTS] = float(self.dropped_fragments)
+        metrics[WORKER_RESTARTS] = float(self.worker_restarts)
+        metrics[M.AGENT_STEPS_PER_S] = (self.collected_agent_steps - collected_before) / (
+            end - begin
+        )
+        metrics[M.LEARNER_BUSY] = result.seconds / (end - begin)
+        self._clock = end
+        if self.log_fn is not None:
+            self.log_fn(metrics, iteration)
+        log.info(
+            "iteration %d: %.0f agent-steps/s collected, learner busy %.0f%%, lag %.1f",
+            iteration,
+            metrics[M.AGENT_STEPS_PER_S],
+            100 * metrics[M.LEARNER_BUSY],
+            metrics[M.POLICY_LAG],
+        )
+        return metrics
+
+    def run(self, iterations: int) -> list[dict[str, float]]:
+        """Iterate until the learner reaches `iterations` updates (resumed runs continue).
+
+        Evaluations still running at the end are waited for; their `eval/*` metrics join the
+        last iteration's (and are logged with it once more)."""
+        history = []
+        while self.version < iterations:
+            history.append(self.iterate())
+        final = self._finished_evaluation(wait=True)
+        if final and history:
+            history[-1].update(final)
+            if self.log_fn is not None:
+                self.log_fn(final, self.version)
+        return history
+
+    # -- evaluation ----------------------------------------------------------------------
+
+    def _submit_evaluation(self, games: int | None = None) -> list[ray.ObjectRef]:
+        return [
+            submit_evaluation(
+                self._published.weights,
+                network=self.network,
+                opponent=opponent,
+                games=games or self.run_config.eval_games,
+                params=self.env_params,
+                seed=self.seed + self.version,
+            )
+            for opponent in self.run_config.eval_opponents
+        ]
+
+    def _finished_evaluation(self, *, wait: bool) -> dict[str, float]:
+        pending = self._pending_eval
+        ready, self._pending_eval = ray.wait(
+            pending, num_returns=len(pending), timeout=None if wait else 0
+        )
+        metrics: dict[str, float] = {}
+        for part in ray.get(ready):
+            metrics.update(part)
+        return metrics
+
+    def evaluate(self, games: int | None = None) -> dict[str, float]:
+        """`eval/<team>/*` of the published policy against every evaluation opponent (waits)."""
+        metrics: dict[str, float] = {}
+        for part in ray.get(self._submit_evaluation(games)):
+            metrics.update(part)
+        return metrics
+
+    # -- checkpoints ---------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        """`{"learner": ..., "league": ...}`, the layout of `LocalRunner.state_dict`."""
+        learner, league = ray.get(
+            [self.learner_actor.state_dict.remote(), self.league.state_dict.remote()]
+        )
+        return {"learner": learner, "league": league}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore learner and league; fragments of the old policy are discarded."""
+        ray.get(
+            [
+                self.learner_actor.load_state_dict.remote(state["learner"]),
+                self.league.load_state_dict.remote(state["league"]),
+            ]
+        )
+        self._published = ray.get(self.learner_actor.publish.remote())
+        self._generation += 1
+        self._buffer.clear()
+
+    def save(self) -> Path | None:
+        if self.checkpoint_dir is None:
+            return None
+        return save_checkpoint(
+            self.checkpoint_dir,
+            self.version,
+            self.state_dict(),
+            keep=self.run_config.keep_checkpoints,
+        )
+
+    def resume(self, path: str | Path) -> None:
+        """Continue from a checkpoint file or directory (the newest file in it); files of a
+        `LocalRunner` load as well."""
+        self.load_state_dict(load_checkpoint(path))
+
+    # -- shutdown ------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Kill the actors; shut Ray down if this runner started or joined it."""
+        for actor in [*self.workers, self.learner_actor, self.league]:
+            ray.kill(actor, no_restart=True)
+        self.workers = []
+        self._inflight.clear()
+        self._buffer.clear()
+        self._pending_eval = []
+        if self._owns_ray:
+            ray.shutdown()
+
+    def __enter__(self) -> RayRunner:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _mean_metrics(parts: list[dict[str, float]]) -> dict[str, float]:
+    """Per key, the mean over the parts that have it."""
+    keys = {key for part in parts for key in part}
+    return {key: float(np.mean([p[key] for p in parts if key in p])) for key in sorted(keys)}

@@ -1,0 +1,359 @@
+"""The Ray system: resource decisions, batch selection, and real actors end to end.
+
+Ray tests share the session cluster of `tests/conftest.py` (4 logical CPUs). The multi-node
+test needs a cluster of its own: it runs this file as a script in a subprocess (`--multinode`).
+Sizes are tiny (2v2, 4 games per worker, 50-step fragments) so that the file stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import subprocess
+import sys
+from dataclasses import fields, is_dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import ray
+import torch
+
+from football_env.params import EnvParams
+from league import LeagueConfig
+from league.core import METRIC_GAMES_TOTAL, METRIC_SIZE
+from mappo import metrics as M
+from mappo.checkpoint import latest_checkpoint
+from mappo.config import NetworkConfig
+from mappo.distributed import (
+    DROPPED_FRAGMENTS,
+    POLICY_LAG_MAX,
+    WORKER_RESTARTS,
+    RayRunner,
+    RaySystemConfig,
+    connect,
+    learner_num_gpus,
+    select_batch,
+    split_cpus,
+)
+from mappo.distributed.actors import UpdateResult
+from mappo.runner import LocalRunner, RunConfig
+from mappo.trajectory import Trajectory
+
+TINY = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
+# 50-step episodes: every 50-step fragment finishes its 4 games, so the league gets results
+PARAMS = EnvParams.for_team_size(2).replace(episode_length=50)
+RUN = RunConfig(
+    games_per_worker=4,
+    fragment_length=50,
+    chunk_length=25,
+    eval_every=0,
+    checkpoint_every=2,
+)
+FRAGMENT_STEPS = 50 * 4 * 2  # T x (B games x N_team learning players)
+OPPONENT = LeagueConfig(snapshot_every=1, include_latest=True, min_games=0)
+
+
+def make_runner(system: RaySystemConfig, **kwargs: Any) -> RayRunner:
+    kwargs.setdefault("run", RUN)
+    return RayRunner(
+        env_params=PARAMS, network=TINY, opponent=OPPONENT, system=system, seed=3, **kwargs
+    )
+
+
+# -- pure decisions --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"num_workers": 0}, "num_workers must be an integer >= 1"),
+        ({"num_workers": True}, "num_workers must be an integer >= 1"),
+        ({"num_cpus": 0}, "num_cpus must be an integer >= 1"),
+        ({"address": "auto", "num_cpus": 4}, "num_cpus sizes the embedded cluster"),
+        ({"address": ""}, "address must be None"),
+        ({"batch_fragments": 0}, "batch_fragments must be an integer >= 1"),
+        ({"max_policy_lag": -1}, "max_policy_lag must be an integer >= 0"),
+        ({"learner_gpu": "yes"}, "learner_gpu must be one of"),
+    ],
+)
+def test_config_rejects_bad_values(kwargs: dict[str, Any], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        RaySystemConfig(**kwargs)
+
+
+def test_batch_fragments_default_to_one_per_worker() -> None:
+    assert RaySystemConfig(num_workers=6).fragments_per_update == 6
+    assert RaySystemConfig(num_workers=6, batch_fragments=2).fragments_per_update == 2
+
+
+def test_learner_asks_for_a_gpu_only_when_the_cluster_has_one() -> None:
+    cpu_only = {"CPU": 16.0, "memory": 1e9}
+    one_gpu = {"CPU": 16.0, "GPU": 1.0}
+    half_gpu = {"CPU": 16.0, "GPU": 0.5}  # a fraction left of a shared GPU: not a whole one
+    assert learner_num_gpus(mode="auto", cluster_resources=cpu_only) == 0
+    assert learner_num_gpus(mode="auto", cluster_resources=half_gpu) == 0
+    assert learner_num_gpus(mode="auto", cluster_resources=one_gpu) == 1
+    assert learner_num_gpus(mode="always", cluster_resources=one_gpu) == 1
+    assert learner_num_gpus(mode="never", cluster_resources=one_gpu) == 0
+    assert learner_num_gpus(mode="never", cluster_resources=cpu_only) == 0
+    with pytest.raises(RuntimeError, match="has no GPU"):
+        learner_num_gpus(mode="always", cluster_resources=cpu_only)
+    with pytest.raises(ValueError, match="learner_gpu must be one of"):
+        learner_num_gpus(mode="cuda", cluster_resources=one_gpu)
+
+
+def test_split_cpus_worked_examples() -> None:
+    # enough CPUs: one each
+    assert split_cpus(total=16, num_workers=10) == (1.0, 1.0)
+    assert split_cpus(total=11, num_workers=10) == (1.0, 1.0)
+    # the test cluster: the learner keeps 1, 10 workers share 3 -> 0.3 each
+    assert split_cpus(total=4, num_workers=10) == (1.0, pytest.approx(0.3))
+    # this 2-core machine: 1 left for 10 workers -> 0.1 each
+    assert split_cpus(total=2, num_workers=10) == (1.0, pytest.approx(0.1))
+    # 3 CPUs, 3 workers: 2 / 3 = 0.66666.. rounded down to Ray's 1e-4 step
+    assert split_cpus(total=3, num_workers=3) == (1.0, pytest.approx(0.6666))
+    # one CPU: the learner takes half, 2 workers a quarter each
+    assert split_cpus(total=1, num_workers=2) == (0.5, pytest.approx(0.25))
+    learner, worker = split_cpus(total=3, num_workers=7)
+    assert learner + 7 * worker <= 3  # never more than the cluster has
+    with pytest.raises(RuntimeError, match="no CPUs"):
+        split_cpus(total=0, num_workers=2)
+
+
+def test_select_batch_worked_example() -> None:
+    # learner at version 5, lag bound 2: versions 5, 4, 3 are usable; 2 (lag 3) and 6 (a
+    # version the learner does not have) are stale.
+    versions = [3, 5, 2, 4, 5, 6]
+    chosen, stale = select_batch(
+        versions=versions, learner_version=5, batch_fragments=3, max_policy_lag=2
+    )
+    assert stale == [2, 5]
+    assert chosen == [1, 4, 3]  # the two version-5 fragments in arrival order, then version 4
+    # too few usable fragments: none chosen yet, the stale ones still reported
+    chosen, stale = select_batch(
+        versions=versions, learner_version=5, batch_fragments=5, max_policy_lag=2
+    )
+    assert (chosen, stale) == ([], [2, 5])
+    # lag bound 0: only fragments of the learner's own version
+    chosen, stale = select_batch(
+        versions=versions, learner_version=5, batch_fragments=2, max_policy_lag=0
+    )
+    assert (chosen, stale) == ([1, 4], [0, 2, 3, 5])
+
+
+# -- real actors -----------------------------------------------------------------------------
+
+
+class GetSpy:
+    """Wraps `ray.get` on the driver and keeps everything it returned."""
+
+    def __init__(self, real: Any) -> None:
+        self.real = real
+        self.values: list[Any] = []
+
+    def __call__(self, refs: Any, *args: Any, **kwargs: Any) -> Any:
+        out = self.real(refs, *args, **kwargs)
+        self.values.append(out)
+        return out
+
+
+def holds_experience(value: Any) -> bool:
+    """Whether `value` is, or contains, a trajectory or a numpy array."""
+    if isinstance(value, Trajectory | np.ndarray):
+        return True
+    if isinstance(value, dict):
+        return any(holds_experience(v) for v in value.values())
+    if isinstance(value, list | tuple):
+        return any(holds_experience(v) for v in value)
+    if is_dataclass(value) and not isinstance(value, type):
+        return any(holds_experience(getattr(value, f.name)) for f in fields(value))
+    return False
+
+
+@pytest.fixture(scope="module")
+def trained(ray_cluster, tmp_path_factory):
+    """Two workers, three updates, checkpoints every two, with `ray.get` spied on."""
+    out_dir = tmp_path_factory.mktemp("ray_run")
+    spy = GetSpy(ray.get)
+    batch: list[Any] = []  # the driver-side handles of the trajectories of every update
+    gather = RayRunner._gather
+
+    def recording_gather(self: RayRunner) -> list[Any]:
+        fragments = gather(self)
+        batch.extend(f.trajectories for f in fragments)
+        return fragments
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(ray, "get", spy)
+        patch.setattr(RayRunner, "_gather", recording_gather)
+        runner = make_runner(RaySystemConfig(num_workers=2), out_dir=out_dir)
+        try:
+            history = runner.run(iterations=3)
+            nodes = [spy.real(w.node.remote()) for w in runner.workers]
+            league_state = runner.state_dict()["league"]
+        finally:
+            runner.close()
+    return {
+        "history": history,
+        "spy": spy,
+        "batch": batch,
+        "nodes": nodes,
+        "out_dir": out_dir,
+        "league_state": league_state,
+    }
+
+
+def test_connect_uses_the_running_instance(ray_cluster) -> None:
+    assert ray.is_initialized()
+    assert connect(RaySystemConfig(address="auto")) is False  # joins nothing, starts nothing
+
+
+def test_run_end_to_end(trained) -> None:
+    history = trained["history"]
+    assert [m[M.ITERATION] for m in history] == [1.0, 2.0, 3.0]
+    assert history[-1][M.AGENT_STEPS] == 3 * 2 * FRAGMENT_STEPS  # 2 fragments per update
+    for metrics in history:
+        assert 0 <= metrics[M.POLICY_LAG] <= metrics[POLICY_LAG_MAX] <= 4
+        assert 0 < metrics[M.LEARNER_BUSY] <= 1
+        assert metrics[M.AGENT_STEPS_PER_S] >= 0
+        assert np.isfinite(metrics[M.POLICY_LOSS])
+        assert metrics[WORKER_RESTARTS] == 0
+        assert DROPPED_FRAGMENTS in metrics
+    # the league got every finished game (4 per fragment, plus the fragments in flight) and
+    # a snapshot per update besides the latest policy
+    assert history[-1][METRIC_GAMES_TOTAL] >= 3 * 2 * 4
+    assert history[-1][METRIC_SIZE] == 1 + 4  # latest + snapshots of versions 0..3
+    assert len(set(trained["nodes"])) == 1  # one node in the session cluster
+    assert ray.is_initialized()  # the runner left the session's Ray running
+
+
+def test_trajectories_reach_the_learner_by_reference(trained) -> None:
+    assert len(trained["batch"]) == 3 * 2
+    assert all(isinstance(ref, ray.ObjectRef) for ref in trained["batch"])
+    returned = trained["spy"].values
+    assert not any(holds_experience(value) for value in returned)
+    updates = [v for v in returned if isinstance(v, UpdateResult)]
+    assert len(updates) == 3
+    assert all(u.fragments == 2 and u.trajectories == 2 for u in updates)  # resolved there
+
+
+def test_resume_continues_version_and_league(trained, tmp_path) -> None:
+    checkpoints = Path(trained["out_dir"]) / "checkpoints"
+    assert latest_checkpoint(checkpoints) is not None
+    assert latest_checkpoint(checkpoints).name == "checkpoint_00000002.pt"
+    runner = make_runner(RaySystemConfig(num_workers=2), out_dir=tmp_path)
+    try:
+        runner.resume(checkpoints)
+        assert runner.version == runner.learner.version == 2
+        resumed = runner.state_dict()
+        saved_games = resumed["league"]["games"]
+        assert sum(saved_games.values()) > 0
+        assert resumed["learner"]["version"] == 2
+        history = runner.run(iterations=3)
+        assert [m[M.ITERATION] for m in history] == [3.0]
+        after = runner.state_dict()["league"]
+        assert sum(after["games"].values()) > sum(saved_games.values())
+        assert history[-1][METRIC_SIZE] == 1 + 4  # snapshots 0, 1, 2 restored, 3 added
+    finally:
+        runner.close()
+    # the checkpoint layout is LocalRunner's: it loads there too
+    local = LocalRunner(
+        env_params=PARAMS, network=TINY, opponent=OPPONENT, run=RUN, device="cpu", seed=3
+    )
+    local.resume(checkpoints)
+    assert local.learner.version == 2
+    assert local.league.state_dict()["games"] == saved_games
+
+
+def test_killed_worker_is_replaced_and_training_continues(ray_cluster) -> None:
+    killed: list[ray.actor.ActorHandle] = []
+
+    def kill_first_worker(metrics: dict[str, float], iteration: int) -> None:
+        if iteration == 1:
+            killed.append(runner.workers[0])
+            ray.kill(runner.workers[0])
+
+    run = RunConfig(games_per_worker=4, fragment_length=50, chunk_length=25, eval_every=0)
+    runner = make_runner(RaySystemConfig(num_workers=2), run=run, log_fn=kill_first_worker)
+    try:
+        history = runner.run(iterations=4)
+        assert runner.version == 4
+        assert history[-1][WORKER_RESTARTS] >= 1
+        assert runner.workers[0] is not killed[0]
+        assert ray.get(runner.workers[0].node.remote())  # the new worker answers
+        state = runner.learner.state_dict()
+        assert state["version"] == 4
+        assert state["agent_steps"] == 4 * 2 * FRAGMENT_STEPS  # no update lost or repeated
+    finally:
+        runner.close()
+
+
+def test_ten_workers_share_four_cpus_under_a_strict_lag_bound(ray_cluster, caplog) -> None:
+    system = RaySystemConfig(num_workers=10, batch_fragments=2, max_policy_lag=0)
+    run = RunConfig(games_per_worker=2, fragment_length=25, chunk_length=25, eval_every=0)
+    with caplog.at_level(logging.WARNING, logger="mappo.distributed.runner"):
+        runner = make_runner(system, run=run)
+    try:
+        assert runner.worker_cpus == pytest.approx(0.3)  # (4 - 1 for the learner) / 10
+        assert any("asks for 0.3 CPUs" in record.getMessage() for record in caplog.records)
+        assert len(set(ray.get([w.node.remote() for w in runner.workers]))) == 1  # all started
+        history = runner.run(iterations=2)
+        assert runner.version == 2
+        for metrics in history:
+            assert metrics[M.POLICY_LAG] == 0
+            assert metrics[POLICY_LAG_MAX] == 0
+    finally:
+        runner.close()
+
+
+def test_workers_spread_over_two_nodes() -> None:
+    done = subprocess.run(
+        [sys.executable, __file__, "--multinode"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr[-4000:]
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    assert len(report["cluster_nodes"]) == 2
+    assert set(report["worker_nodes"]) == set(report["cluster_nodes"])  # both nodes host one
+    assert report["versions"] == [1, 2]
+    assert report["ray_initialized_after_close"] is False  # the runner joined, so it left
+
+
+def multinode_main() -> None:
+    """Two simulated nodes (1 CPU and 2 CPUs) on this machine; prints a JSON report."""
+    from ray.cluster_utils import Cluster
+
+    torch.set_num_threads(1)
+    store = 128 * 1024**2
+    cluster = Cluster(
+        initialize_head=True,
+        head_node_args={"num_cpus": 2, "object_store_memory": store, "include_dashboard": False},
+    )
+    cluster.add_node(num_cpus=2, object_store_memory=store)
+    cluster.wait_for_nodes()
+    try:
+        runner = make_runner(RaySystemConfig(address=cluster.address, num_workers=2))
+        try:
+            cluster_nodes = sorted(n["NodeID"] for n in ray.nodes() if n["Alive"])
+            worker_nodes = ray.get([w.node.remote() for w in runner.workers])
+            history = runner.run(iterations=2)
+        finally:
+            runner.close()
+        report = {
+            "cluster_nodes": cluster_nodes,
+            "worker_nodes": worker_nodes,
+            "versions": [int(m[M.ITERATION]) for m in history],
+            "ray_initialized_after_close": ray.is_initialized(),
+        }
+    finally:
+        cluster.shutdown()
+    print(json.dumps(report))
+
+
+if __name__ == "__main__" and "--multinode" in sys.argv:
+    multinode_main()
