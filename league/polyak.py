@@ -22,6 +22,7 @@ from league.core import (
     metric_win_rate,
 )
 from league.formulas import polyak_update, windowed_mean, windowed_win_rate
+from league.single import is_new_iteration
 
 logger = logging.getLogger(__name__)
 
@@ -121,12 +122,7 @@ class PolyakOpponent:
         self._frozen = frozen
 
     def on_learner_update(self, weights: Weights, iteration: int) -> None:
-        if self._latest_iteration is not None and iteration <= self._latest_iteration:
-            logger.warning(
-                "ignoring learner iteration %d: already at iteration %d",
-                iteration,
-                self._latest_iteration,
-            )
+        if not is_new_iteration(latest=self._latest_iteration, iteration=iteration, logger=logger):
             return
         self._latest_iteration = iteration
         if self._weights is None:

@@ -33,6 +33,7 @@ from league.core import (
     snapshot_id,
 )
 from league.formulas import sampling_probabilities, windowed_win_rate
+from league.single import is_new_iteration
 
 logger = logging.getLogger(__name__)
 
@@ -161,12 +162,7 @@ class League:
             self._p = None
 
     def on_learner_update(self, weights: Weights, iteration: int) -> None:
-        if self._latest_iteration is not None and iteration <= self._latest_iteration:
-            logger.warning(
-                "ignoring learner iteration %d: already at iteration %d",
-                iteration,
-                self._latest_iteration,
-            )
+        if not is_new_iteration(latest=self._latest_iteration, iteration=iteration, logger=logger):
             return
         self._latest_iteration = iteration
         last = self._last_snapshot_iteration
