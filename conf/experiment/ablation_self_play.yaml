@@ -1,0 +1,27 @@
+# @package _global_
+# The ablation of the opponent scheme: paper_polyak with plain self-play (the opponent is
+# always the latest policy) instead of the Polyak-averaged opponent.
+#   python -m mappo.train experiment=ablation_self_play
+defaults:
+  - override /env: 11v11
+  - override /network: attention
+  - override /opponent: self_play
+  - override /system: cluster
+  - override /logger: wandb_offline
+
+name: ablation_self_play
+iterations: 10000
+
+system:
+  num_workers: 10
+  fragment_length: 400
+
+ppo:
+  clip: 0.1
+  epochs: 5
+
+run:
+  eval_every: 50
+  eval_games: 100
+  checkpoint_every: 50
+  keep_checkpoints: 5

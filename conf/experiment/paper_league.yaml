@@ -1,0 +1,29 @@
+# @package _global_
+# 11 vs 11 against a league of past snapshots (one every 10 iterations, sampled with
+# p_i ∝ w_i^2), attention networks, 10 rollout workers and a GPU learner on a Ray cluster: the
+# paper's setup (Smit et al., 2023). Values the paper does not give (games per worker,
+# iterations) are budgets, not paper values.
+#   ray start --head && python -m mappo.train experiment=paper_league
+defaults:
+  - override /env: 11v11
+  - override /network: attention
+  - override /opponent: league  # snapshot_every 10, psi 2
+  - override /system: cluster
+  - override /logger: wandb_offline
+
+name: paper_league
+iterations: 10000
+
+system:
+  num_workers: 10
+  fragment_length: 400  # one full episode per fragment
+
+ppo:
+  clip: 0.1
+  epochs: 5
+
+run:
+  eval_every: 50
+  eval_games: 100
+  checkpoint_every: 50
+  keep_checkpoints: 5

@@ -1,0 +1,39 @@
+# @package _global_
+# A few minutes on 2 CPU cores: 1 vs 1 against the random team with a small network, 20
+# updates of 32 games x 100 steps (the score against random goes from about 0.5 to about
+# 0.85), then the final evaluation against random, naive and teamwork (eval.md, eval.csv),
+# a checkpoint and match.mp4 of the policy against naive.
+#   python -m mappo.train experiment=smoke
+defaults:
+  - override /env: 1v1
+  - override /network: attention
+  - override /opponent: fixed  # team: random
+  - override /system: local
+  - override /logger: wandb_offline
+
+name: smoke
+iterations: 20
+
+network:
+  hidden_size: 64
+  embed_size: 32
+  num_heads: 2
+  lstm_size: 64
+
+ppo:
+  lr: 1.0e-3
+  num_minibatches: 8
+  entropy_coef: 0.0
+
+system:
+  num_workers: 1
+  games_per_worker: 32
+  fragment_length: 100  # a quarter episode per update; episodes go on across updates
+  chunk_length: 25
+  device: cpu
+  torch_threads: 1  # small networks run fastest on one thread
+
+run:
+  eval_every: 10
+  eval_games: 50
+  checkpoint_every: 10

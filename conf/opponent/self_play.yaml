@@ -1,0 +1,7 @@
+# The opponent is always the learner's latest policy (league.config.SelfPlayConfig).
+defaults:
+  - /schema/opponent_self_play@_here_
+  - _self_
+
+name: self_play
+window: 1000  # games in the logged win rate of the latest policy against itself

@@ -1,0 +1,311 @@
+"""Structured-config schemas of `conf/` and the step from a composed config to real configs.
+
+Two checks stand between a command line and a training run:
+
+1. Types and keys, while Hydra composes. Every group option in `conf/` starts from a schema
+   in Hydra's ConfigStore (`defaults: [/schema/<group>@_here_, _self_]`), so `ppo.clipp=0.2`
+   or `ppo.lr=fast` fails before anything runs. The schemas are generated from the real
+   config dataclasses (`EnvParams`, `NetworkConfig`, `PPOConfig`, `CurriculumConfig`,
+   `RunConfig`, the league configs, `SystemConfig`, `WandbConfig`), so every field of those is
+   a config key with the same default, and a field added there is a key here at once.
+   OmegaConf knows fewer types: `Literal[...]` becomes `str` and `X | None` `Optional[X]`.
+2. Values, in `build`: it constructs the real dataclasses, whose `__post_init__` checks
+   ranges and choices, and turns their errors into a `ConfigError` naming the config key
+   (`opponent.psi`). It also rejects keys added with `+key=value`, which Hydra lets through.
+
+Groups and where their values go:
+
+| key          | its schema mirrors              | and it becomes                              |
+|--------------|---------------------------------|---------------------------------------------|
+| `env`        | `EnvParams`                     | `EnvParams`                                 |
+| `network`    | `NetworkConfig`                 | `NetworkConfig`                             |
+| `opponent`   | the league config of its `name` | `SelfPlayConfig`, `PolyakConfig`, ...       |
+| `system`     | `SystemConfig`                  | `SystemConfig`, part of `RunConfig`, and    |
+|              |                                 | `RaySystemConfig` when `runner` is "ray"    |
+| `logger`     | `WandbConfig`                   | `WandbConfig`                               |
+| `ppo`        | `PPOConfig`                     | `PPOConfig`                                 |
+| `curriculum` | `CurriculumConfig`              | `CurriculumConfig`                          |
+| `run`        | `RunConfig` less worker fields  | `RunConfig`                                 |
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import types
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, Optional, TypeVar
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, OmegaConf
+
+from football_env.params import EnvParams
+from league.config import CONFIG_TYPES, NAME_KEY, SchemeConfig
+from mappo.config import NetworkConfig, PPOConfig
+from mappo.curriculum import CurriculumConfig
+from mappo.runner import RunConfig
+from mappo.wandb_logger import WandbConfig
+
+if TYPE_CHECKING:
+    from mappo.distributed import RaySystemConfig
+
+T = TypeVar("T")
+
+SCHEMA_GROUP = "schema"  # ConfigStore group of the schemas (conf/ files name `/schema/<x>`)
+
+RunnerKind = Literal["local", "ray"]
+RUNNERS: tuple[RunnerKind, ...] = ("local", "ray")
+
+
+@dataclass(frozen=True)
+class SystemConfig:
+    """The `system` config group: how many workers, where they and the learner run.
+
+    `runner="local"` wires workers, learner and league in this process (`LocalRunner`);
+    `runner="ray"` runs them as Ray actors (`mappo.distributed.RayRunner`). The worker fields
+    go to `RunConfig`; the Ray fields (`address` .. `learner_gpu`) to
+    `mappo.distributed.RaySystemConfig`, which checks them, and the local runner ignores them.
+    """
+
+    runner: RunnerKind = "local"
+    num_workers: int = 1  # rollout workers
+    games_per_worker: int = 16  # games each worker plays at once
+    fragment_length: int = 400  # steps per trajectory fragment
+    chunk_length: int = 25  # steps per recurrent training chunk; divides fragment_length
+    device: str | None = None  # the learner's torch device; None: cuda if present, else cpu
+    torch_threads: int | None = None  # torch threads of this process; None: torch's default
+    address: str | None = None  # Ray: None starts a cluster here, "auto" joins a running one
+    num_cpus: int | None = None  # Ray: CPUs of a cluster started here; None: the machine's
+    batch_fragments: int | None = None  # Ray: fragments per update; None: num_workers
+    max_policy_lag: int = 4  # Ray: older fragments (in learner versions) are dropped
+    learner_gpu: str = "auto"  # Ray: "auto" (a GPU when the cluster has one), always, never
+
+    def __post_init__(self) -> None:
+        if self.runner not in RUNNERS:
+            raise ValueError(f"SystemConfig.runner must be one of {RUNNERS}, got {self.runner!r}")
+        if self.torch_threads is not None and self.torch_threads < 1:
+            raise ValueError(
+                f"SystemConfig.torch_threads must be >= 1 or null, got {self.torch_threads}"
+            )
+
+
+RAY_FIELDS = (
+    "address",
+    "num_workers",
+    "num_cpus",
+    "batch_fragments",
+    "max_policy_lag",
+    "learner_gpu",
+)
+SYSTEM_RUN_FIELDS = ("num_workers", "games_per_worker", "fragment_length", "chunk_length")
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """Everything a training run needs, as the validated dataclasses of each part."""
+
+    name: str
+    seed: int
+    iterations: int  # train until the learner has made this many updates
+    resume: Path | None  # a checkpoint file, a checkpoints folder or a run's output folder
+    out_dir: Path
+    env: EnvParams
+    network: NetworkConfig
+    opponent: SchemeConfig
+    system: SystemConfig
+    logger: WandbConfig
+    ppo: PPOConfig
+    curriculum: CurriculumConfig
+    run: RunConfig
+    ray: RaySystemConfig | None  # set when system.runner is "ray"
+
+
+class ConfigError(ValueError):
+    """A config value that a real config dataclass rejects; the message names the key."""
+
+
+# -- schemas -------------------------------------------------------------------------------
+
+
+def mirror(
+    cls: type, *, exclude: tuple[str, ...] = (), first: dict[str, Any] | None = None
+) -> type:
+    """A structured-config dataclass with the fields and defaults of dataclass `cls`.
+
+    `exclude` leaves fields out; `first` maps extra field names to defaults placed first.
+    """
+    hints = typing.get_type_hints(cls)
+    fields: list[tuple[str, Any, Any]] = [
+        (name, type(default), dataclasses.field(default=default))
+        for name, default in (first or {}).items()
+    ]
+    for f in dataclasses.fields(cls):
+        if f.name in exclude:
+            continue
+        if f.default is not dataclasses.MISSING:
+            default = dataclasses.field(default=f.default)
+        else:
+            default = dataclasses.field(default_factory=f.default_factory)
+        fields.append((f.name, _omegaconf_type(hints[f.name]), default))
+    return dataclasses.make_dataclass(f"{cls.__name__}Schema", fields)
+
+
+def _omegaconf_type(hint: Any) -> Any:
+    """The nearest annotation OmegaConf validates: Literal -> its values' type, X | None ->
+    Optional[X], tuple[X, ...] -> Tuple[X, ...]."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is Literal:
+        (kind,) = {type(a) for a in args}
+        return kind
+    if origin in (typing.Union, types.UnionType):
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) == 1 and len(args) == 2:
+            return Optional[_omegaconf_type(rest[0])]  # noqa: UP045 (OmegaConf needs Optional)
+    if origin is tuple:
+        return typing.Tuple[tuple(_omegaconf_type(a) if a is not ... else ... for a in args)]  # noqa: UP006
+    if hint in (int, float, bool, str):
+        return hint
+    raise TypeError(f"no OmegaConf type for the config field annotation {hint!r}")
+
+
+EnvSchema = mirror(EnvParams)
+NetworkSchema = mirror(NetworkConfig)
+PPOSchema = mirror(PPOConfig)
+CurriculumSchema = mirror(CurriculumConfig)
+RunSchema = mirror(RunConfig, exclude=SYSTEM_RUN_FIELDS)
+SystemSchema = mirror(SystemConfig)
+LoggerSchema = mirror(WandbConfig)
+OPPONENT_SCHEMAS = {name: mirror(cls, first={NAME_KEY: name}) for name, cls in CONFIG_TYPES.items()}
+
+
+@dataclass
+class TrainSchema:
+    """The primary config (`conf/config.yaml`); groups are checked by their own schemas."""
+
+    name: str = "train"  # names the run (output folder, wandb run)
+    seed: int = 0
+    iterations: int = 100
+    resume: Optional[str] = None  # noqa: UP045 (OmegaConf needs Optional)
+    out_dir: str = MISSING  # `${hydra:runtime.output_dir}`: everything the run writes
+    env: Any = MISSING
+    network: Any = MISSING
+    opponent: Any = MISSING
+    system: Any = MISSING
+    logger: Any = MISSING
+    ppo: Any = dataclasses.field(default_factory=PPOSchema)
+    curriculum: Any = dataclasses.field(default_factory=CurriculumSchema)
+    run: Any = dataclasses.field(default_factory=RunSchema)
+
+
+def register() -> None:
+    """Store the schemas in Hydra's ConfigStore (idempotent); call before composing."""
+    store = ConfigStore.instance()
+    store.store(group=SCHEMA_GROUP, name="train", node=TrainSchema)
+    for name, node in (
+        ("env", EnvSchema),
+        ("network", NetworkSchema),
+        ("system", SystemSchema),
+        ("logger", LoggerSchema),
+    ):
+        store.store(group=SCHEMA_GROUP, name=name, node=node)
+    for name, node in OPPONENT_SCHEMAS.items():
+        store.store(group=SCHEMA_GROUP, name=f"opponent_{name}", node=node)
+
+
+# -- composed config -> real configs -------------------------------------------------------
+
+
+def build(cfg: DictConfig) -> TrainSettings:
+    """The validated `TrainSettings` of a composed config, or a `ConfigError`."""
+    _check_no_unknown_keys(cfg, path="")
+    values: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
+    if not isinstance(values["iterations"], int) or values["iterations"] < 1:
+        raise ConfigError(f"iterations must be a positive integer, got {values['iterations']!r}")
+    resume = values["resume"]
+    if resume is not None and not Path(resume).exists():
+        raise ConfigError(f"resume: no checkpoint file or folder at {resume}")
+    system_values = values["system"]
+    run_values = {**values["run"], **{k: system_values[k] for k in SYSTEM_RUN_FIELDS}}
+    run_paths = {k: f"system.{k}" for k in SYSTEM_RUN_FIELDS}
+    opponent_values = {k: v for k, v in values["opponent"].items() if k != NAME_KEY}
+    system = _make("system", SystemConfig, system_values)
+    return TrainSettings(
+        name=values["name"],
+        seed=values["seed"],
+        iterations=values["iterations"],
+        resume=None if resume is None else Path(resume),
+        out_dir=Path(values["out_dir"]),
+        env=_make("env", EnvParams, values["env"]),
+        network=_make("network", NetworkConfig, values["network"]),
+        opponent=_make("opponent", _opponent_type(values["opponent"]), opponent_values),
+        system=system,
+        logger=_make("logger", WandbConfig, values["logger"]),
+        ppo=_make("ppo", PPOConfig, values["ppo"]),
+        curriculum=_make("curriculum", CurriculumConfig, values["curriculum"]),
+        run=_make("run", RunConfig, run_values, paths=run_paths),
+        ray=_ray_config(system) if system.runner == "ray" else None,
+    )
+
+
+def _ray_config(system: SystemConfig) -> RaySystemConfig:
+    try:
+        from mappo.distributed import RaySystemConfig
+    except ImportError as error:
+        raise ConfigError(
+            f"system.runner: 'ray' needs mappo.distributed, which cannot be imported ({error}); "
+            "use system=local"
+        ) from None
+    return _make("system", RaySystemConfig, {k: getattr(system, k) for k in RAY_FIELDS})
+
+
+def _opponent_type(values: Mapping[str, Any]) -> Callable[..., SchemeConfig]:
+    name = values[NAME_KEY]
+    if name not in CONFIG_TYPES:
+        raise ConfigError(
+            f"opponent.{NAME_KEY} must be one of {sorted(CONFIG_TYPES)}, got {name!r}"
+        )
+    return CONFIG_TYPES[name]
+
+
+def _make(
+    group: str,
+    cls: Callable[..., T],
+    values: Mapping[str, Any],
+    *,
+    paths: Mapping[str, str] | None = None,
+) -> T:
+    """`cls(**values)` (lists as tuples), its ValueError/TypeError re-raised naming the keys.
+
+    The real dataclasses name the offending field in their messages; every field name found
+    there is reported as its config path (`group.field`, or `paths[field]`).
+    """
+    kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+    try:
+        return cls(**kwargs)
+    except (TypeError, ValueError) as error:
+        message = str(error)
+        names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+        found = [n for n in names if re.search(rf"(?<!\w){n}(?!\w)", message)]
+        where = ", ".join((paths or {}).get(n, f"{group}.{n}") for n in found) or group
+        raise ConfigError(f"{where}: {message}") from None
+
+
+def _check_no_unknown_keys(node: Any, *, path: str) -> None:
+    """Keys a schema does not define (Hydra lets `+key=value` add them) are errors."""
+    if not isinstance(node, DictConfig):
+        return
+    schema = OmegaConf.get_type(node)
+    if dataclasses.is_dataclass(schema):
+        allowed = [f.name for f in dataclasses.fields(schema)]
+        unknown = [str(k) for k in node if str(k) not in allowed]
+        if unknown:
+            where = f"{path}.{unknown[0]}" if path else unknown[0]
+            raise ConfigError(
+                f"{where}: unknown config key; {path or 'the top level'} has the keys {allowed}"
+            )
+    for key in node:
+        name = str(key)
+        _check_no_unknown_keys(node._get_node(name), path=f"{path}.{name}" if path else name)

@@ -1,0 +1,263 @@
+"""Train MA-PPO on the football simulator: `python -m mappo.train experiment=smoke`.
+
+Hydra composes `conf/config.yaml` with its groups (env, network, opponent, system, logger)
+and an optional `experiment=` preset; `mappo.schema.build` turns the result into validated
+config dataclasses. Then, top to bottom: seed, build the logger and the training system,
+train, checkpoint, evaluate against the handcrafted teams, record a match, report.
+
+Everything a run writes lands in its Hydra output folder (`out_dir`, the job folder in a
+`-m` sweep):
+
+    .hydra/                      the composed config and the overrides
+    train.log                    the job's log
+    checkpoints/checkpoint_*.pt  the last `run.keep_checkpoints` checkpoints
+    eval.md, eval.csv            the final evaluation, one row per opponent
+    match.mp4                    the policy (home) against `naive` (away), one episode
+    wandb/offline-run-*/         the wandb run (`wandb sync` uploads it)
+
+`build_runner` is the seam between the entry point and the training system: `system.runner`
+picks `LocalRunner` (one process) or the Ray actors of `mappo.distributed`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import logging
+import os
+import sys
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import hydra
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from mappo import schema
+from mappo.checkpoint import CheckpointError
+from mappo.evaluation import EvalResult, evaluate
+from mappo.networks.policy import Policy
+from mappo.runner import LocalRunner, LogFn
+from mappo.schema import ConfigError, TrainSettings
+from mappo.video import record_policy_match
+from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
+
+log = logging.getLogger(__name__)
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
+VIDEO_OPPONENT = "naive"
+EVAL_MD, EVAL_CSV, VIDEO_FILE = "eval.md", "eval.csv", "match.mp4"
+EVAL_COLUMNS = (
+    "opponent",
+    "games",
+    "wins",
+    "draws",
+    "losses",
+    "score",
+    "score_stderr",
+    "goals_for",
+    "goals_against",
+)
+
+schema.register()
+
+
+class LearnerHandle(Protocol):
+    @property
+    def version(self) -> int: ...
+
+    def weights(self) -> dict[str, torch.Tensor]: ...
+
+
+class Runner(Protocol):
+    """What the entry point needs from a training system (`LocalRunner`, the Ray runner)."""
+
+    @property
+    def learner(self) -> LearnerHandle: ...
+
+    def run(self, iterations: int) -> list[dict[str, float]]: ...
+
+    def save(self) -> Path | None: ...
+
+    def resume(self, path: str | Path) -> None: ...
+
+
+@contextlib.contextmanager
+def build_runner(settings: TrainSettings, *, log_fn: LogFn) -> Iterator[Runner]:
+    """The training system `settings.system.runner` names, writing under `out_dir`; closed
+    (Ray actors killed) when the `with` block ends."""
+    parts: dict[str, Any] = {
+        "env_params": settings.env,
+        "network": settings.network,
+        "ppo": settings.ppo,
+        "curriculum": settings.curriculum,
+        "opponent": settings.opponent,
+        "run": settings.run,
+        "out_dir": settings.out_dir,
+        "seed": settings.seed,
+        "device": settings.system.device,
+        "log_fn": log_fn,
+    }
+    if settings.ray is None:
+        yield LocalRunner(**parts)
+        return
+    from mappo.distributed import RayRunner
+
+    with RayRunner(**parts, system=settings.ray) as runner:
+        yield runner
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    iteration: int  # the learner's last update
+    results: dict[str, EvalResult]  # the final evaluation, by opponent
+    checkpoint: Path | None
+    wandb_run: Path | None  # the wandb run folder; None when the logger is disabled
+
+
+def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
+    """One training run; `config` (the resolved config) is recorded with the wandb run."""
+    out = settings.out_dir
+    torch.manual_seed(settings.seed)  # every part also seeds its own generators from it
+    if settings.system.torch_threads is not None:
+        torch.set_num_threads(settings.system.torch_threads)
+
+    logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
+    with logger, build_runner(settings, log_fn=logger.log) as runner:
+        if settings.resume is not None:
+            runner.resume(checkpoint_source(settings.resume))
+            log.info("resumed from %s at iteration %d", settings.resume, runner.learner.version)
+
+        # collect -> update -> evaluate -> checkpoint, metrics to wandb every iteration
+        runner.run(settings.iterations)
+        iteration = runner.learner.version
+        checkpoint = runner.save()
+
+        policy = Policy(settings.network)
+        policy.load_state_dict(runner.learner.weights())
+        results = {
+            opponent: evaluate(
+                policy,
+                opponent,
+                games=settings.run.eval_games,
+                params=settings.env,
+                seed=settings.seed + iteration,
+            )
+            for opponent in settings.run.eval_opponents
+        }
+        write_eval_tables(results, out)
+        logger.log(eval_metrics(results), iteration)
+        logger.log_table(EVAL_TABLE, EVAL_COLUMNS, eval_rows(results), iteration)
+
+        video = record_policy_match(
+            policy, VIDEO_OPPONENT, params=settings.env, path=out / VIDEO_FILE, seed=settings.seed
+        )
+        logger.log_video(VIDEO, video, iteration, caption=f"policy vs {VIDEO_OPPONENT}")
+    return TrainResult(iteration, results, checkpoint, logger.run_dir)
+
+
+def checkpoint_source(path: Path) -> Path:
+    """A checkpoint file or folder; an earlier run's output folder means its checkpoints/."""
+    nested = path / "checkpoints"
+    return nested if path.is_dir() and nested.is_dir() else path
+
+
+# -- the evaluation table ------------------------------------------------------------------
+
+
+def eval_rows(results: Mapping[str, EvalResult]) -> list[list[Any]]:
+    """One row per opponent, in `EVAL_COLUMNS` order."""
+    return [
+        [
+            name,
+            r.games,
+            r.wins,
+            r.draws,
+            r.losses,
+            r.score,
+            r.score_stderr,
+            r.goals_for,
+            r.goals_against,
+        ]
+        for name, r in results.items()
+    ]
+
+
+def eval_metrics(results: Mapping[str, EvalResult]) -> dict[str, float]:
+    """`eval/<opponent>/*` of every opponent."""
+    return {k: v for name, r in results.items() for k, v in r.as_metrics(name).items()}
+
+
+def format_eval_table(results: Mapping[str, EvalResult]) -> str:
+    """A Markdown table: opponent, games, W/D/L, score ± s.e., goals for and against."""
+    lines = [
+        "| opponent | games | W / D / L | score ± s.e. | goals for | goals against |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for name, r in results.items():
+        lines.append(
+            f"| {name} | {r.games} | {r.wins} / {r.draws} / {r.losses} "
+            f"| {r.score:.3f} ± {r.score_stderr:.3f} | {r.goals_for:.2f} | {r.goals_against:.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def write_eval_tables(results: Mapping[str, EvalResult], out_dir: Path) -> None:
+    """`eval.md` (Markdown, score = mean outcome: win 1, draw 0.5, loss 0) and `eval.csv`."""
+    note = "\nscore: mean game outcome of the policy (home), win 1, draw 0.5, loss 0\n"
+    (out_dir / EVAL_MD).write_text(format_eval_table(results) + "\n" + note)
+    with (out_dir / EVAL_CSV).open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(EVAL_COLUMNS)
+        writer.writerows(eval_rows(results))
+
+
+def report(settings: TrainSettings, result: TrainResult, seconds: float) -> str:
+    """What a run prints at the end: the evaluation table and where every file went."""
+    out = settings.out_dir.resolve()
+    n_home, n_away = settings.env.team_sizes
+
+    def inside(path: Path | None) -> str:
+        return "-" if path is None else os.path.relpath(path.resolve(), out)
+
+    rows = [
+        ("checkpoint", inside(result.checkpoint)),
+        ("evaluation", f"{EVAL_MD}, {EVAL_CSV}"),
+        ("video", f"{VIDEO_FILE} (policy vs {VIDEO_OPPONENT})"),
+        ("wandb", inside(result.wandb_run)),
+        ("config", ".hydra/config.yaml"),
+        ("log", "train.log"),
+    ]
+    lines = [
+        f"{settings.name}: {n_home}v{n_away}, {result.iteration} iterations, "
+        f"{seconds / 60:.1f} min. Final evaluation (score: win 1, draw 0.5, loss 0):",
+        "",
+        format_eval_table(result.results),
+        "",
+        f"Outputs in {out}/",
+        *(f"  {key:<11} {value}" for key, value in rows),
+    ]
+    if result.wandb_run is not None and settings.logger.mode == "offline":
+        lines.append(f"Upload the wandb run: wandb sync {result.wandb_run}")
+    return "\n".join(lines)
+
+
+@hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name="config")
+def main(cfg: DictConfig) -> None:
+    begin = time.perf_counter()
+    try:
+        settings = schema.build(cfg)
+        config = OmegaConf.to_container(cfg, resolve=True)
+        result = train(settings, config=config)  # type: ignore[arg-type]
+    except ConfigError as error:
+        sys.exit(f"config error: {error}")
+    except CheckpointError as error:
+        sys.exit(f"checkpoint error: {error}")
+    print(report(settings, result, time.perf_counter() - begin))
+
+
+if __name__ == "__main__":
+    main()

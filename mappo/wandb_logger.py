@@ -1,0 +1,161 @@
+"""Weights & Biases logging of a training run: config, metrics, tables, videos.
+
+    logger = WandbLogger(WandbConfig(mode="offline"), name="smoke", config=resolved, out_dir=out)
+    runner = LocalRunner(..., log_fn=logger.log)       # metrics per iteration, step=iteration
+    logger.log_table(EVAL_TABLE, columns, rows, iteration)
+    logger.log_video(VIDEO, out / "match.mp4", iteration)
+    logger.finish()                                    # or use it as a context manager
+
+`mode="offline"` (the default) needs no account and no network: the run is written to
+`<out_dir>/wandb/offline-run-*/` and can be uploaded later with `wandb sync <that folder>` or
+read back with `mappo.wandb_reader`. `online` streams to wandb.ai (log in first), `disabled`
+makes every call a no-op. Nothing prompts and nothing is printed (`silent`).
+
+Metric names are those of `mappo.metrics` and `league.core` (`losses/*`, `train/*`, `env/*`,
+`eval/<team>/*`, `league/*`); every `table_every` iterations the league's per-opponent win
+rates, sampling probabilities and game counts are also logged as one table, `league/table`.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final, Literal
+
+import wandb
+
+from league.core import metric_games, metric_p, metric_win_rate
+
+log = logging.getLogger(__name__)
+
+Mode = Literal["offline", "online", "disabled"]
+MODES: tuple[Mode, ...] = ("offline", "online", "disabled")
+
+# Keys of what is logged besides the scalar metrics.
+LEAGUE_TABLE: Final = "league/table"  # opponent, win_rate, p, games: one row per opponent
+EVAL_TABLE: Final = "eval/table"  # the final evaluation, one row per opponent
+VIDEO: Final = "media/match"  # a game of the trained policy against a handcrafted team
+
+LEAGUE_COLUMNS: Final = ("opponent", "win_rate", "p", "games")
+_WIN_RATE_PREFIX = metric_win_rate("")
+_P_PREFIX = metric_p("")
+_GAMES_PREFIX = metric_games("")
+
+
+@dataclass(frozen=True)
+class WandbConfig:
+    """The `logger` config group: where and how a run is recorded."""
+
+    mode: Mode = "offline"
+    project: str = "football-marl"
+    entity: str | None = None  # a wandb user or team; None: the logged-in user's default
+    group: str | None = None  # groups runs in the wandb UI (e.g. the seeds of one sweep)
+    tags: tuple[str, ...] = ()
+    table_every: int = 10  # iterations between league tables; 0: never
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"WandbConfig.mode must be one of {MODES}, got {self.mode!r}")
+        if not self.project:
+            raise ValueError("WandbConfig.project must be a non-empty string")
+        if isinstance(self.table_every, bool) or not isinstance(self.table_every, int):
+            raise ValueError(f"WandbConfig.table_every must be an int, got {self.table_every!r}")
+        if self.table_every < 0:
+            raise ValueError(f"WandbConfig.table_every must be >= 0, got {self.table_every}")
+        object.__setattr__(self, "tags", tuple(self.tags))
+
+
+def league_table_rows(metrics: Mapping[str, float]) -> list[list[Any]]:
+    """Rows (opponent, win rate, sampling probability, games) of the league metrics present.
+
+    {"league/win_rate/snapshot_10": 0.4, "league/p/snapshot_10": 0.25,
+     "league/games/snapshot_10": 120.0} -> [["snapshot_10", 0.4, 0.25, 120]]
+    """
+    rows = []
+    for key in sorted(k for k in metrics if k.startswith(_WIN_RATE_PREFIX)):
+        opponent = key.removeprefix(_WIN_RATE_PREFIX)
+        p = metrics.get(_P_PREFIX + opponent)
+        games = metrics.get(_GAMES_PREFIX + opponent)
+        rows.append([opponent, metrics[key], p, None if games is None else int(games)])
+    return rows
+
+
+class WandbLogger:
+    """One wandb run, written under `out_dir` (the Hydra output folder of the job)."""
+
+    def __init__(
+        self,
+        config: WandbConfig,
+        *,
+        name: str,
+        run_config: Mapping[str, Any],
+        out_dir: str | Path,
+    ) -> None:
+        self.config = config
+        out_dir = Path(out_dir).resolve()
+        out_dir.mkdir(parents=True, exist_ok=True)
+        # Staged media and tables belong to the run (an offline run needs them to sync later);
+        # wandb reads this folder from the environment only.
+        os.environ["WANDB_DATA_DIR"] = str(out_dir / "wandb" / "data")
+        self.run = wandb.init(
+            mode=config.mode,
+            project=config.project,
+            entity=config.entity,
+            group=config.group,
+            tags=list(config.tags),
+            name=name,
+            dir=str(out_dir),
+            config=dict(run_config),
+            settings=wandb.Settings(silent=True, console="off", reinit="finish_previous"),
+        )
+        log.info("wandb %s run in %s", config.mode, self.run_dir or "(disabled)")
+
+    @property
+    def run_dir(self) -> Path | None:
+        """The run folder (`.../wandb/offline-run-*`), None when disabled."""
+        if self.config.mode == "disabled":
+            return None
+        return Path(self.run.dir).parent
+
+    def log(self, metrics: Mapping[str, float], iteration: int) -> None:
+        """Scalars at `step=iteration` (the `LocalRunner` `log_fn`), plus the league table."""
+        data: dict[str, Any] = dict(metrics)
+        every = self.config.table_every
+        rows = league_table_rows(metrics) if every and iteration % every == 0 else []
+        if rows:
+            data[LEAGUE_TABLE] = wandb.Table(columns=list(LEAGUE_COLUMNS), data=rows)
+        self.run.log(data, step=iteration)
+
+    def log_table(
+        self, key: str, columns: Sequence[str], rows: Sequence[Sequence[Any]], iteration: int
+    ) -> None:
+        self.run.log(
+            {key: wandb.Table(columns=list(columns), data=[list(r) for r in rows])},
+            step=iteration,
+        )
+
+    def log_video(
+        self, key: str, path: str | Path, iteration: int, *, caption: str | None = None
+    ) -> None:
+        """A video file (MP4 or GIF; the format follows the extension) as `wandb.Video`."""
+        self.run.log({key: wandb.Video(str(path), caption=caption)}, step=iteration)
+
+    def finish(self, exit_code: int = 0) -> None:
+        """End the run and wait until it is on disk.
+
+        `run.finish` alone can return before wandb's service has written the run's log file
+        (offline runs with tables or videos); `wandb.teardown` flushes it and stops the
+        service, which the next `wandb.init` starts again.
+        """
+        self.run.finish(exit_code=exit_code)
+        wandb.teardown(exit_code=exit_code)
+
+    def __enter__(self) -> WandbLogger:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        """Finish the run; an exception marks it failed (exit code 1)."""
+        self.finish(exit_code=0 if exc_type is None else 1)

@@ -1,0 +1,332 @@
+"""The Hydra config tree and its schemas: every option composes into valid real configs; wrong
+keys, types, values and options fail at start with a message naming the key."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import subprocess
+import sys
+import typing
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Literal, Optional
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.errors import ConfigCompositionException, MissingConfigException
+from omegaconf import DictConfig
+
+from football_env.params import EnvParams
+from league import FixedConfig, LeagueConfig, PolyakConfig, SelfPlayConfig
+from mappo import schema
+from mappo.config import NetworkConfig, PPOConfig
+from mappo.curriculum import CurriculumConfig
+from mappo.runner import RunConfig
+from mappo.schema import ConfigError, SystemConfig, TrainSettings
+from mappo.train import CONFIG_DIR
+from mappo.wandb_logger import WandbConfig
+
+GROUPS = ("env", "network", "opponent", "system", "logger", "experiment")
+
+
+def options(group: str) -> list[str]:
+    return sorted(p.stem for p in (CONFIG_DIR / group).glob("*.yaml"))
+
+
+def ray_available() -> bool:
+    try:
+        import mappo.distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def hydra_context() -> Iterator[None]:
+    schema.register()
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base="1.3"):
+        yield
+
+
+def composed(*overrides: str) -> DictConfig:
+    return compose("config", overrides=[*overrides, "out_dir=/nonexistent/out"])
+
+
+def settings(*overrides: str) -> TrainSettings:
+    return schema.build(composed(*overrides))
+
+
+# -- the tree --------------------------------------------------------------------------
+
+
+def test_every_group_has_the_options_the_design_names():
+    assert options("env") == ["11v11", "1v1", "2v2", "5v5"]
+    assert options("network") == ["attention", "feedforward"]
+    assert options("opponent") == ["fixed", "league", "polyak", "self_play"]
+    assert options("system") == ["cluster", "local"]
+    assert options("logger") == ["disabled", "wandb_offline", "wandb_online"]
+    assert set(options("experiment")) >= {
+        "smoke",
+        "paper_polyak",
+        "paper_league",
+        "ablation_self_play",
+        "ablation_feedforward",
+    }
+
+
+@pytest.mark.parametrize(
+    "override",
+    [f"{group}={option}" for group in GROUPS if group != "experiment" for option in options(group)],
+)
+def test_every_group_option_composes_and_builds(hydra_context, override):
+    if override == "system=cluster" and not ray_available():
+        with pytest.raises(ConfigError, match=r"system\.runner"):
+            settings(override)
+        return
+    built = settings(override)
+    assert isinstance(built.env, EnvParams)
+    assert built.out_dir == Path("/nonexistent/out")
+
+
+@pytest.mark.parametrize("preset", options("experiment"))
+def test_every_preset_composes_and_builds(hydra_context, preset):
+    cfg = composed(f"experiment={preset}")
+    assert cfg.name == preset
+    if cfg.system.runner == "ray" and not ray_available():
+        with pytest.raises(ConfigError, match=r"system\.runner"):
+            schema.build(cfg)
+        return
+    built = schema.build(cfg)
+    assert built.iterations >= 10
+    assert built.run.eval_opponents == ("random", "naive", "teamwork")
+
+
+def test_the_defaults_are_the_code_defaults_and_the_papers(hydra_context):
+    built = settings()
+    assert built.ppo == PPOConfig()  # clip 0.1, 5 epochs from the paper
+    assert built.ppo.clip == 0.1
+    assert built.ppo.epochs == 5
+    assert built.curriculum == CurriculumConfig()
+    assert built.network == NetworkConfig()
+    assert built.opponent == SelfPlayConfig()
+    assert built.env == EnvParams.for_team_size(1, spawn="random")
+    assert built.system == SystemConfig()
+    assert built.logger == WandbConfig()
+    assert built.resume is None
+    assert built.ray is None
+    assert settings("opponent=polyak").opponent == PolyakConfig(alpha=0.01, freeze_threshold=0.55)
+    assert settings("opponent=league").opponent == LeagueConfig(snapshot_every=10, psi=2.0)
+    assert settings("opponent=fixed").opponent == FixedConfig(team="random")
+
+
+def test_groups_set_what_they_promise(hydra_context):
+    assert settings("env=11v11").env.team_sizes == (11, 11)
+    assert settings("env=11v11").env.spawn == "formation"
+    assert settings("env=2v2").env.spawn == "random"
+    assert settings("env=5v5").env.team_sizes == (5, 5)
+    assert settings("network=feedforward").network.encoder == "feedforward"
+    assert settings("logger=disabled").logger.mode == "disabled"
+    assert settings("logger=wandb_online").logger.mode == "online"
+    local = settings("system=local")
+    assert local.system.runner == "local"
+    assert local.ray is None
+    cfg = composed("system=cluster")
+    assert (cfg.system.runner, cfg.system.address, cfg.system.num_workers) == ("ray", "auto", 10)
+    assert cfg.system.learner_gpu == "auto"
+
+
+def test_system_worker_fields_reach_run_config(hydra_context):
+    built = settings(
+        "system.num_workers=3",
+        "system.games_per_worker=8",
+        "system.fragment_length=100",
+        "system.chunk_length=20",
+        "run.eval_games=7",
+    )
+    assert built.run == RunConfig(
+        num_workers=3, games_per_worker=8, fragment_length=100, chunk_length=20, eval_games=7
+    )
+
+
+def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context):
+    smoke = settings("experiment=smoke")
+    assert smoke.env.team_sizes in ((1, 1), (2, 2))
+    assert 10 <= smoke.iterations <= 20
+    assert smoke.network.hidden_size <= 64
+    assert smoke.system.runner == "local"
+    for preset in ("paper_polyak", "paper_league", "ablation_self_play", "ablation_feedforward"):
+        cfg = composed(f"experiment={preset}")
+        assert list(cfg.env.team_sizes) == [11, 11]
+        assert cfg.system.num_workers == 10
+        assert cfg.system.runner == "ray"
+        assert cfg.system.learner_gpu == "auto"
+        assert cfg.system.fragment_length == 400
+        assert (cfg.ppo.clip, cfg.ppo.epochs) == (0.1, 5)
+    assert composed("experiment=paper_league").opponent.psi == 2.0
+    assert composed("experiment=paper_polyak").opponent.alpha == 0.01
+    assert composed("experiment=ablation_self_play").opponent.name == "self_play"
+    assert composed("experiment=ablation_feedforward").network.encoder == "feedforward"
+
+
+def test_command_line_overrides_beat_the_preset(hydra_context):
+    built = settings("experiment=smoke", "iterations=3", "env=2v2", "opponent=league")
+    assert built.iterations == 3
+    assert built.env.team_sizes == (2, 2)
+    assert isinstance(built.opponent, LeagueConfig)
+
+
+@pytest.mark.parametrize("preset", options("experiment"))
+def test_every_preset_takes_every_opponent(hydra_context, preset):
+    # presets set no opponent keys, so `opponent=<any>` composes (the other groups' options
+    # share one schema each)
+    for option in options("opponent"):
+        assert composed(f"experiment={preset}", f"opponent={option}").opponent.name == option
+
+
+# -- the schemas mirror the real dataclasses --------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("real", "schema_type", "left_out"),
+    [
+        (EnvParams, schema.EnvSchema, ()),
+        (NetworkConfig, schema.NetworkSchema, ()),
+        (PPOConfig, schema.PPOSchema, ()),
+        (CurriculumConfig, schema.CurriculumSchema, ()),
+        (SystemConfig, schema.SystemSchema, ()),
+        (WandbConfig, schema.LoggerSchema, ()),
+        (RunConfig, schema.RunSchema, schema.SYSTEM_RUN_FIELDS),
+        (LeagueConfig, schema.OPPONENT_SCHEMAS["league"], ()),
+        (PolyakConfig, schema.OPPONENT_SCHEMAS["polyak"], ()),
+    ],
+)
+def test_schema_has_every_field_and_default_of_its_dataclass(real, schema_type, left_out):
+    expected = {
+        f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        for f in dataclasses.fields(real)
+        if f.name not in left_out
+    }
+    got = {f.name: f.default for f in dataclasses.fields(schema_type) if f.name != "name"}
+    assert got == expected
+
+
+def test_omegaconf_types_of_the_annotations():
+    assert schema._omegaconf_type(Literal["a", "b"]) is str
+    assert schema._omegaconf_type(int | None) == Optional[int]  # noqa: UP045
+    assert schema._omegaconf_type(tuple[str, ...]) == typing.Tuple[str, ...]  # noqa: UP006
+    assert schema._omegaconf_type(tuple[int, int]) == typing.Tuple[int, int]  # noqa: UP006
+    assert schema._omegaconf_type(float) is float
+    with pytest.raises(TypeError, match="no OmegaConf type"):
+        schema._omegaconf_type(dict[str, int])
+
+
+def test_opponent_schemas_carry_their_name():
+    for name, node in schema.OPPONENT_SCHEMAS.items():
+        assert node().name == name
+
+
+def test_ray_fields_default_like_the_ray_system_config():
+    if not ray_available():
+        pytest.skip("mappo.distributed is not importable")
+    from mappo.distributed import RaySystemConfig
+
+    system = SystemConfig()
+    ray = RaySystemConfig()
+    for key in schema.RAY_FIELDS:
+        if key != "num_workers":  # local default 1, Ray default 10 (the cluster option's)
+            assert getattr(system, key) == getattr(ray, key), key
+
+
+# -- errors ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        (
+            ["opponent=league", "opponent.psi=-1"],
+            r"^opponent\.psi: LeagueConfig\.psi must be a finite number >= 0, got -1\.0$",
+        ),
+        (["opponent=polyak", "opponent.alpha=0"], r"^opponent\.alpha: .*in \(0, 1\], got 0\.0"),
+        (["opponent=polyak", "opponent.alpha=1.5"], r"^opponent\.alpha: .*in \(0, 1\], got 1\.5"),
+        (["opponent=fixed", "opponent.team=messi"], r"^opponent\.team: .*\['naive', 'random'"),
+        (["env.team_sizes=[0,0]"], r"^env\.team_sizes: .* = 0 is outside 1\.\.11"),
+        (["env.team_sizes=[2,12]"], r"^env\.team_sizes: .* = 12 is outside 1\.\.11"),
+        (["env.spawn=everywhere"], r"^env\.spawn: spawn must be 'formation' or 'random'"),
+        (["network.encoder=cnn"], r"^network\.encoder: .*\('attention', 'feedforward'\)"),
+        (["network.embed_size=30"], r"^network\.embed_size, network\.num_heads: "),
+        (["ppo.clip=0"], r"^ppo\.clip: PPOConfig\.clip must be > 0"),
+        (["curriculum.threshold=2"], r"^curriculum\.threshold: .*\[0, 1\]"),
+        (
+            ["system.fragment_length=30"],
+            r"^system\.fragment_length, system\.chunk_length: .* must be a multiple of",
+        ),
+        (["system.num_workers=0"], r"^system\.num_workers: .*positive int"),
+        (["system.runner=slurm"], r"^system\.runner: .*\('local', 'ray'\)"),
+        (["logger.mode=loud"], r"^logger\.mode: .*\('offline', 'online', 'disabled'\)"),
+        (["iterations=0"], r"^iterations must be a positive integer"),
+        (["resume=/nonexistent/run"], r"^resume: no checkpoint file or folder"),
+        (["+foo=1"], r"^foo: unknown config key; the top level has the keys \['name', 'seed'"),
+        (["+ppo.clipp=0.2"], r"^ppo\.clipp: unknown config key; ppo has the keys \['clip'"),
+        (["+env.players=3"], r"^env\.players: unknown config key"),
+    ],
+)
+def test_bad_values_fail_naming_the_key_and_the_allowed_values(hydra_context, overrides, match):
+    with pytest.raises(ConfigError, match=match):
+        settings(*overrides)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        (["ppo.clipp=0.2"], r"Could not override 'ppo\.clipp'"),
+        (["ppo.lr=fast"], r"Error merging override ppo\.lr=fast"),
+        (["env.team_sizes=[one,two]"], r"Error merging override env\.team_sizes"),
+        (["seed=zero"], r"Error merging override seed=zero"),
+    ],
+)
+def test_unknown_keys_and_wrong_types_fail_while_composing(hydra_context, overrides, match):
+    with pytest.raises(ConfigCompositionException, match=match):
+        composed(*overrides)
+
+
+@pytest.mark.parametrize("override", ["opponent=foo", "env=3v3", "experiment=nope"])
+def test_an_unknown_group_option_lists_the_available_ones(hydra_context, override):
+    group = override.split("=")[0]
+    with pytest.raises(MissingConfigException) as info:
+        composed(override)
+    message = str(info.value)
+    assert f"Available options in '{group}'" in message
+    assert all(option in message for option in options(group))
+
+
+def cli(tmp_path: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    cwd = tmp_path / "cwd"
+    cwd.mkdir(exist_ok=True)
+    return subprocess.run(
+        [sys.executable, "-m", "mappo.train", *args, f"hydra.run.dir={tmp_path / 'run'}"],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
+    )
+
+
+def test_the_command_line_prints_a_config_error_in_one_line(tmp_path):
+    done = cli(tmp_path, "opponent=league", "opponent.psi=-1")
+    assert done.returncode != 0
+    assert done.stderr.strip().splitlines() == [
+        "config error: opponent.psi: LeagueConfig.psi must be a finite number >= 0, got -1.0"
+    ]
+    assert "Traceback" not in done.stdout + done.stderr
+    assert list((tmp_path / "cwd").iterdir()) == []
+
+
+def test_the_command_line_rejects_an_unknown_key_without_a_traceback(tmp_path):
+    done = cli(tmp_path, "ppo.clipp=0.2")
+    assert done.returncode != 0
+    assert "Key 'clipp' not in" in done.stderr
+    assert "full_key: ppo.clipp" in done.stderr
+    assert "Traceback" not in done.stdout + done.stderr

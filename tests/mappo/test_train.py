@@ -1,0 +1,235 @@
+"""The training entry point end to end: `python -m mappo.train` on tiny settings writes its
+checkpoint, evaluation tables, video and offline wandb run into Hydra's output folder (the job
+folders of a sweep), nothing into the working directory, and `resume=` continues a run."""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio_ffmpeg
+import pytest
+from hydra import compose, initialize_config_dir
+
+from football_env.params import EnvParams
+from mappo import schema
+from mappo.checkpoint import CheckpointError, load_checkpoint
+from mappo.config import NetworkConfig
+from mappo.evaluation import EvalResult
+from mappo.networks.policy import Policy
+from mappo.runner import LocalRunner
+from mappo.schema import TrainSettings
+from mappo.train import (
+    CONFIG_DIR,
+    EVAL_COLUMNS,
+    build_runner,
+    checkpoint_source,
+    format_eval_table,
+    train,
+    write_eval_tables,
+)
+from mappo.video import record_policy_match
+from mappo.wandb_reader import read_run
+
+EPISODE = 50  # steps per episode of the tiny runs
+TINY = (
+    "experiment=smoke",
+    "system.games_per_worker=4",
+    f"system.fragment_length={EPISODE}",
+    f"env.episode_length={EPISODE}",
+    "run.eval_games=4",
+)
+OPPONENTS = ["random", "naive", "teamwork"]
+
+
+def run_train(
+    cwd: Path, *overrides: str, flags: tuple[str, ...] = ()
+) -> subprocess.CompletedProcess[str]:
+    cwd.mkdir(parents=True, exist_ok=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "mappo.train", *flags, *TINY, *overrides],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done
+
+
+def frames(video: Path) -> int:
+    return imageio_ffmpeg.count_frames_and_secs(str(video))[0]
+
+
+def check_outputs(out: Path, *, iteration: int, seed: int) -> None:
+    """A finished run's folder: checkpoint, tables, video, log, config, one wandb run."""
+    assert load_checkpoint(out / "checkpoints")["iteration"] == iteration
+    rows = list(csv.DictReader((out / "eval.csv").open()))
+    assert [row["opponent"] for row in rows] == OPPONENTS
+    assert list(rows[0]) == list(EVAL_COLUMNS)
+    for row in rows:
+        wins, draws, losses = (int(row[k]) for k in ("wins", "draws", "losses"))
+        assert wins + draws + losses == int(row["games"]) == 4
+        assert float(row["score"]) == pytest.approx((wins + 0.5 * draws) / 4)
+    table = (out / "eval.md").read_text()
+    assert all(f"| {name} | 4 |" in table for name in OPPONENTS)
+    assert frames(out / "match.mp4") == EPISODE + 1  # the kick-off and one per step
+    assert (out / ".hydra" / "config.yaml").is_file()
+    assert f"iteration {iteration}:" in (out / "train.log").read_text()
+    run = read_run(out)
+    assert run.config["seed"] == seed
+    assert run.config["out_dir"] == str(out)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, str]:
+    """(working directory, output folder, stdout) of a two-iteration run."""
+    root = tmp_path_factory.mktemp("tiny")
+    cwd, out = root / "cwd", root / "run"
+    done = run_train(cwd, "iterations=2", "run.eval_every=1", f"hydra.run.dir={out}")
+    return cwd, out, done.stdout
+
+
+def test_a_run_writes_everything_into_its_output_folder(tiny_run):
+    cwd, out, _ = tiny_run
+    check_outputs(out, iteration=2, seed=0)
+    assert list(cwd.iterdir()) == []  # nothing in the working directory
+    wandb_dir = out / "wandb"
+    assert [p.name.startswith("offline-run-") for p in wandb_dir.glob("*run-*")] == [True]
+
+
+def test_the_wandb_run_holds_losses_evaluations_tables_and_the_video(tiny_run):
+    _, out, _ = tiny_run
+    run = read_run(out)
+    assert [row["_step"] for row in run.history] == [1, 2]
+    for row in run.history:
+        assert {"losses/policy", "losses/value", "train/agent_steps_per_s"} <= set(row)
+        assert {f"eval/{name}/score" for name in OPPONENTS} <= set(row)  # run.eval_every=1
+    last = run.history[-1]
+    assert last["eval/table"]["_type"] == "table-file"
+    assert last["eval/table"]["nrows"] == len(OPPONENTS)
+    assert last["media/match"]["_type"] == "video-file"
+    assert run.config["name"] == "smoke"
+    assert run.config["iterations"] == 2
+    assert run.config["opponent"] == {"name": "fixed", "team": "random", "window": 1000}
+
+
+def test_the_end_of_a_run_prints_the_table_and_where_the_files_are(tiny_run):
+    _, out, stdout = tiny_run
+    assert "| opponent | games | W / D / L | score ± s.e. |" in stdout
+    assert f"Outputs in {out}/" in stdout
+    for line in ("checkpoints/checkpoint_00000002.pt", "eval.md, eval.csv", "match.mp4"):
+        assert line in stdout
+    assert "wandb sync " in stdout
+
+
+def test_resume_continues_the_run(tiny_run, tmp_path):
+    _, first, _ = tiny_run
+    out = tmp_path / "resumed"
+    run_train(tmp_path / "cwd", "iterations=3", f"resume={first}", f"hydra.run.dir={out}")
+    check_outputs(out, iteration=3, seed=0)
+    assert "resumed from" in (out / "train.log").read_text()
+    assert [row["_step"] for row in read_run(out).history] == [3]  # only the new update
+    assert list((tmp_path / "cwd").iterdir()) == []
+
+
+def test_a_sweep_gives_every_job_its_own_folder(tmp_path):
+    sweep = tmp_path / "sweep"
+    cwd = tmp_path / "cwd"
+    run_train(cwd, "seed=0,1", "iterations=1", f"hydra.sweep.dir={sweep}", flags=("-m",))
+    assert sorted(p.name for p in sweep.iterdir()) == ["0", "1", "multirun.yaml"]
+    for seed in (0, 1):
+        check_outputs(sweep / str(seed), iteration=1, seed=seed)
+    assert list((tmp_path / "cwd").iterdir()) == []
+
+
+# -- the pieces, in process -------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tiny_settings(tmp_path_factory: pytest.TempPathFactory) -> TrainSettings:
+    out = tmp_path_factory.mktemp("settings")
+    schema.register()
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[*TINY, "logger=disabled", f"out_dir={out}"])
+    return schema.build(cfg)
+
+
+def test_build_runner_wires_the_local_runner(tiny_settings):
+    with build_runner(tiny_settings, log_fn=lambda metrics, iteration: None) as runner:
+        assert isinstance(runner, LocalRunner)
+        assert runner.checkpoint_dir == tiny_settings.out_dir / "checkpoints"
+        assert runner.env_params.episode_length == EPISODE
+        assert runner.learner.network == tiny_settings.network
+
+
+def test_a_file_that_is_no_checkpoint_stops_resume(tiny_settings, tmp_path):
+    junk = tmp_path / "checkpoint_00000001.pt"
+    junk.write_bytes(b"not a checkpoint")
+    bad = TrainSettings(**{**vars(tiny_settings), "resume": junk, "out_dir": tmp_path})
+    with pytest.raises(CheckpointError, match="is not a readable checkpoint"):
+        train(bad, config={})
+
+
+def test_checkpoint_source_finds_a_runs_checkpoints_folder(tmp_path):
+    (tmp_path / "checkpoints").mkdir()
+    assert checkpoint_source(tmp_path) == tmp_path / "checkpoints"
+    assert checkpoint_source(tmp_path / "checkpoints") == tmp_path / "checkpoints"
+    file = tmp_path / "checkpoints" / "checkpoint_00000004.pt"
+    assert checkpoint_source(file) == file
+
+
+RESULTS = {
+    # 2 wins, 1 draw, 1 loss: score (2 + 0.5) / 4 = 0.625
+    "naive": EvalResult(
+        games=4,
+        wins=2,
+        draws=1,
+        losses=1,
+        score=0.625,
+        score_stderr=0.125,
+        goals_for=1.5,
+        goals_against=0.75,
+    ),
+    "random": EvalResult(
+        games=4,
+        wins=4,
+        draws=0,
+        losses=0,
+        score=1.0,
+        score_stderr=0.0,
+        goals_for=3.0,
+        goals_against=0.0,
+    ),
+}
+
+
+def test_the_evaluation_table_in_markdown_and_csv(tmp_path):
+    assert format_eval_table(RESULTS).splitlines() == [
+        "| opponent | games | W / D / L | score ± s.e. | goals for | goals against |",
+        "|---|---:|---:|---:|---:|---:|",
+        "| naive | 4 | 2 / 1 / 1 | 0.625 ± 0.125 | 1.50 | 0.75 |",
+        "| random | 4 | 4 / 0 / 0 | 1.000 ± 0.000 | 3.00 | 0.00 |",
+    ]
+    write_eval_tables(RESULTS, tmp_path)
+    assert (tmp_path / "eval.md").read_text().startswith(format_eval_table(RESULTS))
+    rows = list(csv.reader((tmp_path / "eval.csv").open()))
+    assert rows == [
+        list(EVAL_COLUMNS),
+        ["naive", "4", "2", "1", "1", "0.625", "0.125", "1.5", "0.75"],
+        ["random", "4", "4", "0", "0", "1.0", "0.0", "3.0", "0.0"],
+    ]
+
+
+def test_a_match_video_has_the_kickoff_and_one_frame_per_step(tmp_path):
+    policy = Policy(NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=16))
+    params = EnvParams.for_team_size(2, episode_length=12)
+    path = record_policy_match(policy, "naive", params=params, path=tmp_path / "m.mp4", seed=3)
+    assert path == tmp_path / "m.mp4"
+    assert frames(path) == 13
+    gif = record_policy_match(policy, policy, params=params, path=tmp_path / "m.gif", seed=3)
+    assert gif.stat().st_size > 0
