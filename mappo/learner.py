@@ -96,7 +96,7 @@ class Learner:
                 _extend(stats, self._critic_step(batch, returns, values, ts, bs))
         lag = [self.version - t.policy_version for t in trajectories]
         self.version += 1
-        results = [r for t in trajectories for r in t.results]
+        results = [r for t in trajectories if not t.mirror for r in t.results]  # each game once
         self.episodes += len(results)
         steps = sum(t.agent_steps for t in trajectories)
         self.agent_steps += steps

@@ -238,6 +238,7 @@ class RolloutWorker:
             team_size=self.env_params.team_sizes[side.team],
             opponent_id=self.opponent.opponent_id,
             results=results,
+            mirror=side.team == AWAY,
         )
         trajectory.validate()
         return trajectory

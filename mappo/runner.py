@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from football_env.params import EnvParams
 from league import LeagueManager, SchemeConfig, SelfPlayConfig
 from mappo import metrics as M
@@ -57,6 +59,15 @@ class RunConfig:
                 f"run.fragment_length ({self.fragment_length}) must be a multiple of "
                 f"run.chunk_length ({self.chunk_length})"
             )
+
+
+def merge_worker_metrics(per_worker: list[dict[str, float]]) -> dict[str, float]:
+    """One value per metric over workers: games add up, the rest is averaged."""
+    merged: dict[str, float] = {}
+    for key in {key for metrics in per_worker for key in metrics}:
+        values = [metrics[key] for metrics in per_worker if key in metrics]
+        merged[key] = float(sum(values)) if key == M.WORKER_GAMES else float(np.mean(values))
+    return merged
 
 
 class LocalRunner:
@@ -107,7 +118,7 @@ class LocalRunner:
         """One fragment from every worker, each against an opponent the league picks."""
         weights, version = self.learner.weights(), self.learner.version
         trajectories: list[Trajectory] = []
-        metrics: dict[str, float] = {}
+        per_worker: list[dict[str, float]] = []
         for worker in self.workers:
             served = self.league.fetch_weights(self.league.sample().opponent_id)
             worker.set_opponent(served.choice, served.weights)
@@ -116,8 +127,8 @@ class LocalRunner:
             fragment, worker_metrics = worker.collect()
             self.league.record(fragment[0].results)  # the home side's view of each game
             trajectories.extend(fragment)
-            metrics.update(worker_metrics)
-        return trajectories, metrics
+            per_worker.append(worker_metrics)
+        return trajectories, merge_worker_metrics(per_worker)
 
     def iterate(self) -> dict[str, float]:
         """collect -> update -> (evaluate) -> (checkpoint); returns the iteration's metrics."""

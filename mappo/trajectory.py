@@ -34,6 +34,7 @@ class Trajectory:
     team_size: int  # N_team
     opponent_id: str
     results: tuple[GameResult, ...] = field(default=())  # games that ended in this fragment
+    mirror: bool = False  # the away side of a both-sides fragment: same games as the home one
 
     @property
     def length(self) -> int:

@@ -80,7 +80,7 @@ def test_update_changes_weights_and_increments_version(batches) -> None:
     assert steps == 600
     assert metrics[M.ITERATION] == 1.0
     assert metrics[M.AGENT_STEPS] == 600.0
-    assert metrics[M.EPISODES] == 6.0  # 3 games ended, seen from both sides
+    assert metrics[M.EPISODES] == 3.0  # 3 games ended (seen from both sides, counted once)
     learner.update(batches[1])
     assert (learner.version, learner.agent_steps) == (2, 1200)
 
@@ -135,7 +135,7 @@ def test_state_dict_continues_exactly(batches) -> None:
     original.update(batches[0])
     restored = make_learner(seed=1)
     restored.load_state_dict(roundtrip(original.state_dict()))
-    assert (restored.version, restored.agent_steps, restored.episodes) == (1, 600, 6)
+    assert (restored.version, restored.agent_steps, restored.episodes) == (1, 600, 3)
     expected = original.update(batches[1])
     metrics = restored.update(batches[1])
     after, restored_after = parameters(original), parameters(restored)
