@@ -53,7 +53,7 @@ run:  # mappo.runner.RunConfig (the worker counts and lengths are in `system`)
 hydra:
   help:
     app_name: mappo.train
-    header: |-
+    header: |
       python -m mappo.train [group=option ...] [key=value ...]: train MA-PPO on the football
       simulator. A few-minute first run: python -m mappo.train experiment=smoke
     footer: |-

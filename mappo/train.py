@@ -125,6 +125,17 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     if settings.system.torch_threads is not None:
         torch.set_num_threads(settings.system.torch_threads)
 
+    n_home, n_away = settings.env.team_sizes
+    log.info(
+        "%s: %dv%d against %s, %d iterations, %s runner; writing to %s",
+        settings.name,
+        n_home,
+        n_away,
+        settings.opponent.NAME,
+        settings.iterations,
+        settings.system.runner,
+        out,
+    )
     logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
     with logger, build_runner(settings, log_fn=logger.log) as runner:
         if settings.resume is not None:

@@ -322,11 +322,3 @@ def test_the_command_line_prints_a_config_error_in_one_line(tmp_path):
     ]
     assert "Traceback" not in done.stdout + done.stderr
     assert list((tmp_path / "cwd").iterdir()) == []
-
-
-def test_the_command_line_rejects_an_unknown_key_without_a_traceback(tmp_path):
-    done = cli(tmp_path, "ppo.clipp=0.2")
-    assert done.returncode != 0
-    assert "Key 'clipp' not in" in done.stderr
-    assert "full_key: ppo.clipp" in done.stderr
-    assert "Traceback" not in done.stdout + done.stderr

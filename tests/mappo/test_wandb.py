@@ -177,8 +177,11 @@ def test_records_spanning_blocks_and_padded_block_ends_are_read(tmp_path):
     records.append(history(2, text=big))  # FIRST in block 0, MIDDLE in 1 and 2, LAST in 3
     # a record that ends 3 bytes before the end of block 3: those 3 bytes are zero padding
     room = R.BLOCK_SIZE - len(leveldb_log(records)) % R.BLOCK_SIZE - R.CHUNK_HEADER.size - 3
+    base = len(history(3, pad=""))  # the pad's bytes, plus a few for longer length varints
     filler = next(
-        history(3, pad="y" * n) for n in range(room) if len(history(3, pad="y" * n)) == room
+        record
+        for n in range(room - base - 8, room - base + 1)
+        if len(record := history(3, pad="y" * n)) == room
     )
     records.append(filler)
     records.append(history(4, **{"eval/naive/score": 1.0}))  # starts block 4
