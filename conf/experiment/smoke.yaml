@@ -1,14 +1,16 @@
 # @package _global_
-# A few minutes on 2 CPU cores: 1 vs 1 against the random team with a small network, 20
-# updates of 32 games x 100 steps (the score against random goes from about 0.5 to about
-# 0.85), then the final evaluation against random, naive and teamwork (eval.md, eval.csv),
-# a checkpoint and match.mp4 of the policy against naive.
+# A few minutes on 2 CPU cores: 1 vs 1 against the random team with a small network, on an
+# embedded Ray cluster (2 rollout worker actors, a learner actor, a league actor); 20
+# updates of 2 x 16 games x 100 steps (the score against random goes from about 0.5 to
+# about 0.85), then the final evaluation against random, naive and teamwork (eval.md,
+# eval.csv), a checkpoint and match.mp4 of the policy against naive. `system=local` runs
+# the same in one process without Ray.
 #   python -m mappo.train experiment=smoke
 defaults:
   - override /env: 1v1
   - override /network: attention
   - override /opponent: fixed  # team: random
-  - override /system: local
+  - override /system: ray_local
   - override /logger: wandb_offline
 
 name: smoke
@@ -26,8 +28,8 @@ ppo:
   entropy_coef: 0.0
 
 system:
-  num_workers: 1
-  games_per_worker: 32
+  num_workers: 2
+  games_per_worker: 16
   fragment_length: 100  # a quarter episode per update; episodes go on across updates
   chunk_length: 25
   device: cpu

@@ -154,7 +154,7 @@ def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context
     assert smoke.env.team_sizes in ((1, 1), (2, 2))
     assert 10 <= smoke.iterations <= 20
     assert smoke.network.hidden_size <= 64
-    assert smoke.system.runner == "local"
+    assert smoke.system.runner == "ray"
     for preset in ("paper_polyak", "paper_league", "ablation_self_play", "ablation_feedforward"):
         cfg = composed(f"experiment={preset}")
         assert list(cfg.env.team_sizes) == [11, 11]
