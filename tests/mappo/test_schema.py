@@ -64,7 +64,7 @@ def test_every_group_has_the_options_the_design_names():
     assert options("env") == ["11v11", "1v1", "2v2", "5v5"]
     assert options("network") == ["attention", "feedforward"]
     assert options("opponent") == ["fixed", "league", "polyak", "self_play"]
-    assert options("system") == ["cluster", "local"]
+    assert options("system") == ["cluster", "local", "ray_local"]
     assert options("logger") == ["disabled", "wandb_offline", "wandb_online"]
     assert set(options("experiment")) >= {
         "smoke",
