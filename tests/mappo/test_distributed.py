@@ -325,7 +325,11 @@ def test_workers_spread_over_two_nodes() -> None:
 
 
 def multinode_main() -> None:
-    """Two simulated nodes (1 CPU and 2 CPUs) on this machine; prints a JSON report."""
+    """Two simulated nodes of 2 CPUs on this machine; prints a JSON report.
+
+    The learner takes 1 CPU on one of them, which leaves 1 on each for the two workers, and
+    the workers' SPREAD scheduling puts them on different nodes.
+    """
     from ray.cluster_utils import Cluster
 
     torch.set_num_threads(1)
