@@ -176,10 +176,10 @@ def advance_and_observe(
         actions,
         auto_reset,
         *_output_args(out),
-        *(h_obs[key] for key in OBS_KEYS),
-        *(h_glob[key] for key in GLOBAL_KEYS),
-        *(a_obs[key] for key in OBS_KEYS),
-        *(a_glob[key] for key in GLOBAL_KEYS),
+        *map(h_obs.__getitem__, OBS_KEYS),
+        *map(h_glob.__getitem__, GLOBAL_KEYS),
+        *map(a_obs.__getitem__, OBS_KEYS),
+        *map(a_glob.__getitem__, GLOBAL_KEYS),
     )
     return code, out
 

@@ -173,6 +173,9 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
         """Per-agent observation dicts from each team's `[1, N_team, ...]` arrays."""
         result: dict[AgentID, Observation] = {}
         for agents, obs in zip(self._team_agents, team_obs, strict=True):
+            if len(agents) == 1:  # one view per key; cheaper than list() of one row
+                result[agents[0]] = player_observation(*(obs[key][0, 0] for key in OBS_KEYS))
+                continue
             columns = [list(obs[key][0]) for key in OBS_KEYS]  # per key, a view per player
             for agent, *entries in zip(agents, *columns, strict=True):
                 result[agent] = player_observation(*entries)

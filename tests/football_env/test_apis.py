@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-from football_env import AWAY, HOME, EnvParams
+from football_env import AWAY, HOME, OBS_KEYS, EnvParams
 from football_env.observation import G_TEAM, OPPONENTS, SELF, TEAMMATES
 from football_env.parallel_env import FootballParallelEnv
 from football_env.vector_env import VectorFootballEnv
@@ -73,18 +73,22 @@ def test_parallel_env_rejects_bad_actions():
         FootballParallelEnv(team_size=12)
 
 
-def test_parallel_env_is_a_batch_of_one():
+@pytest.mark.parametrize("n", [1, 2])
+def test_parallel_env_is_a_batch_of_one(n):
     # The adapter's observations are the batched core's for the same game.
-    env = FootballParallelEnv(team_size=2)
+    env = FootballParallelEnv(team_size=n)
     obs, _ = env.reset(seed=3)
     vec = VectorFootballEnv(1, env.params)
     vec.state = env.game_state.copy()
-    actions = np.random.default_rng(0).uniform(-1, 1, (4, 2))
+    actions = np.random.default_rng(0).uniform(-1, 1, (2 * n, 2))
     obs, rewards, *_ = env.step(dict(zip(env.agents, actions, strict=True)))
-    out = vec.step(actions[None, :2], actions[None, 2:])
-    np.testing.assert_array_equal(obs["away_1"][OPPONENTS], out.obs[AWAY][OPPONENTS][0, 1])
-    assert rewards["home_1"] == pytest.approx(float(out.reward[HOME][0, 1]))
-    assert env.state().shape == (5 + 2 * 2 * 10,)
+    out = vec.step(actions[None, :n], actions[None, n:])
+    last = f"away_{n - 1}"
+    for key in OBS_KEYS:
+        np.testing.assert_array_equal(obs[last][key], out.obs[AWAY][key][0, n - 1])
+        np.testing.assert_array_equal(obs["home_0"][key], out.obs[HOME][key][0, 0])
+    assert rewards[f"home_{n - 1}"] == pytest.approx(float(out.reward[HOME][0, n - 1]))
+    assert env.state().shape == (5 + 2 * n * 10,)
 
 
 def test_vector_env_shapes_and_auto_reset():
