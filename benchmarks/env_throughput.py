@@ -10,6 +10,10 @@ What is timed, per configuration (best of `--repeats` runs of `--seconds` each):
 - the PettingZoo adapter on one game, random actions from a pre-generated pool;
 - naive vs teamwork (both handcrafted teams deciding every step), batched.
 Compile time is measured separately in fresh processes (cold cache, then warm cache).
+
+The clock is this process's CPU time by default (`--clock cpu`): everything timed runs on one
+thread, so on a quiet machine it equals wall time, and on a shared one it is not inflated by
+waiting for the core. `--clock wall` times wall-clock seconds.
 """
 
 from __future__ import annotations
@@ -40,23 +44,27 @@ PEERS = [
 ]
 
 
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+clock = CLOCKS["cpu"]
+
+
 def best_rate(run_steps, units_per_call: float, seconds: float, repeats: int) -> float:
     """Best of `repeats` of (units per second) for `run_steps(n)` calls."""
     run_steps(3)  # warm up: compile / caches
     n = 1
     while True:  # calibrate a call count that lasts about `seconds`
-        start = time.perf_counter()
+        start = clock()
         run_steps(n)
-        elapsed = time.perf_counter() - start
+        elapsed = clock() - start
         if elapsed > seconds / 4:
             break
         n *= 4
     n = max(1, int(n * seconds / elapsed))
     rates = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         run_steps(n)
-        rates.append(n * units_per_call / (time.perf_counter() - start))
+        rates.append(n * units_per_call / (clock() - start))
     return max(rates)
 
 
@@ -145,11 +153,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer sizes, shorter runs")
     parser.add_argument("--seconds", type=float, default=None, help="seconds per run")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu")
     args = parser.parse_args(argv)
+    global clock
+    clock = CLOCKS[args.clock]
     seconds = args.seconds or (0.3 if args.quick else 1.0)
     team_sizes = [1, 11] if args.quick else [1, 2, 5, 11]
     batches = [1, 256] if args.quick else [1, 64, 256, 1024]
 
+    print(f"Clock: {args.clock} time, best of {args.repeats} runs of {seconds} s.\n")
     print("### Batched core: game-steps/s (one core; all players' observations included)\n")
     print("| players per side | " + " | ".join(f"B = {b}" for b in batches) + " |")
     print("|---|" + "---:|" * len(batches))
