@@ -27,9 +27,6 @@ for the learner), and nothing needs a stop signal. The learner takes the freshes
 """
 
 from mappo.distributed.config import (
-    DROPPED_FRAGMENTS,
-    POLICY_LAG_MAX,
-    WORKER_RESTARTS,
     RaySystemConfig,
     learner_num_gpus,
     select_batch,
@@ -37,6 +34,7 @@ from mappo.distributed.config import (
 )
 from mappo.distributed.runner import RayRunner
 from mappo.distributed.session import LearnerView, connect
+from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 
 __all__ = [
     "DROPPED_FRAGMENTS",

@@ -9,15 +9,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Final, Literal
+from typing import Literal
 
 LearnerGpu = Literal["auto", "always", "never"]
 LEARNER_GPU_MODES: tuple[LearnerGpu, ...] = ("auto", "always", "never")
-
-# Metric names of the Ray system that `mappo.metrics` does not have (yet).
-POLICY_LAG_MAX: Final = "train/policy_lag_max"  # largest lag in the update's batch
-DROPPED_FRAGMENTS: Final = "train/dropped_fragments"  # stale fragments dropped so far
-WORKER_RESTARTS: Final = "train/worker_restarts"  # dead rollout workers replaced so far
 
 _RESOURCE_STEP = 1e-4  # Ray keeps fractional resources to 4 decimal places
 

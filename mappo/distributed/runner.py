@@ -39,15 +39,13 @@ from mappo.distributed.actors import (
     submit_evaluation,
 )
 from mappo.distributed.config import (
-    DROPPED_FRAGMENTS,
-    POLICY_LAG_MAX,
-    WORKER_RESTARTS,
     RaySystemConfig,
     learner_num_gpus,
     select_batch,
     split_cpus,
 )
 from mappo.distributed.session import LearnerView, connect
+from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 from mappo.runner import LogFn, RunConfig
 
 log = logging.getLogger(__name__)

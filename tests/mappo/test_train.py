@@ -37,7 +37,7 @@ from mappo.wandb_reader import read_run
 EPISODE = 50  # steps per episode of the tiny runs
 TINY = (
     "experiment=smoke",
-    "system=local",  # the smoke preset on Ray is covered by tests/mappo/test_distributed.py
+    "system=local",  # RayRunner has its own tests (test_distributed.py); these stay in-process
     "system.num_workers=1",
     "system.games_per_worker=4",
     f"system.fragment_length={EPISODE}",
