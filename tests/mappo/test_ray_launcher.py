@@ -1,0 +1,67 @@
+"""A Hydra multirun through hydra-ray-launcher (the `cluster` extra): `hydra/launcher=ray`
+runs each job as a Ray task on a Ray instance the launcher starts, and every job still
+trains, checkpoints and evaluates into its own folder of the sweep."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import subprocess
+import sys
+
+import pytest
+
+from mappo.checkpoint import load_checkpoint
+
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None,
+    reason="hydra-ray-launcher is not installed (pip install -e '.[cluster]')",
+)
+
+EPISODE = 50  # steps per episode of the tiny runs
+TINY = (
+    "experiment=smoke",
+    "system=local",  # each job trains in its Ray task; Ray-system jobs are shown in the README
+    "iterations=1",
+    "system.games_per_worker=4",
+    f"system.fragment_length={EPISODE}",
+    f"env.episode_length={EPISODE}",
+    "run.eval_games=4",
+    "logger=disabled",
+)
+LAUNCHER = (
+    "hydra/launcher=ray",
+    "+hydra.launcher.ray.init.num_cpus=2",  # one job task per CPU of this 2-core machine
+    "+hydra.launcher.ray.init.include_dashboard=false",
+)
+
+
+def test_a_ray_launcher_sweep_trains_every_job_into_its_own_folder(tmp_path):
+    sweep = tmp_path / "sweep"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mappo.train",
+            "-m",
+            *LAUNCHER,
+            *TINY,
+            "seed=0,1",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "WANDB_MODE": "disabled", "WANDB_SILENT": "true"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "Ray Launcher is launching 2 jobs" in done.stdout + done.stderr
+    assert sorted(p.name for p in sweep.iterdir()) == ["0", "1", "multirun.yaml"]
+    for seed in (0, 1):
+        job = sweep / str(seed)
+        assert load_checkpoint(job / "checkpoints")["iteration"] == 1
+        assert (job / "eval.csv").is_file()
+        assert f"seed: {seed}\n" in (job / ".hydra" / "config.yaml").read_text()
+        assert f"writing to {job}" in (job / "train.log").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep"]  # nothing else in cwd
