@@ -13,8 +13,16 @@ import pytest
 
 from mappo.checkpoint import load_checkpoint
 
+def _launcher_installed() -> bool:
+    # find_spec of a submodule raises when the `hydra_plugins` namespace itself is missing.
+    try:
+        return importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is not None
+    except ModuleNotFoundError:
+        return False
+
+
 pytestmark = pytest.mark.skipif(
-    importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None,
+    not _launcher_installed(),
     reason="hydra-ray-launcher is not installed (pip install -e '.[cluster]')",
 )
 
