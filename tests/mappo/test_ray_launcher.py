@@ -13,6 +13,7 @@ import pytest
 
 from mappo.checkpoint import load_checkpoint
 
+
 def _launcher_installed() -> bool:
     # find_spec of a submodule raises when the `hydra_plugins` namespace itself is missing.
     try:
