@@ -146,7 +146,7 @@ def main() -> None:
         eval_every=0,
         checkpoint_every=0,
     )
-    ray.init(num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
     rows = []
     try:
         for team_size in args.team_sizes:

@@ -26,6 +26,7 @@ def ray_cluster() -> Iterator[dict[str, float]]:
     started = not ray.is_initialized()
     if started:
         ray.init(
+            address="local",  # a fresh cluster, even if another one runs on this machine
             num_cpus=RAY_TEST_CPUS,
             include_dashboard=False,
             object_store_memory=RAY_TEST_OBJECT_STORE,

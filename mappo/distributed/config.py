@@ -21,7 +21,7 @@ _RESOURCE_STEP = 1e-4  # Ray keeps fractional resources to 4 decimal places
 class RaySystemConfig:
     """Where the Ray system runs and how it feeds the learner.
 
-    - `address`: None starts an embedded local cluster (`ray.init()`); "auto" or a
+    - `address`: None starts an embedded local cluster (`ray.init(address="local")`); "auto" or a
       "host:port" joins a running one. A Ray instance already initialised in this process (a
       Hydra Ray launcher job, a test fixture) is used as it is, whatever this says.
     - `num_workers`: rollout worker actors.

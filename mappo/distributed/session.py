@@ -19,14 +19,16 @@ def connect(system: RaySystemConfig) -> bool:
     """Make sure this process is connected to Ray; True when this call connected it.
 
     A Ray instance already initialised in this process is used as it is (and whoever
-    started it shuts it down). Otherwise `address=None` starts an embedded local cluster of
-    `num_cpus` CPUs and "auto" or "host:port" joins a running one.
+    started it shuts it down). Otherwise `address=None` starts a new embedded local cluster
+    of `num_cpus` CPUs (even when another cluster runs on the machine) and "auto" or
+    "host:port" joins a running one.
     """
     if ray.is_initialized():
         log.info("using the Ray instance already initialised in this process")
         return False
     if system.address is None:
-        ray.init(num_cpus=system.num_cpus, include_dashboard=False)
+        # "local": always a new embedded cluster, never one that happens to run here already
+        ray.init(address="local", num_cpus=system.num_cpus, include_dashboard=False)
     else:
         ray.init(address=system.address)
     return True
