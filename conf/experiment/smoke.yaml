@@ -1,10 +1,10 @@
 # @package _global_
 # A few minutes on 2 CPU cores: 1 vs 1 against the random team with a small network, on an
-# embedded Ray cluster (2 rollout worker actors, a learner actor, a league actor); 20
-# updates of 2 x 16 games x 100 steps (the score against random goes from about 0.5 to
-# about 0.85), then the final evaluation against random, naive and teamwork (eval.md,
-# eval.csv), a checkpoint and match.mp4 of the policy against naive. `system=local` runs
-# the same in one process without Ray.
+# embedded Ray cluster (2 rollout worker actors, a learner actor, a league actor); 30
+# updates of 2 x 16 games x 100 steps (the untrained policy scores about 0.5 against random;
+# collection is asynchronous, so runs differ with the machine's load), then the final
+# evaluation against random, naive and teamwork (eval.md, eval.csv), a checkpoint and
+# match.mp4 of the policy against naive. `system=local` runs the same in one process.
 #   python -m mappo.train experiment=smoke
 defaults:
   - override /env: 1v1
@@ -14,7 +14,7 @@ defaults:
   - override /logger: wandb_offline
 
 name: smoke
-iterations: 20
+iterations: 30
 
 network:
   hidden_size: 64

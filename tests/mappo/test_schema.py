@@ -152,7 +152,7 @@ def test_system_worker_fields_reach_run_config(hydra_context):
 def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context):
     smoke = settings("experiment=smoke")
     assert smoke.env.team_sizes in ((1, 1), (2, 2))
-    assert 10 <= smoke.iterations <= 20
+    assert 10 <= smoke.iterations <= 30  # a few minutes on 2 cores
     assert smoke.network.hidden_size <= 64
     assert smoke.system.runner == "ray"
     for preset in ("paper_polyak", "paper_league", "ablation_self_play", "ablation_feedforward"):
