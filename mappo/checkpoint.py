@@ -18,6 +18,7 @@ import torch
 
 FORMAT = "football-marl/checkpoint"
 FORMAT_VERSION = 1
+CONFIG_KEY = "config"  # the resolved run config (plain containers), when the runner has one
 _NAME = re.compile(r"^checkpoint_(\d{8})\.pt$")
 
 
@@ -57,6 +58,11 @@ def save_checkpoint(
     for old in others[: max(len(others) - (keep - 1), 0)] if keep > 0 else []:
         old.unlink(missing_ok=True)
     return path
+
+
+def with_config(payload: dict[str, Any], config: dict[str, Any] | None) -> dict[str, Any]:
+    """`payload` plus the resolved run config under `CONFIG_KEY` (unchanged without one)."""
+    return payload if config is None else {**payload, CONFIG_KEY: config}
 
 
 def list_checkpoints(directory: str | Path) -> list[Path]:

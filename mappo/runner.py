@@ -21,7 +21,7 @@ import numpy as np
 from football_env.params import EnvParams
 from league import LeagueManager, SchemeConfig, SelfPlayConfig
 from mappo import metrics as M
-from mappo.checkpoint import load_checkpoint, save_checkpoint
+from mappo.checkpoint import load_checkpoint, save_checkpoint, with_config
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.evaluation import evaluate
@@ -91,6 +91,7 @@ class LocalRunner:
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.seed = seed
         self.log_fn = log_fn
+        self.config: dict[str, Any] | None = None  # the resolved run config, saved in checkpoints
         self.learner = Learner(
             network=self.network, ppo=ppo, curriculum=curriculum, device=device, seed=seed
         )
@@ -196,7 +197,7 @@ class LocalRunner:
         return save_checkpoint(
             self.checkpoint_dir,
             self.learner.version,
-            self.state_dict(),
+            with_config(self.state_dict(), self.config),
             keep=self.run_config.keep_checkpoints,
         )
 

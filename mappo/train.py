@@ -75,6 +75,8 @@ class LearnerHandle(Protocol):
 class Runner(Protocol):
     """What the entry point needs from a training system (`LocalRunner`, the Ray runner)."""
 
+    config: dict[str, Any] | None  # the resolved run config, saved in every checkpoint
+
     @property
     def learner(self) -> LearnerHandle: ...
 
@@ -138,6 +140,7 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     )
     logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
     with logger, build_runner(settings, log_fn=logger.log) as runner:
+        runner.config = dict(config)
         if settings.resume is not None:
             runner.resume(checkpoint_source(settings.resume))
             log.info("resumed from %s at iteration %d", settings.resume, runner.learner.version)

@@ -26,7 +26,7 @@ from ray.exceptions import RayActorError
 from football_env.params import EnvParams
 from league import SchemeConfig, SelfPlayConfig, make_scheme
 from mappo import metrics as M
-from mappo.checkpoint import load_checkpoint, save_checkpoint
+from mappo.checkpoint import load_checkpoint, save_checkpoint, with_config
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.distributed.actors import (
@@ -95,6 +95,7 @@ class RayRunner:
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.seed = seed
         self.log_fn = log_fn
+        self.config: dict[str, Any] | None = None  # the resolved run config, saved in checkpoints
         self._owns_ray = connect(system)
         resources = ray.cluster_resources()
         num_gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=resources)
@@ -346,7 +347,7 @@ class RayRunner:
         return save_checkpoint(
             self.checkpoint_dir,
             self.version,
-            self.state_dict(),
+            with_config(self.state_dict(), self.config),
             keep=self.run_config.keep_checkpoints,
         )
 

@@ -16,7 +16,7 @@ from hydra import compose, initialize_config_dir
 
 from football_env.params import EnvParams
 from mappo import schema
-from mappo.checkpoint import CheckpointError, load_checkpoint
+from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
 from mappo.config import NetworkConfig
 from mappo.evaluation import EvalResult
 from mappo.networks.policy import Policy
@@ -69,7 +69,10 @@ def frames(video: Path) -> int:
 
 def check_outputs(out: Path, *, iteration: int, seed: int) -> None:
     """A finished run's folder: checkpoint, tables, video, log, config, one wandb run."""
-    assert load_checkpoint(out / "checkpoints")["iteration"] == iteration
+    checkpoint = load_checkpoint(out / "checkpoints")
+    assert checkpoint["iteration"] == iteration
+    assert checkpoint[CONFIG_KEY]["seed"] == seed  # the resolved config travels with the state
+    assert checkpoint[CONFIG_KEY]["out_dir"] == str(out)
     rows = list(csv.DictReader((out / "eval.csv").open()))
     assert [row["opponent"] for row in rows] == OPPONENTS
     assert list(rows[0]) == list(EVAL_COLUMNS)
