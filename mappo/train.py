@@ -139,7 +139,22 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
         out,
     )
     logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
-    with logger, build_runner(settings, log_fn=logger.log) as runner:
+    trained: list[Runner] = []  # the runner, once built, for the periodic videos
+
+    def log_iteration(metrics: Mapping[str, float], iteration: int) -> None:
+        logger.log(metrics, iteration)
+        every = settings.logger.video_every
+        if every and iteration % every == 0 and trained:
+            policy = Policy(settings.network)
+            policy.load_state_dict(trained[0].learner.weights())
+            path = out / "videos" / f"match_{iteration:08d}.mp4"
+            record_policy_match(
+                policy, VIDEO_OPPONENT, params=settings.env, path=path, seed=settings.seed
+            )
+            logger.log_video(VIDEO, path, iteration, caption=f"policy vs {VIDEO_OPPONENT}")
+
+    with logger, build_runner(settings, log_fn=log_iteration) as runner:
+        trained.append(runner)
         runner.config = dict(config)
         if settings.resume is not None:
             runner.resume(checkpoint_source(settings.resume))

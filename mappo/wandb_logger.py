@@ -55,16 +55,19 @@ class WandbConfig:
     group: str | None = None  # groups runs in the wandb UI (e.g. the seeds of one sweep)
     tags: tuple[str, ...] = ()
     table_every: int = 10  # iterations between league tables; 0: never
+    video_every: int = 0  # iterations between match videos during training; 0: only at the end
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"WandbConfig.mode must be one of {MODES}, got {self.mode!r}")
         if not self.project:
             raise ValueError("WandbConfig.project must be a non-empty string")
-        if isinstance(self.table_every, bool) or not isinstance(self.table_every, int):
-            raise ValueError(f"WandbConfig.table_every must be an int, got {self.table_every!r}")
-        if self.table_every < 0:
-            raise ValueError(f"WandbConfig.table_every must be >= 0, got {self.table_every}")
+        for key in ("table_every", "video_every"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"WandbConfig.{key} must be an int, got {value!r}")
+            if value < 0:
+                raise ValueError(f"WandbConfig.{key} must be >= 0, got {value}")
         object.__setattr__(self, "tags", tuple(self.tags))
 
 

@@ -95,7 +95,9 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, str]
     """(working directory, output folder, stdout) of a two-iteration run."""
     root = tmp_path_factory.mktemp("tiny")
     cwd, out = root / "cwd", root / "run"
-    done = run_train(cwd, "iterations=2", "run.eval_every=1", f"hydra.run.dir={out}")
+    done = run_train(
+        cwd, "iterations=2", "run.eval_every=1", "logger.video_every=1", f"hydra.run.dir={out}"
+    )
     return cwd, out, done.stdout
 
 
@@ -114,6 +116,12 @@ def test_the_wandb_run_holds_losses_evaluations_tables_and_the_video(tiny_run):
     for row in run.history:
         assert {"losses/policy", "losses/value", "train/agent_steps_per_s"} <= set(row)
         assert {f"eval/{name}/score" for name in OPPONENTS} <= set(row)  # run.eval_every=1
+    # a match video every `logger.video_every` iterations, besides the final match.mp4
+    assert [row["media/match"]["_type"] for row in run.history] == ["video-file"] * 2
+    assert sorted(p.name for p in (out / "videos").iterdir()) == [
+        "match_00000001.mp4",
+        "match_00000002.mp4",
+    ]
     last = run.history[-1]
     assert last["eval/table"]["_type"] == "table-file"
     assert last["eval/table"]["nrows"] == len(OPPONENTS)

@@ -122,6 +122,8 @@ def test_league_table_rows_pairs_win_rates_with_probabilities_and_games():
         ({"mode": "dryrun"}, r"WandbConfig\.mode must be one of \('offline', 'online'"),
         ({"project": ""}, r"WandbConfig\.project must be a non-empty string"),
         ({"table_every": -1}, r"WandbConfig\.table_every must be >= 0"),
+        ({"video_every": -2}, r"WandbConfig\.video_every must be >= 0"),
+        ({"video_every": 1.5}, r"WandbConfig\.video_every must be an int"),
     ],
 )
 def test_wandb_config_rejects_bad_values(kwargs, match):
