@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from football_env.params import AWAY, HOME, EnvParams
+from football_env.results import summarise as summarise_scores
 from football_env.vector_env import VectorFootballEnv
 from mappo import metrics as M
 from mappo.networks.policy import Policy
@@ -46,19 +47,18 @@ class EvalResult:
 
 
 def summarise(goals_for: np.ndarray, goals_against: np.ndarray) -> EvalResult:
-    """An `EvalResult` from per-game goals [G] of each side."""
-    outcome = 0.5 + 0.5 * np.sign(goals_for - goals_against)  # [G]
-    games = len(outcome)
-    stderr = float(outcome.std(ddof=1) / np.sqrt(games)) if games > 1 else float("nan")
+    """An `EvalResult` from per-game goals [G] of each side (the statistics of
+    `football_env.results.summarise`, with the evaluated side as home)."""
+    summary = summarise_scores(np.stack([goals_for, goals_against], axis=-1))
     return EvalResult(
-        games=games,
-        wins=int((outcome == 1.0).sum()),
-        draws=int((outcome == 0.5).sum()),
-        losses=int((outcome == 0.0).sum()),
-        score=float(outcome.mean()),
-        score_stderr=stderr,
-        goals_for=float(goals_for.mean()),
-        goals_against=float(goals_against.mean()),
+        games=summary.games,
+        wins=summary.wins,
+        draws=summary.draws,
+        losses=summary.losses,
+        score=summary.mean_outcome,
+        score_stderr=summary.outcome_stderr,
+        goals_for=summary.home_goals_per_game,
+        goals_against=summary.away_goals_per_game,
     )
 
 
