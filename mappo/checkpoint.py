@@ -11,10 +11,15 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
+
+from football_env.params import EnvParams
+from mappo.config import NetworkConfig
+from mappo.networks.policy import Policy
 
 FORMAT = "football-marl/checkpoint"
 FORMAT_VERSION = 1
@@ -100,3 +105,52 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
             f"up to {FORMAT_VERSION}"
         )
     return content
+
+
+@dataclass(frozen=True)
+class TrainedPolicy:
+    """A policy restored from a training checkpoint, with what it was trained on."""
+
+    policy: Policy  # in eval mode, on the CPU
+    network: NetworkConfig
+    env: EnvParams | None  # the training env; None when the checkpoint has no run config
+    iteration: int
+    path: Path
+
+
+def load_policy(path: str | Path) -> TrainedPolicy:
+    """The learner's policy from a checkpoint file (or the newest one in a folder).
+
+    The network sizes come from the run config saved in the checkpoint (`CONFIG_KEY`);
+    a checkpoint without one, or with weights that do not fit it, raises `CheckpointError`.
+    """
+    path = Path(path)
+    content = load_checkpoint(path)
+    source = path if path.is_file() else latest_checkpoint(path)
+    assert source is not None  # load_checkpoint found it
+    config = content.get(CONFIG_KEY)
+    if not isinstance(config, dict) or not isinstance(config.get("network"), dict):
+        raise CheckpointError(
+            f"{source} has no run config with a `network` section; it was not written by "
+            "mappo.train (or predates configs in checkpoints), so its network sizes are unknown"
+        )
+    try:
+        network = NetworkConfig(**config["network"])
+        env_values = config.get("env")
+        env = (
+            EnvParams(**{k: tuple(v) if isinstance(v, list) else v for k, v in env_values.items()})
+            if isinstance(env_values, dict)
+            else None
+        )
+        policy = Policy(network)
+        policy.load_state_dict(content["learner"]["policy"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as error:
+        raise CheckpointError(f"{source}: policy cannot be restored: {error}") from error
+    policy.eval()
+    return TrainedPolicy(
+        policy=policy,
+        network=network,
+        env=env,
+        iteration=int(content.get("iteration", 0)),
+        path=source,
+    )

@@ -4,6 +4,7 @@ clear `CheckpointError`s for missing, corrupt, foreign and too-new files."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -174,3 +175,30 @@ def test_the_file_just_written_is_never_pruned(tmp_path: Path) -> None:
         save_checkpoint(tmp_path, iteration, payload(), keep=3)
     path = save_checkpoint(tmp_path, 3, payload(), keep=3)
     assert path.is_file()
+
+
+def test_load_policy_restores_the_learners_policy_with_its_network_sizes(tmp_path: Path) -> None:
+    network = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
+    learner = Learner(network=network, device="cpu")
+    config = {"network": dataclasses.asdict(network), "env": {"team_sizes": [2, 2]}}
+    save_checkpoint(tmp_path, 5, C.with_config({"learner": learner.state_dict()}, config))
+    trained = C.load_policy(tmp_path)
+    assert trained.network == network
+    assert trained.env is not None
+    assert trained.env.team_sizes == (2, 2)  # list -> tuple
+    assert (trained.iteration, trained.path) == (5, tmp_path / checkpoint_name(5))
+    assert not trained.policy.training
+    for key, value in learner.policy.state_dict().items():
+        assert torch.equal(trained.policy.state_dict()[key], value)
+
+
+def test_load_policy_refuses_checkpoints_it_cannot_rebuild(tmp_path: Path) -> None:
+    small = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
+    learner = Learner(network=small, device="cpu")
+    save_checkpoint(tmp_path / "bare", 1, {"learner": learner.state_dict()})
+    with pytest.raises(CheckpointError, match="no run config with a `network` section"):
+        C.load_policy(tmp_path / "bare")
+    wrong = {"network": dataclasses.asdict(NetworkConfig())}  # default sizes, not the saved ones
+    save_checkpoint(tmp_path / "wrong", 1, C.with_config({"learner": learner.state_dict()}, wrong))
+    with pytest.raises(CheckpointError, match="policy cannot be restored"):
+        C.load_policy(tmp_path / "wrong")
