@@ -137,11 +137,12 @@ def load_policy(path: str | Path) -> TrainedPolicy:
     try:
         network = NetworkConfig(**config["network"])
         env_values = config.get("env")
-        env = (
-            EnvParams(**{k: tuple(v) if isinstance(v, list) else v for k, v in env_values.items()})
-            if isinstance(env_values, dict)
-            else None
-        )
+        env = None
+        if isinstance(env_values, dict):
+            kwargs: dict[str, Any] = {
+                k: tuple(v) if isinstance(v, list) else v for k, v in env_values.items()
+            }
+            env = EnvParams(**kwargs)
         policy = Policy(network)
         policy.load_state_dict(content["learner"]["policy"])
     except (KeyError, TypeError, ValueError, RuntimeError) as error:
