@@ -82,6 +82,7 @@ class SystemConfig:
     batch_fragments: int | None = None  # Ray: fragments per update; None: num_workers
     max_policy_lag: int = 4  # Ray: older fragments (in learner versions) are dropped
     learner_gpu: str = "auto"  # Ray: "auto" (a GPU when the cluster has one), always, never
+    reserve_timeout_s: float | None = None  # Ray: wait this long for free resources; None: ever
 
     def __post_init__(self) -> None:
         if self.runner not in RUNNERS:
@@ -99,6 +100,7 @@ RAY_FIELDS = (
     "batch_fragments",
     "max_policy_lag",
     "learner_gpu",
+    "reserve_timeout_s",
 )
 SYSTEM_RUN_FIELDS = ("num_workers", "games_per_worker", "fragment_length", "chunk_length")
 

@@ -24,6 +24,7 @@ from typing import Any, cast
 import ray
 import torch
 from ray.actor import ActorHandle
+from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
 
 from football_env.params import EnvParams
 from league.core import OpponentChoice, OpponentKind, OpponentScheme, Weights
@@ -227,6 +228,8 @@ def evaluate_weights(
     return result.as_metrics(opponent)
 
 
+Scheduling = str | PlacementGroupSchedulingStrategy  # a Ray `scheduling_strategy`
+
 _RolloutActor = ray.remote(RolloutHost)
 _LearnerActor = ray.remote(LearnerHost)
 _LeagueActor = ray.remote(LeagueManager)
@@ -238,15 +241,20 @@ _evaluate_task = ray.remote(num_cpus=0)(evaluate_weights)  # type: ignore[arg-ty
 # functions below state what they start.
 
 
-def start_rollout_worker(*, num_cpus: float, **kwargs: Any) -> ActorHandle:
-    """A `RolloutHost` actor (keyword arguments as its constructor), spread over the nodes."""
-    options = {"num_cpus": num_cpus, "scheduling_strategy": "SPREAD"}
+def start_rollout_worker(
+    *, num_cpus: float, scheduling: Scheduling = "SPREAD", **kwargs: Any
+) -> ActorHandle:
+    """A `RolloutHost` actor (keyword arguments as its constructor); `scheduling` places it
+    (a bundle of the system's reservation, or spread over the nodes)."""
+    options = {"num_cpus": num_cpus, "scheduling_strategy": scheduling}
     return cast(ActorHandle, _RolloutActor.options(**options).remote(**kwargs))
 
 
-def start_learner(*, num_cpus: float, num_gpus: int, **kwargs: Any) -> ActorHandle:
+def start_learner(
+    *, num_cpus: float, num_gpus: int, scheduling: Scheduling = "DEFAULT", **kwargs: Any
+) -> ActorHandle:
     """A `LearnerHost` actor (keyword arguments as its constructor)."""
-    options = {"num_cpus": num_cpus, "num_gpus": num_gpus}
+    options = {"num_cpus": num_cpus, "num_gpus": num_gpus, "scheduling_strategy": scheduling}
     return cast(ActorHandle, _LearnerActor.options(**options).remote(**kwargs))
 
 

@@ -33,6 +33,9 @@ class RaySystemConfig:
       the learner are dropped (0: strictly on-policy).
     - `learner_gpu`: "auto" gives the learner one GPU when the cluster has one, "always"
       requires one, "never" keeps it on CPU.
+    - `reserve_timeout_s`: the learner's and workers' resources are reserved at once (one
+      placement group, see `reservation`); while other jobs hold them this waits, for good
+      when None, else up to this many seconds before failing with a clear error.
     """
 
     address: str | None = None
@@ -41,6 +44,7 @@ class RaySystemConfig:
     batch_fragments: int | None = None
     max_policy_lag: int = 4
     learner_gpu: str = "auto"
+    reserve_timeout_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.address is not None and (not isinstance(self.address, str) or not self.address):
@@ -61,6 +65,11 @@ class RaySystemConfig:
         if self.learner_gpu not in LEARNER_GPU_MODES:
             raise ValueError(
                 f"system.learner_gpu must be one of {LEARNER_GPU_MODES}, got {self.learner_gpu!r}"
+            )
+        timeout = self.reserve_timeout_s
+        if timeout is not None and (isinstance(timeout, bool) or not timeout > 0):
+            raise ValueError(
+                f"system.reserve_timeout_s must be a number > 0 or null, got {timeout!r}"
             )
 
     @property

@@ -44,6 +44,13 @@ from mappo.distributed.config import (
     select_batch,
     split_cpus,
 )
+from mappo.distributed.reservation import (
+    in_bundle,
+    learner_bundle,
+    release,
+    reserve,
+    system_bundles,
+)
 from mappo.distributed.session import LearnerView, connect
 from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 from mappo.runner import LogFn, RunConfig
@@ -97,6 +104,7 @@ class RayRunner:
         self.log_fn = log_fn
         self.config: dict[str, Any] | None = None  # the resolved run config, saved in checkpoints
         self._owns_ray = connect(system)
+        self._closed = False
         resources = ray.cluster_resources()
         num_gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=resources)
         learner_cpus, self.worker_cpus = split_cpus(
@@ -110,10 +118,23 @@ class RayRunner:
                 system.num_workers,
                 self.worker_cpus,
             )
+        bundles = system_bundles(
+            learner_cpus=learner_cpus,
+            learner_gpus=num_gpus,
+            worker_cpus=self.worker_cpus,
+            num_workers=system.num_workers,
+        )
+        try:
+            self._reservation = reserve(bundles, timeout_s=system.reserve_timeout_s)
+        except BaseException:
+            if self._owns_ray:
+                ray.shutdown()
+            raise
         self.league = start_league(make_scheme(opponent or SelfPlayConfig(), seed=seed))
         self.learner_actor = start_learner(
             num_cpus=learner_cpus,
             num_gpus=num_gpus,
+            scheduling=in_bundle(self._reservation, learner_bundle(bundles)),
             network=self.network,
             ppo=ppo,
             curriculum=curriculum,
@@ -125,7 +146,7 @@ class RayRunner:
         # the league must know the initial policy before any worker samples from it
         ray.get(self.league.on_learner_update.remote(self._published.weights, 0))
         self._spawned = 0  # worker actors started so far; each one's seed offset
-        self.workers: list[ActorHandle] = [self._spawn() for _ in range(system.num_workers)]
+        self.workers: list[ActorHandle] = [self._spawn(slot) for slot in range(system.num_workers)]
         self._inflight: dict[ray.ObjectRef, _InFlight] = {}
         self._buffer: list[_Fragment] = []  # arrived, not yet used, of this generation
         self._generation = 0
@@ -157,12 +178,14 @@ class RayRunner:
 
     # -- workers -------------------------------------------------------------------------
 
-    def _spawn(self) -> ActorHandle:
+    def _spawn(self, slot: int) -> ActorHandle:
+        """A new worker actor in the reservation's bundle of `slot` (bundle i is worker i's)."""
         index = self._spawned
         self._spawned += 1
         run = self.run_config
         return start_rollout_worker(
             num_cpus=self.worker_cpus,
+            scheduling=in_bundle(self._reservation, slot),
             league=self.league,
             env_params=self.env_params,
             network=self.network,
@@ -195,7 +218,7 @@ class RayRunner:
     def _replace(self, slot: int, error: Exception) -> None:
         log.warning("rollout worker in slot %d died (%s); starting a new one", slot, error)
         ray.kill(self.workers[slot], no_restart=True)
-        self.workers[slot] = self._spawn()
+        self.workers[slot] = self._spawn(slot)
         self.worker_restarts += 1
         self._submit(slot)
 
@@ -359,9 +382,14 @@ class RayRunner:
     # -- shutdown ------------------------------------------------------------------------
 
     def close(self) -> None:
-        """Kill the actors; shut Ray down if this runner started or joined it."""
+        """Kill the actors, give their reservation back, and shut Ray down if this runner
+        started or joined it. A second call does nothing."""
+        if self._closed:
+            return
+        self._closed = True
         for actor in [*self.workers, self.learner_actor, self.league]:
             ray.kill(actor, no_restart=True)
+        release(self._reservation)
         self.workers = []
         self._inflight.clear()
         self._buffer.clear()

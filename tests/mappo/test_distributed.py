@@ -76,6 +76,7 @@ def make_runner(system: RaySystemConfig, **kwargs: Any) -> RayRunner:
         ({"batch_fragments": 0}, "batch_fragments must be an integer >= 1"),
         ({"max_policy_lag": -1}, "max_policy_lag must be an integer >= 0"),
         ({"learner_gpu": "yes"}, "learner_gpu must be one of"),
+        ({"reserve_timeout_s": 0}, "reserve_timeout_s must be a number > 0 or null"),
     ],
 )
 def test_config_rejects_bad_values(kwargs: dict[str, Any], message: str) -> None:

@@ -74,3 +74,34 @@ def test_a_ray_launcher_sweep_trains_every_job_into_its_own_folder(tmp_path):
         assert f"seed: {seed}\n" in (job / ".hydra" / "config.yaml").read_text()
         assert f"writing to {job}" in (job / "train.log").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep"]  # nothing else in cwd
+
+
+def test_ray_system_jobs_of_one_sweep_take_turns_on_a_small_cluster(tmp_path):
+    """Two jobs whose actors each want the whole 2-CPU cluster: each reserves them at once
+    (a placement group), so the second waits for the first instead of both deadlocking."""
+    sweep = tmp_path / "sweep"
+    tiny = [o for o in TINY if o != "system=local"]
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mappo.train",
+            "-m",
+            *LAUNCHER,
+            *tiny,
+            "system=ray_local",  # the job's Ray system joins the launcher's Ray
+            "iterations=2",
+            "seed=0,1",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "WANDB_MODE": "disabled", "WANDB_SILENT": "true"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    for seed in (0, 1):
+        job = sweep / str(seed)
+        assert load_checkpoint(job / "checkpoints")["iteration"] == 2
+        assert "using the Ray instance already initialised" in (job / "train.log").read_text()

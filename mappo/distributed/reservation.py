@@ -1,0 +1,116 @@
+"""All of a training system's resources reserved at once, as one Ray placement group.
+
+    bundles = system_bundles(learner_cpus=1, learner_gpus=0, worker_cpus=1, num_workers=2)
+    group = reserve(bundles, timeout_s=None)     # waits until every bundle fits
+    start_learner(..., scheduling=in_bundle(group, learner_bundle(bundles)))
+    release(group)                               # when the actors are gone
+
+Actors that each ask the cluster for their own CPUs can deadlock when two training jobs start
+on a small cluster at once (two sweep jobs of hydra-ray-launcher): each job gets some of its
+actors placed, and both wait for good for CPUs the other holds. A placement group is placed
+whole or not at all, so the second job simply waits until the first one ends (and says so
+in the log), or gives up after `timeout_s` with an error that says why.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import ray
+from ray.exceptions import GetTimeoutError
+from ray.util.placement_group import PlacementGroup, placement_group, remove_placement_group
+from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+
+log = logging.getLogger(__name__)
+
+Bundle = dict[str, float]
+
+WAIT_LOG_SECONDS = 30.0  # how often a waiting reservation says what it waits for
+
+
+class ReservationTimeout(RuntimeError):
+    """The cluster did not have the system's resources free within the timeout."""
+
+
+def system_bundles(
+    *, learner_cpus: float, learner_gpus: int, worker_cpus: float, num_workers: int
+) -> list[Bundle]:
+    """One bundle per rollout worker, then the learner's (see `learner_bundle`).
+
+    Workers come first because the group's SPREAD strategy places bundles in order, each on
+    the node holding fewest of the group so far: that spreads the workers over the nodes
+    before the learner (whose GPU, when it asks for one, picks its node anyway) is placed.
+    """
+    learner: Bundle = {"CPU": learner_cpus}
+    if learner_gpus:
+        learner["GPU"] = float(learner_gpus)
+    return [{"CPU": worker_cpus} for _ in range(num_workers)] + [learner]
+
+
+def learner_bundle(bundles: list[Bundle]) -> int:
+    """The learner's bundle index in `system_bundles`' list (the last)."""
+    return len(bundles) - 1
+
+
+def reserve(bundles: list[Bundle], *, timeout_s: float | None, name: str = "") -> PlacementGroup:
+    """A placement group holding `bundles`, once the cluster has them all free.
+
+    `timeout_s=None` waits as long as it takes (logging every `WAIT_LOG_SECONDS`); otherwise
+    a `ReservationTimeout` after `timeout_s`, with nothing left reserved. Waiting goes
+    through `ray.get`, so a Ray task that calls this (a launcher job) gives its own CPU back
+    meanwhile, and that CPU can be part of the reservation.
+    """
+    group = placement_group(bundles, strategy="SPREAD", name=name)
+    begin = time.monotonic()
+    while True:
+        waited = time.monotonic() - begin
+        step = WAIT_LOG_SECONDS if timeout_s is None else min(WAIT_LOG_SECONDS, timeout_s - waited)
+        try:
+            ray.get(group.ready(), timeout=max(step, 0.0))
+            return group
+        except GetTimeoutError:
+            pass
+        waited = time.monotonic() - begin
+        need = _total(bundles)
+        free = {k: ray.available_resources().get(k, 0.0) for k in need}
+        if timeout_s is not None and waited >= timeout_s:
+            remove_placement_group(group)
+            raise ReservationTimeout(
+                f"the Ray cluster did not have {_describe(need)} free for the training "
+                f"system within {timeout_s:g} s (free now: {_describe(free)}; cluster: "
+                f"{_describe({k: ray.cluster_resources().get(k, 0.0) for k in need})}). Other "
+                "jobs hold them: give the cluster more CPUs, run fewer jobs at once, or set "
+                "system.reserve_timeout_s=null to wait for them"
+            )
+        log.warning(
+            "waited %.0f s for %s for the training system (free: %s); other jobs hold "
+            "them, so this one starts when they end",
+            waited,
+            _describe(need),
+            _describe(free),
+        )
+
+
+def in_bundle(group: PlacementGroup, index: int) -> PlacementGroupSchedulingStrategy:
+    """The scheduling strategy that puts an actor into bundle `index` of `group`."""
+    return PlacementGroupSchedulingStrategy(
+        placement_group=group, placement_group_bundle_index=index
+    )
+
+
+def release(group: PlacementGroup) -> None:
+    """Give the group's resources back (its actors must be gone or be killed with it)."""
+    remove_placement_group(group)
+
+
+def _total(bundles: list[Bundle]) -> Bundle:
+    total: Bundle = {}
+    for bundle in bundles:
+        for key, value in bundle.items():
+            total[key] = total.get(key, 0.0) + value
+    return total
+
+
+def _describe(resources: Bundle) -> str:
+    return ", ".join(f"{value:g} {key}" for key, value in sorted(resources.items()))

@@ -1,0 +1,99 @@
+"""Reserving the Ray system's resources at once: the bundles, waiting while other jobs hold
+the CPUs (then starting), failing cleanly after a timeout, and the runner's actors living in
+their reservation until `close` gives it back."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+import ray
+from ray.util import placement_group_table
+from ray.util.placement_group import placement_group, remove_placement_group
+
+from football_env.params import EnvParams
+from mappo.config import NetworkConfig
+from mappo.distributed import RayRunner, RaySystemConfig
+from mappo.distributed.reservation import (
+    ReservationTimeout,
+    learner_bundle,
+    release,
+    reserve,
+    system_bundles,
+)
+from mappo.runner import RunConfig
+
+TINY = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
+RUN = RunConfig(games_per_worker=2, fragment_length=25, chunk_length=25, eval_every=0)
+
+
+def state(group) -> str:
+    return placement_group_table(group)["state"]
+
+
+@pytest.fixture
+def all_cpus_held(ray_cluster):
+    """Another job's reservation of every CPU of the session cluster."""
+    blocker = placement_group([{"CPU": ray_cluster["CPU"]}])
+    ray.get(blocker.ready(), timeout=60)
+    yield blocker
+    remove_placement_group(blocker)
+
+
+def test_system_bundles_put_the_workers_first_and_the_learner_last() -> None:
+    bundles = system_bundles(learner_cpus=1.0, learner_gpus=0, worker_cpus=0.3, num_workers=3)
+    assert bundles == [{"CPU": 0.3}, {"CPU": 0.3}, {"CPU": 0.3}, {"CPU": 1.0}]
+    assert learner_bundle(bundles) == 3
+    with_gpu = system_bundles(learner_cpus=1.0, learner_gpus=1, worker_cpus=1.0, num_workers=1)
+    assert with_gpu == [{"CPU": 1.0}, {"CPU": 1.0, "GPU": 1.0}]
+
+
+def test_a_reservation_that_cannot_be_had_fails_and_leaves_nothing_reserved(
+    all_cpus_held,
+) -> None:
+    before = set(placement_group_table())
+    with pytest.raises(ReservationTimeout, match=r"did not have 2 CPU free .* within 1 s"):
+        reserve([{"CPU": 1.0}, {"CPU": 1.0}], timeout_s=1)
+    new = [g for g in placement_group_table() if g not in before]
+    assert len(new) == 1
+    assert placement_group_table()[new[0]]["state"] == "REMOVED"
+
+
+def test_a_waiting_reservation_starts_when_the_other_job_ends(all_cpus_held) -> None:
+    got = []
+    waiter = threading.Thread(target=lambda: got.append(reserve([{"CPU": 2.0}], timeout_s=60)))
+    waiter.start()
+    time.sleep(1.0)
+    assert got == []  # still waiting: the blocker holds every CPU
+    remove_placement_group(all_cpus_held)
+    waiter.join(timeout=60)
+    assert len(got) == 1
+    assert state(got[0]) == "CREATED"
+    release(got[0])
+
+
+def test_a_runner_on_a_busy_cluster_fails_with_the_reason(all_cpus_held) -> None:
+    system = RaySystemConfig(num_workers=2, reserve_timeout_s=1)
+    with pytest.raises(ReservationTimeout, match="Other jobs hold them"):
+        RayRunner(env_params=EnvParams.for_team_size(1), network=TINY, run=RUN, system=system)
+    assert ray.is_initialized()  # the session's instance, not this runner's, stays up
+
+
+def test_the_runners_actors_live_in_its_reservation_until_close(ray_cluster) -> None:
+    runner = RayRunner(
+        env_params=EnvParams.for_team_size(1),
+        network=TINY,
+        run=RUN,
+        system=RaySystemConfig(num_workers=2),
+    )
+    group = runner._reservation
+    try:
+        assert state(group) == "CREATED"
+        bundles = placement_group_table(group)["bundles"]
+        assert [b["CPU"] for b in bundles.values()] == [1.0, 1.0, 1.0]  # 2 workers, learner
+        assert runner.run(iterations=1)[-1]
+    finally:
+        runner.close()
+    assert state(group) == "REMOVED"
+    runner.close()  # a second close does nothing
