@@ -9,6 +9,10 @@ a header strip with the score and the step counter.
 
     frames = record_match(params, home_team, away_team, seed=0)   # a generator of frames
     write_video(frames, "outputs/match.mp4", fps=20)               # or .gif
+    write_video(render_recording(recording), "outputs/match.gif")  # a `MatchRecording`
+
+A live state (`render_frame`) and a recording (`render_recording`) are drawn by the same
+`draw_frame`, from one game's arrays.
 
 Screen convention: world x grows to the right and world y grows *up* (the image row axis is
 flipped), so the home team (attacking +x) plays left to right and a player with heading pi/2
@@ -20,15 +24,13 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import Protocol
 
 import imageio_ffmpeg
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from football_env import core
-from football_env.observation import Observation, observe
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
+from football_env.recording import MatchRecording, TeamPolicy, play_match
 from football_env.state import EnvState
 
 RGB = tuple[int, int, int]
@@ -56,13 +58,6 @@ FACING_FROM, FACING_TO = 0.4, 2.0  # the facing line, in pitch units from the ce
 LEG_WIDTH = 0.6  # pitch units
 LINE_WIDTH = 0.25  # pitch units
 VIDEO_FORMATS = (".mp4", ".gif")
-
-
-class TeamPolicy(Protocol):
-    """Anything that maps a team's observations `[B, N_team, ...]` to actions `[B, N_team, 2]`
-    (the handcrafted teams of `football_env.teams`, a wrapped learned policy)."""
-
-    def act(self, obs: Observation) -> np.ndarray: ...
 
 
 def frame_size(params: EnvParams, *, scale: float = 8.0) -> tuple[int, int]:
@@ -99,22 +94,72 @@ def render_frame(
     """
     if not 0 <= game < state.num_games:
         raise IndexError(f"game {game} is outside the batch of {state.num_games} games")
+    return draw_frame(
+        params,
+        pos=state.pos[game],
+        heading=state.heading[game],
+        ball_pos=state.ball_pos[game],
+        score=(int(state.score[game, HOME]), int(state.score[game, AWAY])),
+        t=int(state.t[game]),
+        scale=scale,
+        team_names=team_names,
+    )
+
+
+def draw_frame(
+    params: EnvParams,
+    *,
+    pos: np.ndarray,
+    heading: np.ndarray,
+    ball_pos: np.ndarray,
+    score: tuple[int, int],
+    t: int,
+    scale: float = 8.0,
+    team_names: tuple[str, str] = TEAM_NAMES,
+) -> np.ndarray:
+    """One game's frame [H, W, 3] uint8 from its arrays: `pos` [P, 2], `heading` [P],
+    `ball_pos` [2], the score (home, away) and the step `t`."""
     if scale <= 0:
         raise ValueError(f"scale must be positive, got {scale}")
     image = _pitch(params, scale).copy()
     draw = ImageDraw.Draw(image)
-    _draw_players(draw, state, params, game, scale)
-    _draw_disc(draw, state.ball_pos[game], params.radius, BALL_COLOUR, params, scale)
+    pos, heading = np.asarray(pos, dtype=np.float64), np.asarray(heading, dtype=np.float64)
+    _draw_players(draw, pos, heading, params, scale)
+    _draw_disc(
+        draw, np.asarray(ball_pos, dtype=np.float64), params.radius, BALL_COLOUR, params, scale
+    )
     _draw_header(
         draw,
         width=image.width,
         height=round(HEADER_UNITS * scale),
-        score=(int(state.score[game, HOME]), int(state.score[game, AWAY])),
-        t=int(state.t[game]),
+        score=score,
+        t=t,
         episode_length=params.episode_length,
         team_names=team_names,
     )
     return np.asarray(image, dtype=np.uint8).copy()
+
+
+def render_recording(
+    recording: MatchRecording, *, scale: float = 8.0, team_names: tuple[str, str] | None = None
+) -> Iterator[np.ndarray]:
+    """The frames [H, W, 3] of a recording, one per recorded frame (T + 1), lazily.
+
+    The header names are the recording's team names unless `team_names` is given.
+    """
+    names = recording.team_names if team_names is None else team_names
+    for k in range(recording.num_steps + 1):
+        home, away = recording.score[k]
+        yield draw_frame(
+            recording.params,
+            pos=recording.pos[k],
+            heading=recording.heading[k],
+            ball_pos=recording.ball_pos[k],
+            score=(int(home), int(away)),
+            t=recording.start_step + k,
+            scale=scale,
+            team_names=names,
+        )
 
 
 def record_match(
@@ -133,19 +178,9 @@ def record_match(
     replays game 0 of a batch started from the same seed. `steps` (default: the whole episode,
     `params.episode_length`) must lie in 1..episode_length; `steps + 1` frames come out. The
     game is played lazily as frames are consumed (`list(...)` keeps them all; one 11v11 frame
-    at scale 8 is 1.8 MB).
+    at scale 8 is 1.8 MB). `recording.record_match` keeps the game instead.
     """
-    steps = params.episode_length if steps is None else steps
-    if not 1 <= steps <= params.episode_length:
-        raise ValueError(f"steps must be in 1..{params.episode_length} (one episode), got {steps}")
-    state = core.reset(params, num_games=1, seed=seed)
-    actions = np.zeros((1, params.num_players, 2))  # [1, P, 2]
-    yield render_frame(state, params, scale=scale, team_names=team_names)
-    for _ in range(steps):
-        for team, policy in ((HOME, home), (AWAY, away)):
-            obs, _ = observe(state, params, team)
-            actions[:, params.team_slice(team)] = policy.act(obs)
-        state, _ = core.step(state, actions, params, auto_reset=False, inplace=True)
+    for state in play_match(params, home, away, seed=seed, steps=steps):
         yield render_frame(state, params, scale=scale, team_names=team_names)
 
 
@@ -271,10 +306,13 @@ def _pitch(params: EnvParams, scale: float) -> Image.Image:
 
 
 def _draw_players(
-    draw: ImageDraw.ImageDraw, state: EnvState, params: EnvParams, game: int, scale: float
+    draw: ImageDraw.ImageDraw,
+    pos: np.ndarray,
+    heading: np.ndarray,
+    params: EnvParams,
+    scale: float,
 ) -> None:
-    pos = state.pos[game]  # [P, 2]
-    heading = state.heading[game]  # [P]
+    # pos [P, 2], heading [P]
     forward = np.stack([np.cos(heading), np.sin(heading)], axis=-1)  # [P, 2]
     left = np.stack([-forward[:, 1], forward[:, 0]], axis=-1)  # [P, 2], perpendicular
     legs = world_to_pixel(
@@ -348,9 +386,11 @@ __all__ = [
     "TEAM_COLOURS",
     "VIDEO_FORMATS",
     "TeamPolicy",
+    "draw_frame",
     "frame_size",
     "record_match",
     "render_frame",
+    "render_recording",
     "world_to_pixel",
     "write_video",
 ]

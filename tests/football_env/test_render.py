@@ -10,14 +10,17 @@ from football_env import core
 from football_env.observation import Observation
 from football_env.parallel_env import FootballParallelEnv
 from football_env.params import EnvParams
+from football_env.recording import record_match as record_game
 from football_env.render import (
     AWAY_COLOUR,
     BALL_COLOUR,
     FACING_COLOUR,
     HOME_COLOUR,
+    draw_frame,
     frame_size,
     record_match,
     render_frame,
+    render_recording,
     world_to_pixel,
     write_video,
 )
@@ -174,6 +177,36 @@ def test_record_match_plays_at_most_one_episode() -> None:
     assert len(list(record_match(params, ForwardTeam(1.0), ForwardTeam(1.0), seed=0))) == 11
     with pytest.raises(ValueError, match=r"steps must be in 1\.\.10"):
         next(record_match(params, ForwardTeam(1.0), ForwardTeam(1.0), seed=0, steps=11))
+
+
+def test_a_recording_renders_like_the_live_game(tmp_path) -> None:
+    params = EnvParams.for_team_size(2, episode_length=30)
+    live = list(record_match(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=8))
+    recording = record_game(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=8)
+    frames = list(render_recording(recording, team_names=("a", "b")))
+    assert len(frames) == recording.num_steps + 1 == 9
+    # Positions are kept as float32 (1e-5 units at |x| = 50): at most a few edge pixels move.
+    for frame, reference in zip(frames, live, strict=True):
+        changed = (frame[HEADER_ROWS:] != reference[HEADER_ROWS:]).any(axis=-1)
+        assert changed.mean() < 1e-3
+    # One drawing path: a recorded frame is `draw_frame` of its arrays, like a live state.
+    np.testing.assert_array_equal(
+        frames[5], render_frame(recording.state(5), params, team_names=("a", "b"))
+    )
+    np.testing.assert_array_equal(
+        frames[5],
+        draw_frame(
+            params,
+            pos=recording.pos[5],
+            heading=recording.heading[5],
+            ball_pos=recording.ball_pos[5],
+            score=(0, 0),
+            t=5,
+            team_names=("a", "b"),
+        ),
+    )
+    assert write_video(render_recording(recording, scale=2.0), tmp_path / "r.gif") == 9
+    assert len(imageio.mimread(tmp_path / "r.gif")) == 9
 
 
 def short_clip(count: int = 5, scale: float = 2.0) -> list[np.ndarray]:
