@@ -4,20 +4,32 @@
     result.score, result.wins, result.score_stderr, result.as_metrics("naive")
 
 Every game is played to the end of its episode; all games of a call run in one batch.
+`play_match` is the loop underneath (also the tournament's, `mappo.tournament`): it returns
+the final scores and can filter what each side sees and watch every step:
+
+    final = play_match("naive", policy, params=params, games=64, seed=0,
+                       filters=(None, nearest_to_ball(3)), on_step=stats.update)
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.results import summarise as summarise_scores
+from football_env.state import EnvState
 from football_env.vector_env import VectorFootballEnv
 from mappo import metrics as M
 from mappo.networks.policy import Policy
-from mappo.players import make_player
+from mappo.observation_filter import ObservationFilter
+from mappo.players import Player, make_player
+
+# Called once per step before the games advance: the state the actions were chosen in (world
+# frame; overwritten by the step, so reduce it at once) and the actions of (home, away).
+StepHook = Callable[[EnvState, tuple[np.ndarray, np.ndarray]], None]
 
 
 @dataclass(frozen=True)
@@ -62,6 +74,73 @@ def summarise(goals_for: np.ndarray, goals_against: np.ndarray) -> EvalResult:
     )
 
 
+def play_episode(
+    env: VectorFootballEnv,
+    players: tuple[Player, Player],
+    *,
+    seed: int,
+    filters: tuple[ObservationFilter | None, ObservationFilter | None] = (None, None),
+    on_step: StepHook | None = None,
+) -> np.ndarray:
+    """Reset `env` from `seed` and play one full episode of every game; final scores [B, 2].
+
+    `players` are (home, away); `filters[side]`, when set, changes that side's observations
+    (with its global state) before its player sees them.
+    """
+    out = env.reset(seed=seed)
+    starts = np.ones(env.num_games, dtype=bool)  # [B]
+    for _ in range(env.params.episode_length):
+        actions = tuple(
+            players[side].act(
+                out.obs[side]
+                if obs_filter is None
+                else obs_filter(out.obs[side], out.global_state[side]),
+                starts,
+            )
+            for side, obs_filter in zip((HOME, AWAY), filters, strict=True)
+        )
+        if on_step is not None:
+            on_step(env.state, (actions[HOME], actions[AWAY]))
+        out = env.step(actions[HOME], actions[AWAY])
+        starts = out.done
+    return out.final_score.copy()  # every game ended with the last step
+
+
+def play_match(
+    home: Policy | str,
+    away: Policy | str,
+    *,
+    params: EnvParams,
+    games: int,
+    seed: int = 0,
+    deterministic: bool = False,
+    filters: tuple[ObservationFilter | None, ObservationFilter | None] = (None, None),
+    on_step: StepHook | None = None,
+) -> np.ndarray:
+    """Final scores [games, 2] of `games` full episodes of `home` against `away`, in one batch.
+
+    Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
+    team name. Shaping is switched off (it changes no game, only rewards). The env plays
+    from `seed`, the side `s` player from `seed + 7 s`.
+    """
+    params = params.replace(shaping=False)
+    env = VectorFootballEnv(games, params, seed=seed, copy=False)
+    players = tuple(
+        make_player(
+            who,
+            params=params,
+            team=side,
+            num_games=games,
+            seed=seed + 7 * side,
+            deterministic=deterministic,
+        )
+        for side, who in ((HOME, home), (AWAY, away))
+    )
+    return play_episode(
+        env, (players[HOME], players[AWAY]), seed=seed, filters=filters, on_step=on_step
+    )
+
+
 def evaluate(
     team: Policy | str,
     opponent: Policy | str,
@@ -81,24 +160,7 @@ def evaluate(
         if team_size is None:
             raise ValueError("give team_size or params")
         params = EnvParams.for_team_size(team_size)
-    params = params.replace(shaping=False)
-    env = VectorFootballEnv(games, params, seed=seed, copy=False)
-    players = [
-        make_player(
-            who,
-            params=params,
-            team=side,
-            num_games=games,
-            seed=seed + 7 * side,
-            deterministic=deterministic,
-        )
-        for side, who in ((HOME, team), (AWAY, opponent))
-    ]
-    out = env.reset(seed=seed)
-    starts = np.ones(games, dtype=bool)
-    for _ in range(params.episode_length):
-        actions = [players[side].act(out.obs[side], starts) for side in (HOME, AWAY)]
-        out = env.step(actions[HOME], actions[AWAY])
-        starts = out.done
-    final = out.final_score  # every game ended with this step
+    final = play_match(
+        team, opponent, params=params, games=games, seed=seed, deterministic=deterministic
+    )
     return summarise(final[:, HOME].astype(float), final[:, AWAY].astype(float))

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from football_env.params import EnvParams
+from football_env.params import AWAY, HOME, EnvParams
+from football_env.state import EnvState
 from mappo.config import NetworkConfig
-from mappo.evaluation import EvalResult, evaluate, summarise
+from mappo.evaluation import EvalResult, evaluate, play_match, summarise
 from mappo.networks import Policy
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
@@ -112,3 +113,21 @@ def test_params_set_the_game_and_shaping_does_not_matter() -> None:
 def test_team_size_or_params_is_required() -> None:
     with pytest.raises(ValueError, match="team_size or params"):
         evaluate("naive", "random", games=2)
+
+
+def test_play_match_shows_every_step_before_it_is_played() -> None:
+    """`on_step` sees the state each action was chosen in (t = 0 .. L - 1) and both sides'
+    actions; the final scores are those `evaluate` summarises."""
+    params = EnvParams(team_sizes=(2, 1), episode_length=20)
+    seen: list[tuple[int, tuple[int, ...], tuple[int, ...], np.ndarray]] = []
+
+    def on_step(state: EnvState, actions: tuple[np.ndarray, np.ndarray]) -> None:
+        seen.append((int(state.t[0]), actions[HOME].shape, actions[AWAY].shape, state.pos.copy()))
+
+    final = play_match("naive", "random", params=params, games=3, seed=5, on_step=on_step)
+    assert [t for t, *_ in seen] == list(range(20))
+    assert {(h, a) for _, h, a, _ in seen} == {((3, 2, 2), (3, 1, 2))}
+    assert not np.array_equal(seen[0][3], seen[-1][3])  # the players moved
+    result = evaluate("naive", "random", games=3, params=params, seed=5)
+    assert final.shape == (3, 2)
+    assert (result.goals_for, result.goals_against) == (final[:, 0].mean(), final[:, 1].mean())
