@@ -282,7 +282,7 @@ class Recorder:
         )
 
 
-def play_match(
+def play_states(
     params: EnvParams,
     home: TeamPolicy,
     away: TeamPolicy,
@@ -338,10 +338,10 @@ def record_match(
     game: int = 0,
     team_names: tuple[str, str] = TEAM_NAMES,
 ) -> MatchRecording:
-    """Play `play_match` and record game `game` of the batch (kick-off plus `steps` frames)."""
+    """Play `play_states` and record game `game` of the batch (kick-off plus `steps` frames)."""
     if not 0 <= game < num_games:
         raise ValueError(f"game {game} is outside the batch of {num_games} games")
-    states = play_match(params, home, away, seed=seed, steps=steps, num_games=num_games)
+    states = play_states(params, home, away, seed=seed, steps=steps, num_games=num_games)
     return record_states(
         states, params, game=game, team_names=team_names, seed=seed, num_games=num_games
     )
@@ -355,7 +355,7 @@ __all__ = [
     "Recorder",
     "RecordingError",
     "TeamPolicy",
-    "play_match",
+    "play_states",
     "record_match",
     "record_states",
 ]

@@ -30,7 +30,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
-from football_env.recording import MatchRecording, TeamPolicy, play_match
+from football_env.recording import MatchRecording, TeamPolicy, play_states
 from football_env.state import EnvState
 
 RGB = tuple[int, int, int]
@@ -180,7 +180,7 @@ def record_match(
     game is played lazily as frames are consumed (`list(...)` keeps them all; one 11v11 frame
     at scale 8 is 1.8 MB). `recording.record_match` keeps the game instead.
     """
-    for state in play_match(params, home, away, seed=seed, steps=steps):
+    for state in play_states(params, home, away, seed=seed, steps=steps):
         yield render_frame(state, params, scale=scale, team_names=team_names)
 
 

@@ -18,7 +18,7 @@ from football_env.recording import (
     MatchRecording,
     Recorder,
     RecordingError,
-    play_match,
+    play_states,
     record_match,
     record_states,
 )
@@ -73,11 +73,11 @@ def test_a_recorded_bot_match_equals_the_game_stepped_by_hand() -> None:
 
 
 def test_play_match_yields_the_kickoff_and_one_new_state_per_step() -> None:
-    states = list(play_match(PARAMS, *bots(), seed=0, steps=4))
+    states = list(play_states(PARAMS, *bots(), seed=0, steps=4))
     assert [int(s.t[0]) for s in states] == [0, 1, 2, 3, 4]
     assert len({id(s) for s in states}) == 5
     with pytest.raises(ValueError, match=r"steps must be in 1\.\.30"):
-        next(play_match(PARAMS, *bots(), seed=0, steps=31))
+        next(play_states(PARAMS, *bots(), seed=0, steps=31))
 
 
 def test_goals_are_where_the_score_goes_up() -> None:
