@@ -1,10 +1,13 @@
-"""A video of one game of a trained policy against a handcrafted team (or another policy).
+"""Recordings and videos of a trained policy's games against a handcrafted team or a policy.
 
+    recording = record_policy_game(policy, "naive", params=params, seed=0)
     record_policy_match(policy, "naive", params=params, path=out / "match.mp4", seed=0)
 
 The policy plays every home player with batched inference (`PolicyPlayer`), sampling its
-actions like in evaluation; the game is game 0 of `core.reset(params, 1, seed)`, one episode,
-drawn by `football_env.render` (kick-off frame plus one frame per step).
+actions like in evaluation, with the players seeded as `mappo.evaluation.evaluate` seeds them:
+game `game` of a batch of `num_games` from `seed` is that game of an evaluation with the same
+arguments. A video is the game's `football_env.recording.MatchRecording` drawn by
+`football_env.render` (kick-off frame plus one frame per step).
 """
 
 from __future__ import annotations
@@ -15,24 +18,59 @@ import numpy as np
 
 from football_env.observation import Observation
 from football_env.params import AWAY, HOME, EnvParams
-from football_env.render import record_match, write_video
+from football_env.recording import MatchRecording, record_match
+from football_env.render import render_recording, write_video
 from mappo.networks.policy import Policy
 from mappo.players import Player, make_player
 
-POLICY_NAME = "policy"  # the home team's name in the video's header
+POLICY_NAME = "policy"  # a policy's name in the video's header
 
 
-class _OneGame:
-    """A `Player` as `render.record_match` calls it: one game, the first call starts it."""
+class _Episode:
+    """A `Player` as `football_env.recording.play_states` calls it: one episode of a batch,
+    the first call starts it."""
 
-    def __init__(self, player: Player) -> None:
+    def __init__(self, player: Player, num_games: int) -> None:
         self.player = player
-        self.starts = np.ones(1, dtype=bool)  # [1]
+        self.starts = np.ones(num_games, dtype=bool)  # [B]
 
     def act(self, obs: Observation) -> np.ndarray:
-        actions = self.player.act(obs, self.starts)  # [1, N_team, 2]
-        self.starts = np.zeros(1, dtype=bool)
+        actions = self.player.act(obs, self.starts)  # [B, N_team, 2]
+        self.starts = np.zeros_like(self.starts)
         return actions
+
+
+def record_policy_game(
+    policy: Policy,
+    opponent: Policy | str,
+    *,
+    params: EnvParams,
+    seed: int = 0,
+    deterministic: bool = False,
+    num_games: int = 1,
+    game: int = 0,
+) -> MatchRecording:
+    """Play `policy` (home) against `opponent` (away) for one episode of `num_games` games
+    and record game `game`. Shaping is off, as in evaluation."""
+    params = params.replace(shaping=False)
+    home, away = (
+        _Episode(
+            make_player(
+                who,
+                params=params,
+                team=side,
+                num_games=num_games,
+                seed=seed + 7 * side,
+                deterministic=deterministic,
+            ),
+            num_games,
+        )
+        for side, who in ((HOME, policy), (AWAY, opponent))
+    )
+    names = (POLICY_NAME, opponent if isinstance(opponent, str) else POLICY_NAME)
+    return record_match(
+        params, home, away, seed=seed, num_games=num_games, game=game, team_names=names
+    )
 
 
 def record_policy_match(
@@ -47,22 +85,9 @@ def record_policy_match(
 ) -> Path:
     """Play `policy` (home) against `opponent` (away) for one episode and write `path`
     (.mp4 or .gif); returns the path. Shaping is off, as in evaluation."""
-    params = params.replace(shaping=False)
-    home, away = (
-        _OneGame(
-            make_player(
-                who,
-                params=params,
-                team=side,
-                num_games=1,
-                seed=seed + 7 * side,
-                deterministic=deterministic,
-            )
-        )
-        for side, who in ((HOME, policy), (AWAY, opponent))
+    recording = record_policy_game(
+        policy, opponent, params=params, seed=seed, deterministic=deterministic
     )
-    names = (POLICY_NAME, opponent if isinstance(opponent, str) else POLICY_NAME)
-    frames = record_match(params, home, away, seed=seed, team_names=names)
     path = Path(path)
-    write_video(frames, path, fps=fps)
+    write_video(render_recording(recording), path, fps=fps)
     return path

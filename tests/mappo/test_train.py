@@ -11,14 +11,16 @@ import sys
 from pathlib import Path
 
 import imageio_ffmpeg
+import numpy as np
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 
 from football_env.params import EnvParams
 from mappo import schema
 from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
 from mappo.config import NetworkConfig
-from mappo.evaluation import EvalResult
+from mappo.evaluation import EvalResult, evaluate
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner
 from mappo.schema import TrainSettings
@@ -31,7 +33,7 @@ from mappo.train import (
     train,
     write_eval_tables,
 )
-from mappo.video import record_policy_match
+from mappo.video import record_policy_game, record_policy_match
 from mappo.wandb_reader import read_run
 
 EPISODE = 50  # steps per episode of the tiny runs
@@ -246,3 +248,26 @@ def test_a_match_video_has_the_kickoff_and_one_frame_per_step(tmp_path):
     assert frames(path) == 13
     gif = record_policy_match(policy, policy, params=params, path=tmp_path / "m.gif", seed=3)
     assert gif.stat().st_size > 0
+
+
+def test_a_recorded_policy_game_is_that_game_of_an_evaluation():
+    torch.manual_seed(0)
+    policy = Policy(NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=16))
+    params = EnvParams.for_team_size(2, episode_length=100)
+    result = evaluate(policy, "naive", games=3, params=params, seed=5)
+    recordings = [
+        record_policy_game(policy, "naive", params=params, seed=5, num_games=3, game=g)
+        for g in range(3)
+    ]
+    assert [r.team_names for r in recordings] == [("policy", "naive")] * 3
+    assert [r.num_steps for r in recordings] == [100] * 3
+    # The same batch with the players seeded alike: the recorded games are the evaluation's
+    # games (here naive wins them 1-0, 1-0 and 2-0: 4 / 3 goals a game).
+    final = np.array([r.score[-1] for r in recordings])  # [3, 2]
+    assert final[:, 1].sum() > 0
+    assert final[:, 0].mean() == pytest.approx(result.goals_for)
+    assert final[:, 1].mean() == pytest.approx(result.goals_against)
+    assert (result.wins, result.losses) == (
+        (final[:, 0] > final[:, 1]).sum(),
+        (final[:, 0] < final[:, 1]).sum(),
+    )
