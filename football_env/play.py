@@ -1,14 +1,16 @@
 """Play handcrafted teams against each other: a batch of games, a result table, a video.
 
     python -m football_env.play --home naive --away teamwork --team-size 11 --games 20 \\
-        --seed 0 --video outputs/match.mp4
+        --seed 0 --video outputs/match.mp4 --html outputs/match.html --record outputs/match.npz
 
 All `--games` games run at once in one `VectorFootballEnv` for one episode. The table gives the
 home team's wins, draws and losses, its average outcome (win 1, draw 0.5, loss 0) with the
 standard error of that mean, the goals per game of each side and the simulation speed in
-game-steps per second (teams' decisions included). With `--video`, game 0 is played again on
-its own and written as MP4 or GIF (by extension); with deterministic teams it is the same game
-as game 0 of the table.
+game-steps per second (teams' decisions included). With `--video`, `--html` or `--record`,
+the batch is played again and its game 0 recorded (`football_env.recording`): the same game
+as game 0 of the table. `--video` draws it as MP4 or GIF (by extension), `--html` writes the
+replay viewer (`football_env.viewer`: one self-contained page), `--record` the recording
+itself (`.npz`; `python -m football_env.viewer match.npz match.html` makes its page later).
 """
 
 from __future__ import annotations
@@ -21,10 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from football_env.params import AWAY, HOME, MAX_TEAM_SIZE, EnvParams
-from football_env.render import VIDEO_FORMATS, TeamPolicy, record_match, write_video
+from football_env.recording import SUFFIX as RECORDING_SUFFIX
+from football_env.recording import MatchRecording, TeamPolicy, record_match
+from football_env.render import VIDEO_FORMATS, render_recording, write_video
 from football_env.results import MatchSummary, summarise
 from football_env.teams import TEAM_REGISTRY, make_team
 from football_env.vector_env import VectorFootballEnv
+from football_env.viewer import HTML_SUFFIX, write_viewer
 
 _KEY_WIDTH = 15  # width of the key column of the result table
 
@@ -112,19 +117,51 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--video", type=Path, help=f"write game 0 to this file ({' or '.join(VIDEO_FORMATS)})"
     )
-    parser.add_argument("--fps", type=_positive, default=20, help="video frames per second")
+    parser.add_argument(
+        "--html", type=Path, help=f"write game 0's replay viewer to this file ({HTML_SUFFIX})"
+    )
+    parser.add_argument(
+        "--record", type=Path, help=f"write game 0's recording to this file ({RECORDING_SUFFIX})"
+    )
+    parser.add_argument(
+        "--fps", type=_positive, default=20, help="video (and 1x replay) frames per second"
+    )
     parser.add_argument("--scale", type=float, default=8.0, help="video pixels per pitch unit")
     return parser
+
+
+def _check_suffixes(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    wanted = (
+        ("--video", args.video, VIDEO_FORMATS),
+        ("--html", args.html, (HTML_SUFFIX,)),
+        ("--record", args.record, (RECORDING_SUFFIX,)),
+    )
+    for flag, path, suffixes in wanted:
+        if path is not None and path.suffix.lower() not in suffixes:
+            choice = suffixes[0] if len(suffixes) == 1 else f"one of {', '.join(suffixes)}"
+            parser.error(f"{flag} {path}: unknown extension {path.suffix!r}, use {choice}")
+
+
+def write_outputs(recording: MatchRecording, args: argparse.Namespace) -> list[str]:
+    """Write the files asked for by `--video`, `--html` and `--record`; their table rows."""
+    rows = []
+    if args.video is not None:
+        frames = render_recording(recording, scale=args.scale)
+        count = write_video(frames, args.video, fps=args.fps)
+        rows.append(_row("video", f"{args.video} ({count} frames, game 0)"))
+    if args.html is not None:
+        write_viewer(recording, args.html, fps=args.fps)
+        rows.append(_row("replay", f"{args.html} (game 0)"))
+    if args.record is not None:
+        recording.save(args.record)
+        rows.append(_row("recording", f"{args.record} (game 0)"))
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.video is not None and args.video.suffix.lower() not in VIDEO_FORMATS:
-        parser.error(
-            f"--video {args.video}: unknown extension {args.video.suffix!r}, "
-            f"use one of {', '.join(VIDEO_FORMATS)}"
-        )
+    _check_suffixes(parser, args)
     if args.scale <= 0:
         parser.error(f"--scale must be positive, got {args.scale}")
     sizes = (args.home_size or args.team_size, args.away_size or args.team_size)
@@ -142,10 +179,12 @@ def main(argv: list[str] | None = None) -> int:
     speed = args.games * params.episode_length / seconds
     summary = summarise(final_score)
     print(format_table(summary, names=names, params=params, seed=args.seed, steps_per_second=speed))
-    if args.video is not None:
-        frames = record_match(params, *teams(), seed=args.seed, scale=args.scale, team_names=names)
-        count = write_video(frames, args.video, fps=args.fps)
-        print(_row("video", f"{args.video} ({count} frames, game 0)"))
+    if any(path is not None for path in (args.video, args.html, args.record)):
+        recording = record_match(
+            params, *teams(), seed=args.seed, num_games=args.games, team_names=names
+        )
+        for row in write_outputs(recording, args):
+            print(row)
     return 0
 
 

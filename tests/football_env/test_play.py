@@ -13,9 +13,11 @@ import pytest
 
 from football_env import core
 from football_env.observation import Observation, observe
-from football_env.params import EnvParams
+from football_env.params import AWAY, HOME, EnvParams
 from football_env.play import format_table, main, play_games, summarise
+from football_env.recording import MatchRecording
 from football_env.render import frame_size
+from football_env.teams import make_team
 
 
 def test_summarise_worked_example() -> None:
@@ -121,6 +123,28 @@ def test_cli_asymmetric_teams_and_scale(tmp_path, capsys) -> None:
     assert frames[0].shape == (168, 220, 3)  # (84 * 2, 110 * 2)
 
 
+def test_cli_records_game_0_of_the_table_for_the_replay(tmp_path, capsys) -> None:
+    saved, page = tmp_path / "rec" / "m.npz", tmp_path / "m.html"
+    argv = ["--home", "random", "--away", "naive", "--team-size", "2", "--games", "3"]
+    assert (
+        main([*argv, "--steps", "60", "--seed", "4", "--record", str(saved), "--html", str(page)])
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert f"{saved} (game 0)" in out
+    assert f"{page} (game 0)" in out
+    recording = MatchRecording.load(saved)
+    assert recording.team_names == ("random", "naive")
+    assert (recording.num_steps, recording.num_games, recording.game) == (60, 3, 0)
+    assert "random" in page.read_text()
+    # The recorded game is game 0 of the batch the table summarises, even with a random team:
+    # the same batch is played again with the same seeded teams.
+    params = EnvParams(team_sizes=(2, 2), episode_length=60)
+    home, away = make_team("random", params, HOME, seed=4), make_team("naive", params, AWAY, seed=5)
+    scores, _ = play_games(params, home, away, num_games=3, seed=4)
+    np.testing.assert_array_equal(recording.score[-1], scores[0])
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -129,6 +153,11 @@ def test_cli_asymmetric_teams_and_scale(tmp_path, capsys) -> None:
         (["--away-size", "0"], r"team size must be in 1\.\.11, got 0"),
         (["--games", "0"], "expected a positive integer, got 0"),
         (["--video", "out/match.avi"], r"unknown extension '\.avi', use one of \.mp4, \.gif"),
+        (
+            ["--html", "out/match.htm"],
+            r"--html out/match\.htm: unknown extension '\.htm', use \.html",
+        ),
+        (["--record", "out/match.npy"], r"unknown extension '\.npy', use \.npz"),
     ],
 )
 def test_cli_rejects_bad_arguments(argv: list[str], message: str, capsys) -> None:
