@@ -196,7 +196,7 @@ kbd { font: inherit; border: 1px solid #55555d; border-radius: 3px; padding: 0 3
     const below = el("controls").offsetHeight + el("help").offsetHeight;
     const fit = Math.min((window.innerWidth - 16) / FRAME_W,
       (window.innerHeight - below - 16) / FRAME_H);
-    scale = fixedScale || Math.max(2, Math.floor(fit * 4) / 4);
+    scale = fixedScale || Math.max(2, Math.floor(fit * 2) / 2);  // whole CSS pixels
     dpr = window.devicePixelRatio || 1;
     const w = FRAME_W * scale, h = FRAME_H * scale;
     for (const c of [canvas, background]) {
@@ -309,6 +309,11 @@ kbd { font: inherit; border: 1px solid #55555d; border-radius: 3px; padding: 0 3
       };
       const action = actions[event.key];
       if (action) { event.preventDefault(); action(); }
+    }, true);
+    document.addEventListener("keyup", (event) => {  // no second toggle by a focused button
+      if (event.key === " " && !(event.target instanceof HTMLSelectElement)) {
+        event.preventDefault();
+      }
     }, true);
     window.addEventListener("resize", layout);
     window.addEventListener("hashchange", applyHash);
