@@ -1,7 +1,7 @@
 """Match recordings: one game's positions, headings, ball and score per step, in a small file.
 
     recording = record_match(params, home_team, away_team, seed=0)    # play and record
-    recording.save("outputs/match.npz")                                 # ~90 kB for 11v11
+    recording.save("outputs/match.npz")                                 # ~97 kB for 11v11
     recording = MatchRecording.load("outputs/match.npz")
     frames = render_recording(recording)          # football_env.render: MP4/GIF frames
     write_viewer(recording, "outputs/match.html")  # football_env.viewer: an HTML replay
@@ -64,7 +64,7 @@ class TeamPolicy(Protocol):
 
 
 class Goal(NamedTuple):
-    step: int  # the frame whose step scored it
+    frame: int  # the first frame with the goal on the score (its step scored it)
     team: int  # HOME or AWAY
 
 
@@ -93,6 +93,8 @@ class MatchRecording:
             arr.setflags(write=False)
             object.__setattr__(self, key, arr)
         object.__setattr__(self, "team_names", tuple(str(n) for n in self.team_names))
+        if self.pos.ndim != 3:
+            raise RecordingError(f"recording pos must be [T+1, P, 2], got shape {self.pos.shape}")
         frames, players = self.pos.shape[0], self.params.num_players
         expected = {
             "pos": (frames, players, 2),
@@ -128,8 +130,8 @@ class MatchRecording:
     def goals(self) -> tuple[Goal, ...]:
         """Goals in order: the frame at which the score went up, and the scoring team."""
         gained = np.diff(self.score, axis=0)  # [T, 2]
-        steps, teams = np.nonzero(gained > 0)
-        return tuple(Goal(int(s) + 1, int(team)) for s, team in zip(steps, teams, strict=True))
+        frames, teams = np.nonzero(gained > 0)
+        return tuple(Goal(int(f) + 1, int(team)) for f, team in zip(frames, teams, strict=True))
 
     def state(self, frame: int) -> EnvState:
         """Frame `frame` as a one-game `EnvState` (velocities and actions zero)."""

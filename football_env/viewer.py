@@ -122,7 +122,7 @@ def viewer_data(recording: MatchRecording, *, fps: float = DEFAULT_FPS) -> dict[
         "heading": _fixed(recording.heading, HEADING_SCALE),
         "ball": _fixed(recording.ball_pos, POSITION_SCALE),
         "score": [int(v) for v in recording.score.ravel()],
-        "goals": [[goal.step, goal.team] for goal in recording.goals],
+        "goals": [[goal.frame, goal.team] for goal in recording.goals],
     }
 
 
