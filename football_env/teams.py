@@ -31,7 +31,7 @@ spots) lives in `football_env.steering`.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import KW_ONLY, dataclass, fields, replace
 from typing import Any, Final, Protocol
 
@@ -69,6 +69,14 @@ class Team(Protocol):
 
     def reset(self) -> None:
         """Forget any memory (call it when the games start afresh)."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """What the team remembers between steps (numbers, arrays, containers)."""
+        ...
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continue from a `state_dict` of a team of the same kind and size."""
         ...
 
 
@@ -142,6 +150,13 @@ class BallMemory:
     def reset(self) -> None:
         self._state = None
 
+    def state_dict(self) -> dict[str, Any]:
+        return {"sighting": None if self._state is None else [a.copy() for a in self._state]}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        sighting = state["sighting"]
+        self._state = None if sighting is None else tuple(np.array(a) for a in sighting)
+
     def update(self, view: View) -> View:
         """`view` with the remembered ball filled in where it is out of sight."""
         if self._state is None or self._state[0].shape != view.pos.shape:
@@ -176,6 +191,12 @@ class RandomTeam:
         """Restart the random stream, so that a reset team repeats its actions."""
         self.rng = np.random.default_rng(self._seed)
 
+    def state_dict(self) -> dict[str, Any]:
+        return {"rng": self.rng.bit_generator.state}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.rng.bit_generator.state = dict(state["rng"])
+
 
 @dataclass(eq=False)
 class NaiveTeam:
@@ -207,6 +228,12 @@ class NaiveTeam:
     def reset(self) -> None:
         """Forget where the ball was."""
         self.memory.reset()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"memory": self.memory.state_dict()}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.memory.load_state_dict(state["memory"])
 
     def attack(self, view: View) -> np.ndarray:
         """Dribble a known ball at the goal, else look for it: actions [B, N, 2]."""

@@ -17,7 +17,10 @@ episode and `out.final_score` / `out.outcome` describe the one that ended.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -107,10 +110,27 @@ class VectorFootballEnv:
         """Start fresh episodes in every game (from `seed`, else the next seed in line)."""
         self._seed = self._seed + 1 if seed is None else seed
         self.state = core.reset(self.params, self.num_games, self._seed)
-        b = self.num_games
-        zeros = np.zeros((b, 2), dtype=np.int64)
-        rewards = tuple(np.zeros((b, n), dtype=np.float32) for n in self.team_sizes)
-        return self._output(rewards, np.zeros(b, dtype=bool), zeros, zeros.copy())
+        return self._current()
+
+    def state_dict(self) -> dict[str, Any]:
+        """The games in progress (copies of the state's arrays), the next seed in line and
+        the shaping switch: what `load_state_dict` needs to continue them exactly."""
+        arrays = {
+            f.name: getattr(self.state, f.name).copy() for f in dataclasses.fields(self.state)
+        }
+        return {"state": arrays, "seed": self._seed, "shaping": self.params.shaping}
+
+    def load_state_dict(self, saved: Mapping[str, Any]) -> VecStep:
+        """Continue the games of a `state_dict` (same number of games and team sizes);
+        returns their observations now, with zero rewards, as `reset` does."""
+        state = EnvState(**{k: _like(v, getattr(self.state, k)) for k, v in saved["state"].items()})
+        if len(state.t) != self.num_games:
+            raise ValueError(f"the saved state has {len(state.t)} games, this env {self.num_games}")
+        state.validate(self.params)
+        self.state = state
+        self._seed = int(saved["seed"])
+        self.set_shaping(bool(saved["shaping"]))
+        return self._current()
 
     def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep:
         """Step every game with `[B, N_team, 2]` actions per team."""
@@ -129,6 +149,13 @@ class VectorFootballEnv:
             raise core.team_non_finite_error(code, b, self.params)
         rewards = (out.rewards[:, :n_home], out.rewards[:, n_home:])
         return self._output(rewards, out.done, out.goals, out.final_score, observed=True)
+
+    def _current(self) -> VecStep:
+        """The observations of the state as it is, with no step taken (zero rewards)."""
+        b = self.num_games
+        zeros = np.zeros((b, 2), dtype=np.int64)
+        rewards = tuple(np.zeros((b, n), dtype=np.float32) for n in self.team_sizes)
+        return self._output(rewards, np.zeros(b, dtype=bool), zeros, zeros.copy())
 
     def _output(
         self,
@@ -155,3 +182,14 @@ class VectorFootballEnv:
             score=self.state.score.copy(),
             final_score=final_score,
         )
+
+
+def _like(saved: Any, current: np.ndarray) -> np.ndarray:
+    """`saved` as an array of `current`'s dtype: cast, or viewed when only the signedness of
+    the same bits differs (uint64 keys stored as int64)."""
+    value = np.array(saved)
+    if value.dtype == current.dtype:
+        return value
+    if value.dtype.kind in "iu" and value.dtype.itemsize == current.dtype.itemsize:
+        return value.view(current.dtype)
+    return value.astype(current.dtype)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from football_env.params import EnvParams
@@ -155,3 +156,29 @@ def load_policy(path: str | Path) -> TrainedPolicy:
         iteration=int(content.get("iteration", 0)),
         path=source,
     )
+
+
+def to_tensors(tree: Any) -> Any:
+    """`tree` with every numpy array replaced by a tensor (a copy), so that it loads with
+    `weights_only=True`; dicts, lists and tuples are walked, other leaves kept. uint64
+    arrays become int64 tensors of the same bits (torch cannot pickle uint64 tensors, which
+    Ray needs); the reader views them back as its own dtype (`VectorFootballEnv` does)."""
+    if isinstance(tree, np.ndarray):
+        array = tree.view(np.int64) if tree.dtype == np.uint64 else tree
+        return torch.from_numpy(array.copy())
+    if isinstance(tree, dict):
+        return {k: to_tensors(v) for k, v in tree.items()}
+    if isinstance(tree, list | tuple):
+        return type(tree)(to_tensors(v) for v in tree)
+    return tree
+
+
+def to_arrays(tree: Any) -> Any:
+    """The inverse of `to_tensors`: every tensor back to a numpy array (a copy)."""
+    if isinstance(tree, torch.Tensor):
+        return tree.numpy().copy()
+    if isinstance(tree, dict):
+        return {k: to_arrays(v) for k, v in tree.items()}
+    if isinstance(tree, list | tuple):
+        return type(tree)(to_arrays(v) for v in tree)
+    return tree

@@ -18,6 +18,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
@@ -28,6 +29,7 @@ from football_env.teams import make_team
 from football_env.vector_env import VecStep, VectorFootballEnv
 from league.core import LATEST_ID, GameResult, OpponentChoice, OpponentKind, Weights
 from mappo import metrics as M
+from mappo.checkpoint import to_arrays, to_tensors
 from mappo.config import NetworkConfig
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
 from mappo.players import BotPlayer, PolicyPlayer
@@ -146,6 +148,49 @@ class RolloutWorker:
             metrics[M.ENV_GOALS_AGAINST] = float(np.mean([r.goals_against for r in finished]))
         return trajectories, metrics
 
+    # -- checkpoints ---------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        """The games in progress and everything that decides how they go on: the env state,
+        the episode-start flags, the sampling generator, each side's LSTM states (or the bot's
+        memory), the opponent playing now and its weights. Arrays are tensors, so the state
+        goes into a `weights_only` checkpoint. The opponent set for the next episode start
+        is not kept: runners set one before every `collect`."""
+        weights = (
+            self._opponent_policy.state_dict()
+            if self.opponent.kind is OpponentKind.WEIGHTS
+            else None
+        )
+        return {
+            "env": to_tensors(self.env.state_dict()),
+            "starts": torch.from_numpy(self._starts.copy()),
+            "generator": self._generator.get_state(),
+            "version": self.version,
+            "seed": self.seed,  # handcrafted opponents are made from it
+            "opponent": self.opponent.to_state(),
+            "opponent_weights": weights,
+            "sides": [_side_state(side) for side in self._sides],
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continue exactly where `state_dict` was taken (same env params and sizes). The
+        learning side's weights are not part of it: `set_weights` before `collect`."""
+        self._out = self.env.load_state_dict(to_arrays(state["env"]))
+        self._starts = state["starts"].numpy().copy()
+        self._generator.set_state(state["generator"])
+        self.version = int(state["version"])
+        self.seed = int(state["seed"])
+        self._pending = None
+        choice = OpponentChoice.from_state(state["opponent"])
+        self._opponent_key = None  # so that the saved weights are loaded
+        self._apply_opponent(choice, state["opponent_weights"])
+        for side, saved in zip(self._sides, state["sides"], strict=True):
+            if isinstance(side.player, PolicyPlayer):
+                h, c = saved["lstm"]
+                side.player.lstm = (h.clone(), c.clone())
+            else:
+                side.player.team.load_state_dict(to_arrays(saved["bot"]))
+
     # -- internals -----------------------------------------------------------------------
 
     def _side(self, team: int, *, learning: bool, policy: Policy | None = None) -> _Side:
@@ -242,3 +287,10 @@ class RolloutWorker:
         )
         trajectory.validate()
         return trajectory
+
+
+def _side_state(side: _Side) -> dict[str, Any]:
+    if isinstance(side.player, PolicyPlayer):
+        h, c = side.player.lstm
+        return {"lstm": [h.clone(), c.clone()]}
+    return {"bot": to_tensors(side.player.team.state_dict())}

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -59,6 +59,34 @@ class RunConfig:
                 f"run.fragment_length ({self.fragment_length}) must be a multiple of "
                 f"run.chunk_length ({self.chunk_length})"
             )
+
+
+WORKERS_KEY = "workers"  # checkpoint key of the rollout workers' states, one per worker
+
+
+def load_worker_states(
+    workers: Sequence[Any], states: Sequence[dict[str, Any] | None] | None, *, load: Callable
+) -> None:
+    """`load(worker, state)` for each worker, when the checkpoint has one state per worker.
+
+    A checkpoint without worker states (older files) or of a run with another number of
+    workers leaves the workers' fresh games as they are (the run goes on, not bit-exactly);
+    so does a `None` state (a Ray worker that had delivered no fragment).
+    """
+    if states is None or len(states) != len(workers):
+        log.warning(
+            "the checkpoint has %s worker states for %d workers: the workers start new games",
+            "no" if states is None else len(states),
+            len(workers),
+        )
+        return
+    for worker, state in zip(workers, states, strict=True):
+        if state is not None:
+            load(worker, state)
+
+
+def _load_worker(worker: RolloutWorker, state: dict[str, Any]) -> None:
+    worker.load_state_dict(state)
 
 
 def merge_worker_metrics(per_worker: list[dict[str, float]]) -> dict[str, float]:
@@ -185,11 +213,18 @@ class LocalRunner:
     # -- checkpoints ---------------------------------------------------------------------
 
     def state_dict(self) -> dict[str, Any]:
-        return {"learner": self.learner.state_dict(), "league": self.league.state_dict()}
+        """Learner, league and the workers' games in progress: resuming from it continues
+        the run exactly as if it had not stopped."""
+        return {
+            "learner": self.learner.state_dict(),
+            "league": self.league.state_dict(),
+            WORKERS_KEY: [worker.state_dict() for worker in self.workers],
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.learner.load_state_dict(state["learner"])
         self.league.load_state_dict(state["league"])
+        load_worker_states(self.workers, state.get(WORKERS_KEY), load=_load_worker)
 
     def save(self) -> Path | None:
         if self.checkpoint_dir is None:

@@ -12,8 +12,9 @@ Data flow of one fragment:
     worker ── sample / fetch_weights (cached by id, version) ──► league
     worker ── ray.get(weights_ref), only when the version changed
     worker ── record.remote(results) ──► league
-    worker ──► (trajectories_ref, info_ref)              two return objects
+    worker ──► (trajectories_ref, info_ref, state_ref)   three return objects
     driver ── ray.wait(info refs) ── ray.get(info) ── resubmit collect at once
+    driver ── keeps each worker's newest state_ref; a checkpoint resolves them
     driver ── learner.update.remote([trajectories_ref, ...]) ──► learner ── ray.get(refs)
     learner ── ray.put(new weights) ──► Published(version + 1) ──► driver (the registry)
     driver ── on_learner_update.remote(weights_ref, version) ──► league

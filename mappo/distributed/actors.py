@@ -5,7 +5,7 @@ with `ray.remote` here and nowhere else.
     learner = start_learner(num_cpus=1, num_gpus=0, network=..., ...)
     published = ray.get(learner.publish.remote())            # Published(version 0)
     worker = start_rollout_worker(num_cpus=1, league=league, ...)
-    trajectories, info = worker.collect.remote(published)    # two ObjectRefs
+    trajectories, info, state = worker.collect.remote(published)    # three ObjectRefs
     result = ray.get(learner.update.remote([trajectories]))  # refs in a list: not resolved here
 
 The hosts hold the plain objects and add only what crossing process boundaries needs:
@@ -111,9 +111,12 @@ class RolloutHost:
     def node(self) -> str:
         return self.node_id
 
-    @ray.method(num_returns=2)
-    def collect(self, published: Published) -> tuple[list[Trajectory], FragmentInfo]:
-        """One fragment with the newest weights, against an opponent the league picks."""
+    @ray.method(num_returns=3)
+    def collect(
+        self, published: Published
+    ) -> tuple[list[Trajectory], FragmentInfo, dict[str, Any]]:
+        """One fragment with the newest weights, against an opponent the league picks, and
+        the worker's state after it (`RolloutWorker.state_dict`, for checkpoints)."""
         if published.weights.binary() != self._weights_id:
             self.worker.set_weights(ray.get(published.weights), published.version)
             self._weights_id = published.weights.binary()
@@ -129,7 +132,12 @@ class RolloutHost:
             node_id=self.node_id,
             metrics=metrics,
         )
-        return trajectories, info
+        return trajectories, info, self.worker.state_dict()
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        """Continue the games of a saved worker state; the next `collect` loads its weights."""
+        self.worker.load_state_dict(state)
+        self._weights_id = None
 
     def _opponent(self, choice: OpponentChoice) -> tuple[OpponentChoice, Weights | None]:
         if choice.kind is not OpponentKind.WEIGHTS:

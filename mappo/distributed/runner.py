@@ -53,7 +53,7 @@ from mappo.distributed.reservation import (
 )
 from mappo.distributed.session import LearnerView, connect
 from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
-from mappo.runner import LogFn, RunConfig
+from mappo.runner import WORKERS_KEY, LogFn, RunConfig, load_worker_states
 
 log = logging.getLogger(__name__)
 
@@ -64,6 +64,7 @@ class _InFlight:
 
     slot: int  # the worker's place in `RayRunner.workers`
     trajectories: ray.ObjectRef  # -> list[Trajectory], never fetched by the driver
+    worker_state: ray.ObjectRef  # -> the worker's state after this fragment (checkpoints)
     generation: int  # the runner's generation when submitted (resume starts a new one)
 
 
@@ -148,6 +149,8 @@ class RayRunner:
         self._spawned = 0  # worker actors started so far; each one's seed offset
         self.workers: list[ActorHandle] = [self._spawn(slot) for slot in range(system.num_workers)]
         self._inflight: dict[ray.ObjectRef, _InFlight] = {}
+        # per slot, the state after the worker's newest fragment that arrived (None: none yet)
+        self._worker_states: list[ray.ObjectRef | None] = [None] * system.num_workers
         self._buffer: list[_Fragment] = []  # arrived, not yet used, of this generation
         self._generation = 0
         self._pending_eval: list[ray.ObjectRef] = []
@@ -198,8 +201,8 @@ class RayRunner:
         )
 
     def _submit(self, slot: int) -> None:
-        trajectories, info = self.workers[slot].collect.remote(self._published)
-        self._inflight[info] = _InFlight(slot, trajectories, self._generation)
+        trajectories, info, state = self.workers[slot].collect.remote(self._published)
+        self._inflight[info] = _InFlight(slot, trajectories, state, self._generation)
 
     def _receive(self, ref: ray.ObjectRef) -> None:
         """Take in a finished collect call and put its worker back to work."""
@@ -214,11 +217,13 @@ class RayRunner:
         self.arrived_fragments += 1
         if flight.generation == self._generation:
             self._buffer.append(_Fragment(info, flight.trajectories))
+            self._worker_states[flight.slot] = flight.worker_state
 
     def _replace(self, slot: int, error: Exception) -> None:
         log.warning("rollout worker in slot %d died (%s); starting a new one", slot, error)
         ray.kill(self.workers[slot], no_restart=True)
         self.workers[slot] = self._spawn(slot)
+        self._worker_states[slot] = None  # the new worker's games are new
         self.worker_restarts += 1
         self._submit(slot)
 
@@ -346,14 +351,35 @@ class RayRunner:
     # -- checkpoints ---------------------------------------------------------------------
 
     def state_dict(self) -> dict[str, Any]:
-        """`{"learner": ..., "league": ...}`, the layout of `LocalRunner.state_dict`."""
+        """Learner, league and workers, the layout of `LocalRunner.state_dict`.
+
+        A worker's state is the one after its newest fragment that reached the driver (the
+        fragment in flight is lost on resume; collection is asynchronous, so a resumed run
+        goes on from the same games, not bit-exactly). A worker with no fragment yet, or a
+        replaced one, has `None`: it starts new games on resume.
+        """
         learner, league = ray.get(
             [self.learner_actor.state_dict.remote(), self.league.state_dict.remote()]
         )
-        return {"learner": learner, "league": league}
+        workers = [None if ref is None else ray.get(ref) for ref in self._worker_states]
+        return {"learner": learner, "league": league, WORKERS_KEY: workers}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore learner and league; fragments of the old policy are discarded."""
+        """Restore the workers' games, learner and league; fragments of the old policy are
+        discarded.
+
+        The workers go first: each load runs after the worker's collect in flight, and
+        waiting for those collects lets them report their games to the league before the
+        league's table is restored over them.
+        """
+        loads: list[ray.ObjectRef] = []
+        load_worker_states(
+            self.workers,
+            state.get(WORKERS_KEY),
+            load=lambda worker, saved: loads.append(worker.load_state.remote(saved)),
+        )
+        ray.get(loads)
+        ray.wait(list(self._inflight), num_returns=len(self._inflight))
         ray.get(
             [
                 self.learner_actor.load_state_dict.remote(state["learner"]),
@@ -363,6 +389,7 @@ class RayRunner:
         self._published = ray.get(self.learner_actor.publish.remote())
         self._generation += 1
         self._buffer.clear()
+        self._worker_states = [None] * len(self.workers)
 
     def save(self) -> Path | None:
         if self.checkpoint_dir is None:

@@ -137,3 +137,32 @@ def test_vector_env_shaping_switch_and_errors():
         env.step(np.ones((2, 1, 2)), np.full((2, 1, 2), np.nan))
     with pytest.raises(ValueError, match="num_games"):
         VectorFootballEnv(0)
+
+
+def test_vector_env_state_round_trip_continues_the_games_exactly() -> None:
+    """Saved mid-episode (uint64 RNG keys stored as int64 bits, as checkpoints hold them),
+    loaded into an env of other seed: both go on identically, through the episode end and
+    the kick-offs drawn after it."""
+    params = EnvParams.for_team_size(2).replace(episode_length=30)
+    rng = np.random.default_rng(0)
+    original = VectorFootballEnv(3, params, seed=1)
+    original.reset()
+    for _ in range(20):
+        original.step(rng.uniform(-1, 1, (3, 2, 2)), rng.uniform(-1, 1, (3, 2, 2)))
+    saved = original.state_dict()
+    saved["state"]["rng_key"] = saved["state"]["rng_key"].view(np.int64)
+    copy = VectorFootballEnv(3, params.replace(shaping=False), seed=7)
+    copy.reset()
+    now = copy.load_state_dict(saved)
+    assert copy.params.shaping  # the switch travels with the state
+    assert now.obs[HOME][SELF].shape == (3, 2, 9)
+    for _ in range(15):  # past the end of the episode at step 30
+        actions = rng.uniform(-1, 1, (3, 2, 2)), rng.uniform(-1, 1, (3, 2, 2))
+        a, b = original.step(*actions), copy.step(*actions)
+        for team in (HOME, AWAY):
+            np.testing.assert_array_equal(a.reward[team], b.reward[team])
+            for key in OBS_KEYS:
+                np.testing.assert_array_equal(a.obs[team][key], b.obs[team][key])
+    np.testing.assert_array_equal(original.state.pos, copy.state.pos)
+    with pytest.raises(ValueError, match="saved state has 3 games, this env 2"):
+        VectorFootballEnv(2, params).load_state_dict(saved)

@@ -24,7 +24,7 @@ from football_env.params import EnvParams
 from league import LeagueConfig
 from league.core import METRIC_GAMES_TOTAL, METRIC_SIZE
 from mappo import metrics as M
-from mappo.checkpoint import latest_checkpoint
+from mappo.checkpoint import latest_checkpoint, load_checkpoint
 from mappo.config import NetworkConfig
 from mappo.distributed import (
     DROPPED_FRAGMENTS,
@@ -38,7 +38,8 @@ from mappo.distributed import (
     split_cpus,
 )
 from mappo.distributed.actors import UpdateResult
-from mappo.runner import LocalRunner, RunConfig
+from mappo.rollout import RolloutWorker
+from mappo.runner import WORKERS_KEY, LocalRunner, RunConfig
 from mappo.trajectory import Trajectory
 
 TINY = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
@@ -244,6 +245,12 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
     checkpoints = Path(trained["out_dir"]) / "checkpoints"
     assert latest_checkpoint(checkpoints) is not None
     assert latest_checkpoint(checkpoints).name == "checkpoint_00000002.pt"
+    saved_workers = load_checkpoint(checkpoints)[WORKERS_KEY]
+    assert len(saved_workers) == 2
+    for saved in saved_workers:  # each worker's games after a fragment that reached the driver
+        worker = RolloutWorker(env_params=PARAMS, num_games=4, network=TINY, fragment_length=50)
+        worker.load_state_dict(saved)
+        assert worker.env.state.t.tolist() == saved["env"]["state"]["t"].tolist()
     runner = make_runner(RaySystemConfig(num_workers=2), out_dir=tmp_path)
     try:
         runner.resume(checkpoints)

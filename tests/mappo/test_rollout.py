@@ -306,3 +306,41 @@ def test_errors() -> None:
         RolloutWorker(env_params=params, num_games=1, fragment_length=50, chunk_length=20)
     with pytest.raises(ValueError, match="equal team sizes"):
         RolloutWorker(env_params=EnvParams(team_sizes=(1, 2)), num_games=1, both_sides=True)
+
+
+def assert_same_trajectory(a: Trajectory, b: Trajectory) -> None:
+    for key in OBS_KEYS:
+        np.testing.assert_array_equal(a.obs[key], b.obs[key])
+    for key in a.global_state:
+        np.testing.assert_array_equal(a.global_state[key], b.global_state[key])
+    for field in ("actions", "log_probs", "rewards", "dones", "starts", "lstm_states"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    assert a.results == b.results
+
+
+@pytest.mark.parametrize("opponent", ["latest", "weights", "random", "teamwork"])
+def test_a_saved_worker_continues_its_games_exactly(opponent: str, tmp_path) -> None:
+    """Fragments of 20 steps in 30-step episodes: the state is taken mid-episode, with LSTM
+    states, bot memory or random stream, and the generator in use. A new worker loaded from
+    it (through a weights-only file) plays the same next fragment as the original."""
+    if opponent == "latest":
+        choice, weights = SELF_PLAY, None
+    elif opponent == "weights":
+        choice = OpponentChoice(snapshot_id(2), OpponentKind.WEIGHTS, version=2)
+        weights = sharp_weights(seed=1)
+    else:
+        choice, weights = bot(opponent), None
+    original = make_worker(episode=30, fragment=20, chunk=10)
+    original.set_opponent(choice, weights)
+    original.collect()
+    path = tmp_path / "worker.pt"
+    torch.save(original.state_dict(), path)
+    (expected,), _ = original.collect()
+
+    resumed = make_worker(episode=30, fragment=20, chunk=10, seed=99)  # other games entirely
+    resumed.load_state_dict(torch.load(path, weights_only=True))
+    resumed.set_weights(sharp_weights(), version=4)
+    assert resumed.opponent == choice
+    (continued,), _ = resumed.collect()
+    assert_same_trajectory(continued, expected)
+    assert continued.results  # the episode that was under way ended inside this fragment

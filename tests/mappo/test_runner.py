@@ -172,3 +172,22 @@ def test_evaluation_leaves_a_cuda_learner_on_its_device(tmp_path: Path) -> None:
     runner = make_runner(tmp_path, device="cuda", eval_every=1)
     runner.run(iterations=2)
     assert next(runner.learner.policy.parameters()).device.type == "cuda"
+
+
+def test_a_resumed_run_is_the_run_that_never_stopped(tmp_path: Path) -> None:
+    """Two iterations, a checkpoint, a new runner resumed from it and one more iteration:
+    the same weights, counters and league as three iterations straight. Fragments of 25
+    steps in 50-step episodes, so the checkpoint falls in the middle of the games."""
+    straight = make_runner(None, fragment_length=25, eval_every=0)
+    straight.run(iterations=3)
+    first = make_runner(tmp_path, fragment_length=25, eval_every=0)
+    first.run(iterations=2)
+    resumed = make_runner(None, fragment_length=25, eval_every=0)
+    resumed.resume(tmp_path / "checkpoints")
+    resumed.run(iterations=3)
+    for key, value in straight.learner.policy.state_dict().items():
+        assert torch.equal(resumed.learner.policy.state_dict()[key], value), key
+    for key, value in straight.learner.critic.state_dict().items():
+        assert torch.equal(resumed.learner.critic.state_dict()[key], value), key
+    assert resumed.learner.agent_steps == straight.learner.agent_steps
+    assert resumed.league.state_dict() == straight.league.state_dict()
