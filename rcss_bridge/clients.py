@@ -1,0 +1,382 @@
+"""UDP clients for rcssserver 19 in synchronous mode: players and the trainer in lockstep.
+
+    with RcssServer() as server:
+        clients = SyncClients.connect(server.ports, team_sizes=(11, 11),
+                                      liveness=server.ensure_alive)
+        cycle = clients.step([""] * 22, trainer=[commands.start()])
+        cycle = clients.step([commands.dash(80)] * 22)
+        latest(cycle.players[0], SenseBody)   # player 0's body state this cycle
+
+One `step` sends every player's commands plus `(done)` (the trainer's commands one per datagram,
+then its `(done)`: with the eye on the server waits for it too), then waits until every client
+has received its next `(think)`. Counting `(think)`s is the only reliable cycle count: the
+server time stays put before kick-off and in stoppages.
+
+| event                                   | what happens                                   |
+|-----------------------------------------|------------------------------------------------|
+| no `(think)` for a client in time       | `RcssTimeout` (or `RcssServerDied` from `liveness`) |
+| two `(think)`s for a client in one step | `RcssMissedCycle` (the server ran a cycle without us) |
+| a closed server port (ICMP refused)     | `RcssDisconnected` (or `RcssServerDied`)       |
+| the server refuses an `(init ...)`      | `RcssInitError` with the server's reason       |
+| a malformed datagram                    | logged and skipped (`ClientEndpoint.malformed`) |
+
+Every socket is bound to the loopback host and non-blocking; after `(init ...)` each client
+talks only to the dedicated port the server replied from (the socket is connected to it, so
+datagrams from elsewhere are dropped and a dead server shows up as refused). Each client keeps
+at most `rcss_bridge.endpoint.MAX_MESSAGES` messages per cycle.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import selectors
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import NoReturn, TypeVar
+
+from rcss_bridge import commands
+from rcss_bridge.endpoint import ClientEndpoint, PlayerClient, RcssTimeout
+from rcss_bridge.messages import CoachInit, ErrorMessage, InitReply, Message
+from rcss_bridge.server import RcssError, ServerPorts
+
+__all__ = [
+    "ClientEndpoint",
+    "Cycle",
+    "PlayerClient",
+    "RcssDisconnected",
+    "RcssInitError",
+    "RcssMissedCycle",
+    "RcssTimeout",
+    "SyncClients",
+    "latest",
+]
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_TEAMS = ("home", "away")
+STEP_TIMEOUT_S = 5.0  # the server itself gives up on a client after 1.25 s
+CONNECT_TIMEOUT_S = 20.0
+SETTLE_S = 0.2  # connect: how long one cycle's (think)s may take to reach every client
+
+MessageT = TypeVar("MessageT")
+
+
+class RcssMissedCycle(RcssError):
+    """Some clients saw more than one `(think)` in one step: the server ran cycles without
+    their commands. `cycle` holds everything received (the next step runs normally)."""
+
+    def __init__(self, cycle: Cycle, missed: Sequence[str]) -> None:
+        self.cycle = cycle
+        self.missed = tuple(missed)
+        super().__init__(f"cycle {cycle.index}: the server skipped {', '.join(self.missed)}")
+
+
+class RcssInitError(RcssError):
+    """The server refused a client's `(init ...)`, e.g. `no_more_team`."""
+
+
+class RcssDisconnected(RcssError):
+    """A client's server port refuses datagrams: the server is gone."""
+
+
+def latest(messages: Sequence[Message], kind: type[MessageT]) -> MessageT | None:
+    """The last message of type `kind` in `messages`, or None."""
+    for message in reversed(messages):
+        if isinstance(message, kind):
+            return message
+    return None
+
+
+@dataclass(frozen=True)
+class Cycle:
+    """What each client received in one cycle, up to and without its `(think)`.
+
+    `index` counts steps since `connect` (0: the cycle `connect` ends in).
+    """
+
+    index: int
+    players: tuple[tuple[Message, ...], ...]  # [P] in SyncClients.players order
+    trainer: tuple[Message, ...]
+
+
+class SyncClients:
+    """Players (left team first, each by uniform number) and a trainer, stepped in lockstep.
+
+    Build it with `connect`, which ends in a cycle where every client holds an unanswered
+    `(think)`; `current` is what they received in it, `step` answers it and waits for the next.
+    """
+
+    def __init__(
+        self,
+        players: Sequence[PlayerClient],
+        trainer: ClientEndpoint | None,
+        *,
+        eye: bool,
+        liveness: Callable[[], None] | None = None,
+    ) -> None:
+        self.players = tuple(players)
+        self.trainer = trainer
+        self.eye = eye
+        self.liveness = liveness
+        self.cycles = 0
+        self._all = [*self.players, *([trainer] if trainer is not None else [])]
+        # Who must receive a (think) each cycle: the trainer only with its eye on.
+        self._stepped = [*self.players, *([trainer] if trainer is not None and eye else [])]
+        self._selector = selectors.DefaultSelector()
+        for client in self._all:
+            self._selector.register(client.sock, selectors.EVENT_READ, client)
+        self._current: Cycle | None = None
+        self._closed = False
+
+    @classmethod
+    def connect(
+        cls,
+        ports: ServerPorts,
+        *,
+        teams: tuple[str, str] = DEFAULT_TEAMS,
+        team_sizes: tuple[int, int] = (11, 11),
+        goalies: bool = True,
+        trainer: bool = True,
+        eye: bool = True,
+        ear: bool = True,
+        liveness: Callable[[], None] | None = None,
+        timeout_s: float = CONNECT_TIMEOUT_S,
+    ) -> SyncClients:
+        """Connect the trainer, then `team_sizes` players per team (unum 1 the goalie when
+        `goalies`), to a fresh server; the first team gets the left side."""
+        if not all(0 <= size <= 11 for size in team_sizes):
+            raise ValueError(f"team sizes must be 0..11, got {team_sizes}")
+        if teams[0] == teams[1]:
+            raise ValueError(f"the two teams need different names, got {teams}")
+        coach = ClientEndpoint("trainer", ports.host, ports.trainer) if trainer else None
+        players = [
+            PlayerClient(ports.host, ports.player, team=team, goalie=goalies and unum == 1)
+            for team, size in zip(teams, team_sizes, strict=True)
+            for unum in range(1, size + 1)
+        ]
+        clients = cls(players, coach, eye=eye and trainer, liveness=liveness)
+        try:
+            clients._handshake(ear=ear, deadline=time.monotonic() + timeout_s)
+        except BaseException:
+            clients.close()
+            raise
+        return clients
+
+    def __enter__(self) -> SyncClients:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def current(self) -> Cycle:
+        """The messages of the cycle the clients are in (what the last step returned)."""
+        assert self._current is not None, "connect() ends in a cycle"
+        return self._current
+
+    def step(
+        self,
+        player_commands: Sequence[str],
+        trainer: Sequence[str] = (),
+        *,
+        timeout_s: float = STEP_TIMEOUT_S,
+    ) -> Cycle:
+        """Send each player's commands (e.g. `"(dash 80)"`, `""` for none) with `(done)`,
+        the trainer's commands, and wait for the next cycle."""
+        if len(player_commands) != len(self.players):
+            raise ValueError(
+                f"{len(self.players)} player commands needed, got {len(player_commands)}"
+            )
+        if self._closed:
+            raise RcssError("the clients are closed")
+        if self.trainer is None and trainer:
+            raise ValueError("trainer commands given but no trainer is connected")
+        # (think)s already here mean the server ran cycles without us: those cycles' messages
+        # are merged into this one and the step reports them as missed.
+        self._pump(0.0)
+        behind = [len(client.batches) for client in self._stepped]
+        if self.trainer is not None:
+            for command in trainer:
+                self._send(self.trainer, command)
+            if self.eye:
+                self._send(self.trainer, commands.done())
+        for player, command in zip(self.players, player_commands, strict=True):
+            self._send(player, command + commands.done())
+        deadline = time.monotonic() + timeout_s
+        while True:
+            waiting = [
+                client
+                for client, old in zip(self._stepped, behind, strict=True)
+                if len(client.batches) <= old
+            ]
+            if not waiting:
+                break
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                self._fail_timeout(f"cycle {self.cycles + 1}", waiting)
+            self._pump(remaining)
+        self.cycles += 1
+        missed = [client.name for client in self._stepped if len(client.batches) > 1]
+        self._current = self._collect()
+        if missed:
+            raise RcssMissedCycle(self._current, missed)
+        return self._current
+
+    def close(self) -> None:
+        """Say `(bye)` for every player and close the sockets; safe to repeat."""
+        if self._closed:
+            return
+        self._closed = True
+        for player in self.players:
+            if player.attached:
+                with contextlib.suppress(OSError):  # the server may be gone already
+                    player.send(commands.bye())
+        for client in self._all:
+            self._selector.unregister(client.sock)
+            client.close()
+        self._selector.close()
+
+    # Internals.
+
+    def _handshake(self, *, ear: bool, deadline: float) -> None:
+        if self.trainer is not None:
+            self._init([self.trainer], [commands.init_trainer()], deadline, _trainer_accepted)
+            if self.eye:
+                self._send(self.trainer, commands.eye(True))
+            if ear:
+                self._send(self.trainer, commands.ear(True))
+        if self.players:
+            # The first team to connect gets the left side: its first player goes alone.
+            left = self.players[0].team
+            inits = [commands.init_player(p.team, goalie=p.goalie) for p in self.players]
+            accept = _player_accepted(left)
+            self._init(self.players[:1], inits[:1], deadline, accept)
+            self._init(self.players[1:], inits[1:], deadline, accept)
+            self.players = tuple(sorted(self.players, key=lambda p: (p.side != "l", p.unum)))
+            self._stepped = [*self.players, *self._stepped[len(self.players) :]]
+        self._align(deadline)
+
+    def _init(
+        self,
+        clients: Sequence[ClientEndpoint],
+        inits: Sequence[str],
+        deadline: float,
+        accept: Callable[[ClientEndpoint, Message], None],
+    ) -> None:
+        """Send each client its init and wait for every reply; thinks are answered at once."""
+        for client, init in zip(clients, inits, strict=True):
+            client.send(init)
+        pending = dict(zip(clients, inits, strict=True))
+        while pending:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                self._fail_timeout("init", list(pending))
+            self._pump(remaining, answer=True)
+            for client in [client for client in pending if client.init_reply is not None]:
+                reply = client.init_reply
+                if isinstance(reply, ErrorMessage):
+                    raise RcssInitError(
+                        f"{client.name}: the server refused {pending.pop(client)}: {reply.text}"
+                    )
+                assert reply is not None
+                accept(client, reply)
+                client.attach()
+                del pending[client]
+                if client.batches and client in self._stepped:  # a (think) before the reply
+                    client.batches.clear()
+                    self._send(client, commands.done())
+
+    def _align(self, deadline: float) -> None:
+        """Answer (think)s until one cycle reaches every stepped client together."""
+        first_waiting: float | None = None
+        while True:
+            waiting = [client for client in self._stepped if client.batches]
+            if len(waiting) == len(self._stepped):
+                break
+            now = time.monotonic()
+            if waiting and first_waiting is None:
+                first_waiting = now
+            if first_waiting is not None and now - first_waiting > SETTLE_S:
+                for client in waiting:  # a cycle that reached only some: let it pass
+                    client.batches.clear()
+                    self._send(client, commands.done())
+                first_waiting = None
+            if now >= deadline:
+                self._fail_timeout("connect", [c for c in self._stepped if not c.batches])
+            self._pump(min(deadline - now, SETTLE_S / 4), answer=False)
+        self._current = self._collect()
+
+    def _pump(self, timeout_s: float, *, answer: bool = False) -> None:
+        """Read what arrives within `timeout_s`; with `answer`, reply `(done)` at once to every
+        attached client's (think) (while others are still being initialised)."""
+        for key, _ in self._selector.select(max(timeout_s, 0.0)):
+            client: ClientEndpoint = key.data
+            try:
+                client.receive()
+            except ConnectionRefusedError:
+                self._fail_disconnected(client)
+        if answer:
+            for client in self._stepped:
+                if client.batches and client.attached:
+                    client.batches.clear()
+                    self._send(client, commands.done())
+
+    def _collect(self) -> Cycle:
+        def merged(client: ClientEndpoint | None) -> tuple[Message, ...]:
+            if client is None:
+                return ()
+            batches = client.take_batches()
+            return tuple(message for batch in batches for message in batch)
+
+        trainer = merged(self.trainer) if self.eye else self._drain_trainer()
+        players = tuple(merged(player) for player in self.players)
+        return Cycle(index=self.cycles, players=players, trainer=trainer)
+
+    def _drain_trainer(self) -> tuple[Message, ...]:
+        """Without the eye the trainer gets no (think): hand out whatever it received."""
+        if self.trainer is None:
+            return ()
+        messages = tuple(self.trainer.inbox)
+        self.trainer.inbox = []
+        return messages
+
+    def _send(self, client: ClientEndpoint, text: str) -> None:
+        try:
+            client.send(text)
+        except ConnectionRefusedError:
+            self._fail_disconnected(client)
+
+    def _fail_timeout(self, what: str, waiting: Sequence[ClientEndpoint]) -> NoReturn:
+        if self.liveness is not None:
+            self.liveness()
+        raise RcssTimeout(what, [client.name for client in waiting])
+
+    def _fail_disconnected(self, client: ClientEndpoint) -> NoReturn:
+        if self.liveness is not None:
+            self.liveness()
+        raise RcssDisconnected(f"{client.name}: the server port {client.port} refuses datagrams")
+
+
+def _trainer_accepted(client: ClientEndpoint, reply: Message) -> None:
+    if not isinstance(reply, CoachInit) or reply.side is not None:
+        raise RcssInitError(f"{client.name}: unexpected init reply {reply}")
+
+
+def _player_accepted(left_team: str) -> Callable[[ClientEndpoint, Message], None]:
+    """Check a player's init reply (`left_team` must get the left side) and keep its unum."""
+
+    def accept(client: ClientEndpoint, reply: Message) -> None:
+        assert isinstance(client, PlayerClient)
+        if not isinstance(reply, InitReply):
+            raise RcssInitError(f"{client.name}: unexpected init reply {reply}")
+        expected = "l" if client.team == left_team else "r"
+        if reply.side != expected:
+            raise RcssInitError(
+                f"{client.team} got side {reply.side}, expected {expected}: is another team "
+                "already on this server?"
+            )
+        client.side, client.unum = reply.side, reply.unum
+        client.name = f"{client.team} {reply.unum}"
+
+    return accept
