@@ -1,4 +1,4 @@
-"""Play handcrafted teams against each other: a batch of games, a result table, a video.
+"""Play handcrafted teams against each other: a batch of games, a result table, a video, a replay.
 
     python -m football_env.play --home naive --away teamwork --team-size 11 --games 20 \\
         --seed 0 --video outputs/match.mp4 --html outputs/match.html --record outputs/match.npz

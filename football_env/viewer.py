@@ -18,7 +18,7 @@ canvas maps world points exactly like `render.world_to_pixel(points, scale=S)`
 (`canvas_pixel`), with the canvas's page position in its `data-left` and `data-top`.
 
 The data holds positions and the ball in integer hundredths of a pitch unit and headings in
-integer milliradians (`POSITION_SCALE`, `HEADING_SCALE`): about 150 kB for 11v11, 400 steps.
+integer milliradians (`POSITION_SCALE`, `HEADING_SCALE`): about 160 kB for 11v11, 400 steps.
 """
 
 from __future__ import annotations
