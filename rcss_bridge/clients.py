@@ -58,6 +58,7 @@ logger = logging.getLogger(__name__)
 DEFAULT_TEAMS = ("home", "away")
 STEP_TIMEOUT_S = 5.0  # the server itself gives up on a client after 1.25 s
 CONNECT_TIMEOUT_S = 20.0
+LIVENESS_EVERY_S = 0.5  # while waiting, check the server process this often
 SETTLE_S = 0.2  # connect: how long one cycle's (think)s may take to reach every client
 
 MessageT = TypeVar("MessageT")
@@ -215,7 +216,7 @@ class SyncClients:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 self._fail_timeout(f"cycle {self.cycles + 1}", waiting)
-            self._pump(remaining)
+            self._wait(remaining)
         self.cycles += 1
         missed = [client.name for client in self._stepped if len(client.batches) > 1]
         self._current = self._collect()
@@ -272,7 +273,7 @@ class SyncClients:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 self._fail_timeout("init", list(pending))
-            self._pump(remaining, answer=True)
+            self._wait(remaining, answer=True)
             for client in [client for client in pending if client.init_reply is not None]:
                 reply = client.init_reply
                 if isinstance(reply, ErrorMessage):
@@ -304,13 +305,20 @@ class SyncClients:
                 first_waiting = None
             if now >= deadline:
                 self._fail_timeout("connect", [c for c in self._stepped if not c.batches])
-            self._pump(min(deadline - now, SETTLE_S / 4), answer=False)
+            self._wait(min(deadline - now, SETTLE_S / 4))
         self._current = self._collect()
 
-    def _pump(self, timeout_s: float, *, answer: bool = False) -> None:
+    def _wait(self, timeout_s: float, *, answer: bool = False) -> None:
+        """`_pump` for at most `LIVENESS_EVERY_S`; if nothing came, check the server is alive
+        (a killed server may take the datagrams sent just before its death without a reply)."""
+        if not self._pump(min(timeout_s, LIVENESS_EVERY_S), answer=answer) and self.liveness:
+            self.liveness()
+
+    def _pump(self, timeout_s: float, *, answer: bool = False) -> int:
         """Read what arrives within `timeout_s`; with `answer`, reply `(done)` at once to every
         attached client's (think) (while others are still being initialised)."""
-        for key, _ in self._selector.select(max(timeout_s, 0.0)):
+        ready = self._selector.select(max(timeout_s, 0.0))
+        for key, _ in ready:
             client: ClientEndpoint = key.data
             try:
                 client.receive()
@@ -321,6 +329,7 @@ class SyncClients:
                 if client.batches and client.attached:
                     client.batches.clear()
                     self._send(client, commands.done())
+        return len(ready)
 
     def _collect(self) -> Cycle:
         def merged(client: ClientEndpoint | None) -> tuple[Message, ...]:
