@@ -1,0 +1,267 @@
+"""A tournament from the command line: `python -m mappo.evaluate teams=[random,naive,teamwork]`.
+
+Hydra composes `conf/evaluate.yaml` (and a `logger` option); its schema (`EvaluateSchema`)
+rejects unknown keys and wrong types while composing, and `build` checks the values, parses
+the teams and names the key of any mistake. Then, top to bottom: load every team (bots,
+checkpoints), play the round robin (`mappo.tournament`), write the tables and figures
+(`mappo.analysis.report`), log them to wandb when `logger` enables it, print the matrix.
+
+    python -m mappo.evaluate teams=[random,naive,teamwork] games=500 team_size=11 out=DIR
+    python -m mappo.evaluate 'teams=[naive,teamwork,"league=outputs/run/checkpoints"]'
+    python -m mappo.evaluate teams=[naive,league:outputs/run,league3:outputs/run@nearest3]
+    python -m mappo.evaluate games=20 team_size=2 env.episode_length=100 logger=wandb_offline
+
+A team is `[label=]source[@nearestK]` (`label:source` works unquoted on the command line;
+see `mappo.tournament`). Everything lands in `out` (default `outputs/evaluate/<date_time>`,
+Hydra's run folder; `<out>/<job number>` in a `-m` sweep): the files of
+`mappo.analysis.report`, `.hydra/` and `evaluate.log`. A bad key, value, team or checkpoint
+stops the run before any game with one `config error: ...` or `checkpoint error: ...` line
+and exit status 1; the result files are written only once every game is played.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Final, List, Optional  # noqa: UP035 (OmegaConf needs them)
+
+import hydra
+import wandb
+from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import MISSING, DictConfig, OmegaConf
+
+from football_env.params import EnvParams
+from football_env.teams import TEAM_REGISTRY
+from mappo import schema
+from mappo.analysis import report, tables
+from mappo.checkpoint import CheckpointError
+from mappo.schema import SCHEMA_GROUP, ConfigError, _check_no_unknown_keys, _make, mirror
+from mappo.tournament import (
+    TeamError,
+    TeamSpec,
+    TournamentResult,
+    check_labels,
+    check_source,
+    load_contestant,
+    parse_team,
+    run_tournament,
+)
+from mappo.wandb_logger import WandbConfig, WandbLogger
+
+log = logging.getLogger(__name__)
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
+CONFIG_NAME = "evaluate"
+
+# What a tournament logs to wandb (at step 0).
+OUTCOMES_TABLE: Final = "tournament/outcomes"  # the outcome matrix: team, one column per team
+WDL_TABLE: Final = "tournament/wdl"  # `tables.WDL_COLUMNS`
+TEAM_METRICS_TABLE: Final = "tournament/team_metrics"  # `tables.METRIC_COLUMNS` vs reference
+METRICS_TABLE: Final = "tournament/metrics"  # `tables.METRIC_COLUMNS`, every pairing
+IMAGE_PREFIX: Final = "tournament/figures/"  # + the PNG's file stem
+
+EnvSchema = mirror(EnvParams, exclude=("team_sizes", "shaping"))
+
+
+@dataclass
+class EvaluateSchema:
+    """The primary config of `python -m mappo.evaluate` (`conf/evaluate.yaml`)."""
+
+    name: str = "evaluate"  # names the output folder and the wandb run
+    teams: List[str] = field(default_factory=lambda: list(TEAM_REGISTRY))  # noqa: UP006
+    games: int = 500  # per pairing, sides swapped for half
+    team_size: int = 11  # players per side
+    batch: int = 250  # games played at once (memory grows with it)
+    workers: int = 0  # 0: play here; > 0: Ray tasks, at most this many at a time
+    address: Optional[str] = None  # noqa: UP045 (Ray: None starts a local cluster, "auto" joins)
+    seed: int = 0
+    reference: str = "naive"  # the opponent of the team-metrics table
+    deterministic: bool = False  # policies play their mean action instead of sampling
+    progress: bool = True  # a progress bar with an ETA on stderr
+    out: str = MISSING  # everything is written here
+    env: Any = field(default_factory=EnvSchema)  # game settings (team sizes: `team_size`)
+    logger: Any = MISSING
+
+
+@dataclass(frozen=True)
+class EvaluateSettings:
+    """A validated tournament config."""
+
+    name: str
+    teams: tuple[TeamSpec, ...]
+    games: int
+    batch: int
+    workers: int
+    address: str | None
+    seed: int
+    reference: str
+    deterministic: bool
+    progress: bool
+    out: Path
+    params: EnvParams
+    logger: WandbConfig
+
+
+def register() -> None:
+    """The schemas in Hydra's ConfigStore (the training ones too: `logger` uses them)."""
+    schema.register()
+    ConfigStore.instance().store(group=SCHEMA_GROUP, name=CONFIG_NAME, node=EvaluateSchema)
+
+
+register()
+
+
+def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings:
+    """The `EvaluateSettings` of a composed config (`out` replaces `cfg.out`); `ConfigError`
+    names the key of a bad value."""
+    _check_no_unknown_keys(cfg, path="")
+    values: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
+    for key, low in (("games", 1), ("batch", 1), ("workers", 0)):
+        if values[key] < low:
+            raise ConfigError(f"{key} must be an integer >= {low}, got {values[key]}")
+    size = values["team_size"]
+    params = _make(
+        "env",
+        EnvParams,
+        {**values["env"], "team_sizes": (size, size), "shaping": False},
+        paths={"team_sizes": "team_size"},
+    )
+    try:
+        teams = tuple(parse_team(text) for text in values["teams"])
+        check_labels([t.label for t in teams])
+        for spec in teams:
+            check_source(spec)
+    except TeamError as error:
+        raise ConfigError(f"teams: {error}") from None
+    labels = [t.label for t in teams]
+    if values["reference"] not in labels:
+        raise ConfigError(f"reference: {values['reference']!r} is not one of the teams {labels}")
+    return EvaluateSettings(
+        name=values["name"],
+        teams=teams,
+        games=values["games"],
+        batch=values["batch"],
+        workers=values["workers"],
+        address=values["address"],
+        seed=values["seed"],
+        reference=values["reference"],
+        deterministic=values["deterministic"],
+        progress=values["progress"],
+        out=Path(values["out"] if out is None else out),
+        params=params,
+        logger=_make("logger", WandbConfig, values["logger"]),
+    )
+
+
+def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> TournamentResult:
+    """Load the teams, play, write the report into `settings.out`, log it to wandb."""
+    contestants = []
+    for spec in settings.teams:
+        try:
+            contestants.append(load_contestant(spec))
+        except TeamError as error:
+            raise ConfigError(f"teams: {error}") from None
+        except CheckpointError as error:
+            one_line = " ".join(str(error).split())  # torch's messages span lines
+            raise CheckpointError(f"team {spec.label!r}: {one_line}") from None
+    n = settings.params.team_sizes[0]
+    log.info(
+        "%s: %d teams, %d games per pairing, %dv%d, batch %d, %s",
+        settings.name,
+        len(contestants),
+        settings.games,
+        n,
+        n,
+        settings.batch,
+        f"{settings.workers} Ray workers" if settings.workers else "in this process",
+    )
+    result = run_tournament(
+        contestants,
+        params=settings.params,
+        games=settings.games,
+        batch=settings.batch,
+        seed=settings.seed,
+        deterministic=settings.deterministic,
+        workers=settings.workers,
+        address=settings.address,
+        progress=settings.progress,
+    )
+    files = report.write_report(result, settings.out, reference=settings.reference)
+    if settings.logger.mode != "disabled":
+        with WandbLogger(
+            settings.logger, name=settings.name, run_config=config, out_dir=settings.out
+        ) as logger:
+            log_to_wandb(logger, result, files, reference=settings.reference)
+    return result
+
+
+def log_to_wandb(
+    logger: WandbLogger,
+    result: TournamentResult,
+    files: Mapping[str, Path],
+    *,
+    reference: str,
+) -> None:
+    """The tables and every figure of the report, at step 0."""
+    mean, _, _ = tables.outcome_matrix(result)
+    labels = result.labels
+    rows = [
+        [None if isinstance(v, float) and math.isnan(v) else v for v in row]
+        for row in tables.square_rows(labels, mean.tolist())
+    ]
+    logger.log_table(OUTCOMES_TABLE, ["team", *labels], rows, 0)
+    logger.log_table(WDL_TABLE, tables.WDL_COLUMNS, tables.wdl_rows(result), 0)
+    logger.log_table(
+        TEAM_METRICS_TABLE,
+        tables.METRIC_COLUMNS,
+        tables.metric_rows(result, opponent=reference),
+        0,
+    )
+    logger.log_table(METRICS_TABLE, tables.METRIC_COLUMNS, tables.metric_rows(result), 0)
+    images = {
+        IMAGE_PREFIX + path.stem: wandb.Image(str(path))
+        for name, path in files.items()
+        if name.endswith(".png")
+    }
+    logger.run.log(images, step=0)
+
+
+def summary(settings: EvaluateSettings, result: TournamentResult, seconds: float) -> str:
+    """What the command prints: the outcome matrix, the team metrics and where the files are."""
+    return "\n".join(
+        [
+            f"{settings.name}: {len(result.labels)} teams, {settings.games} games per pairing, "
+            f"{seconds:.0f} s",
+            "",
+            tables.outcomes_markdown(result),
+            "",
+            tables.team_metrics_markdown(result, reference=settings.reference),
+            "",
+            f"Outputs in {settings.out.resolve()}/: "
+            + ", ".join(sorted(p.name for p in settings.out.glob("*") if p.is_file())),
+        ]
+    )
+
+
+@hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name=CONFIG_NAME)
+def main(cfg: DictConfig) -> None:
+    begin = time.perf_counter()
+    try:
+        settings = build(cfg, out=HydraConfig.get().runtime.output_dir)
+        config = OmegaConf.to_container(cfg, resolve=True)
+        result = evaluate(settings, config=config)  # type: ignore[arg-type]
+    except ConfigError as error:
+        sys.exit(f"config error: {error}")
+    except CheckpointError as error:
+        sys.exit(f"checkpoint error: {error}")
+    print(summary(settings, result, time.perf_counter() - begin))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,187 @@
+"""`python -m mappo.evaluate`: the config and its checks (in process, through Hydra's compose),
+an offline wandb run holding the tables, and the command end to end with a checkpoint team,
+failing cleanly on a bad key and on a bad checkpoint."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.errors import ConfigCompositionException
+from omegaconf import DictConfig, OmegaConf
+from PIL import Image
+
+from mappo import evaluate as E
+from mappo.analysis import plots, report
+from mappo.analysis.heatmaps import figure_pixels
+from mappo.checkpoint import save_checkpoint, with_config
+from mappo.config import NetworkConfig
+from mappo.learner import Learner
+from mappo.schema import ConfigError
+from mappo.tournament import TeamSpec
+from mappo.wandb_reader import read_run
+
+NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
+SMALL = ("team_size=2", "games=4", "batch=2", "env.episode_length=30", "progress=false")
+
+
+@pytest.fixture(scope="module")
+def hydra_context() -> Iterator[None]:
+    E.register()
+    with initialize_config_dir(config_dir=str(E.CONFIG_DIR), version_base="1.3"):
+        yield
+
+
+def composed(*overrides: str) -> DictConfig:
+    return compose(E.CONFIG_NAME, overrides=list(overrides))
+
+
+def settings(*overrides: str) -> E.EvaluateSettings:
+    return E.build(composed(*overrides), out="/nonexistent/out")
+
+
+def test_the_defaults_are_the_papers_tournament(hydra_context: None) -> None:
+    s = settings()
+    assert [t.label for t in s.teams] == ["random", "naive", "teamwork"]
+    assert (s.games, s.batch, s.workers, s.reference) == (500, 250, 0, "naive")
+    assert s.params.team_sizes == (11, 11)
+    assert s.params.episode_length == 400
+    assert not s.params.shaping
+    assert s.logger.mode == "disabled"
+    assert s.out == Path("/nonexistent/out")
+    # the default output folder is Hydra's run folder under outputs/evaluate/
+    assert str(composed().out).startswith("outputs/evaluate/")
+
+
+def test_overrides(hydra_context: None, tmp_path: Path) -> None:
+    s = settings(
+        f"teams=[naive,teamwork,mine:{tmp_path}@nearest3]",
+        "team_size=2",
+        "env.spawn=random",
+        "reference=teamwork",
+        "logger=wandb_offline",
+    )
+    assert s.teams[2] == TeamSpec("mine", str(tmp_path), 3)
+    assert s.params.team_sizes == (2, 2)
+    assert s.params.spawn == "random"
+    assert s.reference == "teamwork"
+    assert s.logger.mode == "offline"
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (("games=0",), "games must be an integer >= 1"),
+        (("batch=0",), "batch must be an integer >= 1"),
+        (("workers=-1",), "workers must be an integer >= 0"),
+        (("team_size=12",), "team_size: .*outside 1..11"),
+        (("env.episode_length=0",), "env.episode_length"),
+        (("teams=[random,teamwork]",), "reference: 'naive' is not one of the teams"),
+        (("teams=[naive,naive]",), "teams: team label 'naive' appears twice"),
+        (("teams=[naive]",), "at least two teams"),
+        (("teams=[naive,foo]",), "teams: team 'foo'.*not one of the handcrafted teams"),
+        (("+bogus=1",), "bogus: unknown config key"),
+    ],
+)
+def test_bad_values_name_their_key(
+    hydra_context: None, overrides: tuple[str, ...], message: str
+) -> None:
+    with pytest.raises(ConfigError, match=message):
+        settings(*overrides)
+
+
+@pytest.mark.parametrize("override", ["gamez=3", "games=many", "env.spawnn=random"])
+def test_hydra_rejects_unknown_keys_and_wrong_types(hydra_context: None, override: str) -> None:
+    with pytest.raises(ConfigCompositionException):
+        composed(override)
+
+
+def test_an_offline_wandb_run_holds_the_tables(
+    hydra_context: None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("WANDB_DATA_DIR", "unset-by-test")  # WandbLogger points it at its run
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    cfg = composed(*SMALL, "teams=[random,naive]", "logger=wandb_offline")
+    s = E.build(cfg, out=tmp_path)
+    result = E.evaluate(s, config=OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
+    assert result.record("naive", "random").games == 4
+    assert (tmp_path / report.OUTCOMES_CSV).is_file()
+    run = read_run(tmp_path)
+    logged = {key for row in run.history for key in row}
+    assert {E.OUTCOMES_TABLE, E.WDL_TABLE, E.TEAM_METRICS_TABLE, E.METRICS_TABLE} <= logged
+    assert E.IMAGE_PREFIX + "outcomes" in logged
+    assert run.config["teams"] == ["random", "naive"]
+
+
+# -- the command -----------------------------------------------------------------------
+
+
+def run_cli(cwd: Path, *overrides: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "mappo.evaluate", *overrides],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
+    )
+
+
+def test_the_command_plays_a_checkpoint_against_the_bots(tmp_path: Path) -> None:
+    learner = Learner(network=NET, device="cpu")
+    config = {"network": dataclasses.asdict(NET), "env": {"team_sizes": [1, 1]}}
+    save_checkpoint(tmp_path / "ckpt", 2, with_config({"learner": learner.state_dict()}, config))
+    out = tmp_path / "out"
+    done = run_cli(
+        tmp_path,
+        *SMALL,
+        "progress=true",
+        f"teams=[random,naive,small:{tmp_path / 'ckpt'}@nearest1]",
+        f"out={out}",
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "| small |" in done.stdout  # the matrix is printed
+    assert "games" in done.stderr  # the progress bar
+    with (out / report.OUTCOMES_CSV).open(newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["", "random", "naive", "small"]
+    assert [row[0] for row in rows[1:]] == ["random", "naive", "small"]
+    for i, row in enumerate(rows[1:]):
+        assert row[i + 1] == ""  # the diagonal
+        for j, cell in enumerate(row[1:]):
+            if j != i:
+                assert float(cell) + float(rows[j + 1][i + 1]) == pytest.approx(1.0)
+    with Image.open(out / report.OUTCOMES_PNG) as image:
+        assert image.size == plots.matrix_pixels(3)
+    with Image.open(out / "positions_small.png") as image:
+        assert image.size == figure_pixels(2)
+    assert (out / ".hydra" / "config.yaml").is_file()
+    assert not (out / "wandb").exists()  # the logger is off by default
+    assert not (tmp_path / "outputs").exists()  # nothing outside `out`
+
+
+def test_the_command_fails_cleanly(tmp_path: Path) -> None:
+    bad_key = run_cli(tmp_path, "gamez=3", f"out={tmp_path / 'a'}")
+    assert bad_key.returncode != 0
+    assert "gamez" in bad_key.stderr
+    assert not (tmp_path / "a" / report.OUTCOMES_CSV).exists()
+
+    broken = tmp_path / "broken.pt"
+    torch.save({"not": "a checkpoint"}, broken)
+    bad_checkpoint = run_cli(
+        tmp_path, *SMALL, f"teams=[naive,bad:{broken}]", f"out={tmp_path / 'b'}"
+    )
+    assert bad_checkpoint.returncode == 1
+    lines = bad_checkpoint.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith("checkpoint error: team 'bad': ")
+    assert "is not a football-marl/checkpoint file" in lines[0]
+    assert not (tmp_path / "b" / report.OUTCOMES_CSV).exists()
