@@ -53,9 +53,17 @@ class Learner:
         self.network = network or NetworkConfig()
         self.ppo = ppo or PPOConfig()
         self.device = torch.device(device) if device is not None else default_device()
-        torch.manual_seed(seed)
-        self.policy = Policy(self.network).to(self.device)
-        self.critic = Critic(self.network).to(self.device)
+        if self.device.type == "cuda" and not torch.cuda.is_available():
+            raise RuntimeError(
+                f"the learner was given device {self.device} (by config, or by Ray with a GPU) "
+                f"but torch {torch.__version__} sees no CUDA device: install a CUDA build of "
+                "torch on this node, or keep the learner on the CPU (system.learner_gpu=never, "
+                "system.device=cpu)"
+            )
+        with torch.random.fork_rng(devices=[]):  # seeded weights; the process' RNG untouched
+            torch.manual_seed(seed)
+            self.policy = Policy(self.network).to(self.device)
+            self.critic = Critic(self.network).to(self.device)
         self.value_norm = losses.ValueNormalizer().to(self.device)
         self.policy_opt = torch.optim.Adam(
             self.policy.parameters(), lr=self.ppo.lr, eps=self.ppo.adam_eps

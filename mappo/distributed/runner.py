@@ -22,6 +22,7 @@ import numpy as np
 import ray
 from ray.actor import ActorHandle
 from ray.exceptions import RayActorError
+from ray.util.placement_group import PlacementGroup
 
 from football_env.params import EnvParams
 from league import SchemeConfig, SelfPlayConfig, make_scheme
@@ -125,29 +126,10 @@ class RayRunner:
             worker_cpus=self.worker_cpus,
             num_workers=system.num_workers,
         )
-        try:
-            self._reservation = reserve(bundles, timeout_s=system.reserve_timeout_s)
-        except BaseException:
-            if self._owns_ray:
-                ray.shutdown()
-            raise
-        self.league = start_league(make_scheme(opponent or SelfPlayConfig(), seed=seed))
-        self.learner_actor = start_learner(
-            num_cpus=learner_cpus,
-            num_gpus=num_gpus,
-            scheduling=in_bundle(self._reservation, learner_bundle(bundles)),
-            network=self.network,
-            ppo=ppo,
-            curriculum=curriculum,
-            device=device or ("cuda" if num_gpus else "cpu"),
-            seed=seed,
-            num_threads=max(1, int(learner_cpus)),
-        )
-        self._published: Published = ray.get(self.learner_actor.publish.remote())
-        # the league must know the initial policy before any worker samples from it
-        ray.get(self.league.on_learner_update.remote(self._published.weights, 0))
+        self._reservation: PlacementGroup | None = None
+        self._services: list[ActorHandle] = []  # the league and learner actors once started
+        self.workers: list[ActorHandle] = []
         self._spawned = 0  # worker actors started so far; each one's seed offset
-        self.workers: list[ActorHandle] = [self._spawn(slot) for slot in range(system.num_workers)]
         self._inflight: dict[ray.ObjectRef, _InFlight] = {}
         # per slot, the state after the worker's newest fragment that arrived (None: none yet)
         self._worker_states: list[ray.ObjectRef | None] = [None] * system.num_workers
@@ -160,8 +142,31 @@ class RayRunner:
         self.dropped_fragments = 0
         self.worker_restarts = 0
         self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
-        for slot in range(len(self.workers)):
-            self._submit(slot)
+        try:  # anything that fails on the way leaves no actor, reservation or cluster behind
+            self._reservation = group = reserve(bundles, timeout_s=system.reserve_timeout_s)
+            self.league = start_league(make_scheme(opponent or SelfPlayConfig(), seed=seed))
+            self._services.append(self.league)
+            self.learner_actor = start_learner(
+                num_cpus=learner_cpus,
+                num_gpus=num_gpus,
+                scheduling=in_bundle(group, learner_bundle(bundles)),
+                network=self.network,
+                ppo=ppo,
+                curriculum=curriculum,
+                device=device or ("cuda" if num_gpus else "cpu"),
+                seed=seed,
+                num_threads=max(1, int(learner_cpus)),
+            )
+            self._services.append(self.learner_actor)
+            self._published: Published = ray.get(self.learner_actor.publish.remote())
+            # the league must know the initial policy before any worker samples from it
+            ray.get(self.league.on_learner_update.remote(self._published.weights, 0))
+            self.workers = [self._spawn(slot) for slot in range(system.num_workers)]
+            for slot in range(len(self.workers)):
+                self._submit(slot)
+        except BaseException:
+            self.close()
+            raise
 
     # -- the learner, as far as the driver knows it ------------------------------------------
 
@@ -169,6 +174,11 @@ class RayRunner:
     def learner(self) -> LearnerView:
         """`version`, `shaping`, `weights()`, `state_dict()`, as `LocalRunner.learner` has them."""
         return LearnerView(self.learner_actor, lambda: self._published)
+
+    @property
+    def _group(self) -> PlacementGroup:
+        assert self._reservation is not None, "the runner reserved its resources at start"
+        return self._reservation
 
     @property
     def version(self) -> int:
@@ -188,7 +198,7 @@ class RayRunner:
         run = self.run_config
         return start_rollout_worker(
             num_cpus=self.worker_cpus,
-            scheduling=in_bundle(self._reservation, slot),
+            scheduling=in_bundle(self._group, slot),
             league=self.league,
             env_params=self.env_params,
             network=self.network,
@@ -414,9 +424,10 @@ class RayRunner:
         if self._closed:
             return
         self._closed = True
-        for actor in [*self.workers, self.learner_actor, self.league]:
+        for actor in [*self.workers, *self._services]:
             ray.kill(actor, no_restart=True)
-        release(self._reservation)
+        if self._reservation is not None:
+            release(self._reservation)
         self.workers = []
         self._inflight.clear()
         self._buffer.clear()
