@@ -36,7 +36,8 @@ hydra:
       python -m mappo.evaluate [key=value ...]: a round-robin tournament of handcrafted teams
       and checkpoints, with the outcome matrix, W/D/L, team metrics and position heatmaps.
     footer: |-
-      Every key is checked against mappo/evaluate.py at start. Hydra's own flags: --hydra-help
+      Of the groups above only `logger` applies here (the others configure training). Every
+      key is checked against mappo/evaluate.py at start. Hydra's own flags: --hydra-help
   run:
     dir: ${out}
   sweep:

@@ -29,7 +29,7 @@ from football_env.params import FORMATION_11, EnvParams
 CELL: Final = 2.0  # pitch units per cell side
 COLUMNS: Final = 4  # panels per row
 PANEL_INCHES: Final = (3.0, 2.4)  # width, height of one panel
-HEADER_INCHES: Final = 0.5  # the figure title
+HEADER_INCHES: Final = 0.75  # the figure title, two lines
 DPI: Final = 100
 GAMMA: Final = 0.5  # colour = share ** GAMMA: the rarely visited cells stay visible
 
@@ -81,7 +81,7 @@ def spawn_positions(params: EnvParams, team_size: int) -> np.ndarray | None:
 
 def figure_pixels(team_size: int) -> tuple[int, int]:
     """(width, height) in pixels of `plot_positions`' image for a team of `team_size`."""
-    columns = min(team_size, COLUMNS)
+    columns = min(max(team_size, 2), COLUMNS)  # two at least: room for the title
     rows = math.ceil(team_size / COLUMNS)
     width, height = PANEL_INCHES[0] * columns, PANEL_INCHES[1] * rows + HEADER_INCHES
     return round(width * DPI), round(height * DPI)
@@ -107,7 +107,7 @@ def plot_positions(
     panel scaled to its own largest share), the own goal on the left; `spawn` [N, 2] marks
     kick-off spots. Writes a PNG of `figure_pixels(N)` pixels."""
     n = counts.shape[0]
-    columns, rows = min(n, COLUMNS), math.ceil(n / COLUMNS)
+    columns, rows = min(max(n, 2), COLUMNS), math.ceil(n / COLUMNS)
     width, height = figure_pixels(n)
     fig = Figure(figsize=(width / DPI, height / DPI), dpi=DPI)
     top = 1 - HEADER_INCHES / (height / DPI)
@@ -134,7 +134,7 @@ def plot_positions(
             ax.plot(*spawn[shirt], marker="x", color="cyan", markersize=7, markeredgewidth=2)
         ax.set_title(f"shirt {shirt}", fontsize=9)
     marked = "x: kick-off spot" if spawn is not None else "random kick-off spots"
-    fig.suptitle(f"{title}: share of steps per cell, attacking right ({marked})", fontsize=10)
+    fig.suptitle(f"{title}\nsteps per cell, attacking right; {marked}", fontsize=9)
     path = Path(path)
     fig.savefig(path, dpi=DPI)
     return path

@@ -21,6 +21,7 @@ CELL_INCHES: Final = 1.1  # one cell of the outcome matrix
 MATRIX_LEFT, MATRIX_BOTTOM, MATRIX_TOP = 1.6, 1.0, 0.6  # inches: labels and title
 COLOUR_BAR_GAP, COLOUR_BAR_WIDTH, COLOUR_BAR_LABELS = 0.15, 0.2, 0.65  # inches
 BAR_PANEL_INCHES: Final = (1.0, 0.45, 3.4)  # a panel: base width, width per opponent, height
+BAR_MARGIN_INCHES: Final = (0.7, 0.1, 0.7, 0.6)  # left (axis labels), right, bottom, top (legend)
 WDL_COLOURS: Final = ("#2e8b3e", "#b0b0b0", "#c8372d")  # win, draw, loss
 
 
@@ -64,7 +65,7 @@ def plot_outcome_matrix(result: TournamentResult, path: str | Path) -> Path:
 def wdl_pixels(teams: int) -> tuple[int, int]:
     """(width, height) of `plot_wdl`'s image for `teams` teams."""
     base, per_opponent, height = BAR_PANEL_INCHES
-    width = teams * (base + per_opponent * (teams - 1))
+    width = teams * (base + per_opponent * (teams - 1)) + BAR_MARGIN_INCHES[0]
     return round(width * DPI), round(height * DPI)
 
 
@@ -73,8 +74,12 @@ def plot_wdl(result: TournamentResult, path: str | Path) -> Path:
     rows = wdl_rows(result)
     labels = result.labels
     width, height = wdl_pixels(len(labels))
-    fig = Figure(figsize=(width / DPI, height / DPI), dpi=DPI)
-    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.2, top=0.82, wspace=0.15)
+    fig_w, fig_h = width / DPI, height / DPI
+    fig = Figure(figsize=(fig_w, fig_h), dpi=DPI)
+    left, right, bottom, top = BAR_MARGIN_INCHES
+    fig.subplots_adjust(
+        left=left / fig_w, right=1 - right / fig_w, bottom=bottom / fig_h, top=1 - top / fig_h
+    )
     axes = fig.subplots(1, len(labels), sharey=True, squeeze=False)[0]
     for ax, team in zip(axes, labels, strict=True):
         mine = [row for row in rows if row[0] == team]
@@ -82,10 +87,10 @@ def plot_wdl(result: TournamentResult, path: str | Path) -> Path:
         shares = np.array([row[3:6] for row in mine], dtype=float) / np.array(
             [[row[2]] for row in mine]
         )  # [opponents, 3]: wins, draws, losses
-        bottom = np.zeros(len(mine))
+        stacked = np.zeros(len(mine))  # [opponents]: the top of the bars so far
         for k, (name, colour) in enumerate(zip(("win", "draw", "loss"), WDL_COLOURS, strict=True)):
-            ax.bar(opponents, shares[:, k], bottom=bottom, color=colour, label=name, width=0.7)
-            bottom += shares[:, k]
+            ax.bar(opponents, shares[:, k], bottom=stacked, color=colour, label=name, width=0.7)
+            stacked += shares[:, k]
         ax.set_title(team, fontsize=10)
         ax.set_ylim(0, 1)
         ax.tick_params(axis="x", labelrotation=30, labelsize=8)

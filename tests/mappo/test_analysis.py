@@ -142,12 +142,12 @@ def test_position_figure_has_the_stated_size(tmp_path: Path) -> None:
     path = plot_positions(
         counts, params=params, title="t", path=tmp_path / "p.png", spawn=FORMATION_11
     )
-    assert figure_pixels(11) == (1200, 770)  # 4 panels of 3 in x 3 rows of 2.4 in + 0.5 in
+    assert figure_pixels(11) == (1200, 795)  # 4 panels of 3 in x 3 rows of 2.4 in + 0.75 in
     with Image.open(path) as image:
         assert image.size == figure_pixels(11)
     small = plot_positions(counts[:2], params=params, title="t", path=tmp_path / "q.png")
     with Image.open(small) as image:
-        assert image.size == figure_pixels(2) == (600, 290)
+        assert image.size == figure_pixels(2) == (600, 315)
 
 
 # -- tables of a hand-made tournament --------------------------------------------------
