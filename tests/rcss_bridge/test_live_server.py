@@ -5,6 +5,7 @@ Timeouts are generous and nothing is timed: the machine may be loaded.
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import signal
@@ -14,6 +15,7 @@ import pytest
 from rcss_bridge import commands
 from rcss_bridge.clients import Cycle, SyncClients, latest
 from rcss_bridge.messages import ChangePlayerType, Hear, SeeGlobal, SenseBody
+from rcss_bridge.naive import NaivePlayer
 from rcss_bridge.server import RcssBinaryNotFound, RcssServer, RcssServerDied
 
 needs_server = pytest.mark.skipif(
@@ -138,3 +140,37 @@ def test_killed_server_is_reported_and_restarted():
         with SyncClients.connect(ports, team_sizes=(2, 2), liveness=server.ensure_alive) as fresh:
             cycle = kick_off(fresh)
             assert times(fresh.step([""] * 4, timeout_s=TIMEOUT_S)) == {min(times(cycle)) + 1}
+
+
+@needs_server
+def test_naive_team_attacks_and_localises():
+    # 3 naive players against an idle goalie: the ball goes towards the right goal, and the
+    # poses fitted from the players' flags lie near the trainer's true positions.
+    with (
+        RcssServer() as server,
+        SyncClients.connect(
+            server.ports, team_sizes=(3, 1), liveness=server.ensure_alive
+        ) as clients,
+    ):
+        bots = [NaivePlayer(side="l") for _ in range(3)]
+        cycle = kick_off(clients)
+        furthest = 0.0
+        errors = []
+        for _ in range(400):
+            cycle = clients.step(
+                [*(b.act(m) for b, m in zip(bots, cycle.players[:3], strict=True)), ""]
+            )
+            view = latest(cycle.trainer, SeeGlobal)
+            assert view is not None
+            assert view.ball is not None
+            furthest = max(furthest, view.ball.x)
+            for bot, player in zip(bots, clients.players[:3], strict=True):
+                (true,) = [
+                    p for p in view.players if (p.team, p.unum) == (player.team, player.unum)
+                ]
+                pose = bot.localiser.pose
+                if pose is not None and pose.landmarks >= 2:
+                    errors.append(math.hypot(pose.x - true.x, pose.y - true.y))
+        assert furthest > 30.0
+        assert len(errors) > 300
+        assert sorted(errors)[len(errors) // 2] < 0.5  # median error of fitted poses

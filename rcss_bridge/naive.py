@@ -1,0 +1,109 @@
+"""A naive rcssserver team, the counterpart of football_env's `naive` bot: chase the ball, and
+when it is within kicking distance kick it at the centre of the opponents' goal.
+
+    players = [NaivePlayer(side=p.side or "l") for p in clients.players]
+    cycle = clients.current()
+    while ...:
+        cycle = clients.step([player.act(messages) for player, messages
+                              in zip(players, cycle.players)])
+
+Each cycle a player decides from its own messages only (sense_body, and see every second
+cycle at normal view width):
+
+| situation (from the latest see)          | command                                      |
+|------------------------------------------|----------------------------------------------|
+| ball within `kickable_distance`          | `(kick 100 DIR)`, DIR towards the goal centre |
+| ball seen more than `aim_tolerance` off  | `(turn DIR)` towards the ball                |
+| ball seen ahead                          | `(dash 100)`                                 |
+| ball not seen                            | `(turn 60)`: look for it                     |
+| no see this cycle                        | repeat a dash or search turn, else nothing   |
+
+The goal direction comes from the player's pose (`rcss_bridge.localisation.Localiser`), or
+from the goal itself when it is in view; directions in see are from the head, so the body
+direction adds the neck angle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from rcss_bridge import commands
+from rcss_bridge.clients import latest
+from rcss_bridge.landmarks import LANDMARKS
+from rcss_bridge.localisation import DEFAULT_PLAYER_DECAY, Localiser, Pose, normalize_angle
+from rcss_bridge.messages import Message, See, SenseBody, Side
+
+# player_size 0.3 + kickable_margin 0.7 + ball_size 0.085 of player_type 0, a little less
+KICKABLE_DISTANCE = 1.0
+AIM_TOLERANCE = 10.0  # degrees off the ball before the player turns instead of dashing
+SEARCH_TURN = 60.0
+KICK_POWER = 100.0
+DASH_POWER = 100.0
+OPPONENT_GOAL: dict[Side, str] = {"l": "g r", "r": "g l"}
+
+
+def kick_direction(*, pose: Pose, goal: tuple[float, float]) -> float:
+    """The kick direction (degrees, relative to the body) that aims at `goal`.
+
+    >>> kick_direction(pose=Pose(0.0, 0.0, head=30.0, neck=-60.0, landmarks=2), goal=(10.0, 10.0))
+    -45.0
+    """
+    to_goal = math.degrees(math.atan2(goal[1] - pose.y, goal[0] - pose.x))
+    return normalize_angle(to_goal - pose.body)
+
+
+class NaivePlayer:
+    """One player of the naive team; `act` maps this cycle's messages to its command."""
+
+    def __init__(
+        self,
+        *,
+        side: Side,
+        player_decay: float = DEFAULT_PLAYER_DECAY,
+        kickable_distance: float = KICKABLE_DISTANCE,
+        aim_tolerance: float = AIM_TOLERANCE,
+    ) -> None:
+        self.goal_name = OPPONENT_GOAL[side]
+        self.goal = LANDMARKS[self.goal_name]
+        self.kickable_distance = kickable_distance
+        self.aim_tolerance = aim_tolerance
+        self.localiser = Localiser(player_decay=player_decay)
+        self.last_command = ""
+
+    def act(self, messages: Sequence[Message]) -> str:
+        body = latest(messages, SenseBody)
+        see = latest(messages, See)
+        if body is None:
+            return ""
+        pose = self.localiser.update(body, see)
+        if see is None:
+            command = self.last_command if self._repeatable(self.last_command) else ""
+        else:
+            command = self._decide(body, see, pose)
+        self.last_command = command
+        return command
+
+    def _decide(self, body: SenseBody, see: See, pose: Pose | None) -> str:
+        ball = see.ball
+        if ball is None:
+            return commands.turn(SEARCH_TURN)
+        if ball.distance <= self.kickable_distance:
+            return commands.kick(KICK_POWER, self._goal_direction(body, see, pose))
+        to_ball = normalize_angle(ball.direction + body.head_angle)  # relative to the body
+        if abs(to_ball) > self.aim_tolerance:
+            return commands.turn(to_ball)
+        return commands.dash(DASH_POWER)
+
+    def _goal_direction(self, body: SenseBody, see: See, pose: Pose | None) -> float:
+        """Where the opponents' goal is, relative to the body: seen, else from the pose."""
+        for landmark in see.landmarks:
+            if landmark.name == self.goal_name:
+                return normalize_angle(landmark.direction + body.head_angle)
+        if pose is not None:
+            return kick_direction(pose=pose, goal=self.goal)
+        return 0.0
+
+    @staticmethod
+    def _repeatable(command: str) -> bool:
+        return command.startswith("(dash") or command == commands.turn(SEARCH_TURN)
