@@ -13,6 +13,8 @@ Everything a run writes lands in its Hydra output folder (`out_dir`, the job fol
     checkpoints/checkpoint_*.pt  the last `run.keep_checkpoints` checkpoints
     eval.md, eval.csv            the final evaluation, one row per opponent
     match.mp4                    the policy (home) against `naive` (away), one episode
+    match.html, match.npz        the same game: a replay viewer page, and its recording
+    metrics.jsonl                every iteration's metrics, one JSON line each
     wandb/offline-run-*/         the wandb run (`wandb sync` uploads it)
 
 `build_runner` is the seam between the entry point and the training system: `system.runner`
@@ -36,13 +38,16 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from football_env.render import render_recording, write_video
+from football_env.viewer import write_viewer
 from mappo import schema
 from mappo.checkpoint import CheckpointError
 from mappo.evaluation import EvalResult, evaluate
+from mappo.history import METRICS_FILE, MetricsLog
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner, LogFn
 from mappo.schema import ConfigError, TrainSettings
-from mappo.video import record_policy_match
+from mappo.video import record_policy_game, record_policy_match
 from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
 
 log = logging.getLogger(__name__)
@@ -50,6 +55,7 @@ log = logging.getLogger(__name__)
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 VIDEO_OPPONENT = "naive"
 EVAL_MD, EVAL_CSV, VIDEO_FILE = "eval.md", "eval.csv", "match.mp4"
+RECORDING_FILE, VIEWER_FILE = "match.npz", "match.html"  # the same game as the video
 EVAL_COLUMNS = (
     "opponent",
     "games",
@@ -139,10 +145,15 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
         out,
     )
     logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
+    history = MetricsLog(out / METRICS_FILE)  # always written, whatever logger.mode is
     trained: list[Runner] = []  # the runner, once built, for the periodic videos
 
-    def log_iteration(metrics: Mapping[str, float], iteration: int) -> None:
+    def record(metrics: Mapping[str, float], iteration: int) -> None:
         logger.log(metrics, iteration)
+        history.append(metrics, iteration=iteration)
+
+    def log_iteration(metrics: Mapping[str, float], iteration: int) -> None:
+        record(metrics, iteration)
         every = settings.logger.video_every
         if every and iteration % every == 0 and trained:
             policy = Policy(settings.network)
@@ -178,12 +189,14 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
             for opponent in settings.run.eval_opponents
         }
         write_eval_tables(results, out)
-        logger.log(eval_metrics(results), iteration)
+        record(eval_metrics(results), iteration)
         logger.log_table(EVAL_TABLE, EVAL_COLUMNS, eval_rows(results), iteration)
 
-        video = record_policy_match(
-            policy, VIDEO_OPPONENT, params=settings.env, path=out / VIDEO_FILE, seed=settings.seed
-        )
+        match = record_policy_game(policy, VIDEO_OPPONENT, params=settings.env, seed=settings.seed)
+        video = out / VIDEO_FILE
+        write_video(render_recording(match), video)
+        match.save(out / RECORDING_FILE)
+        write_viewer(match, out / VIEWER_FILE)
         logger.log_video(VIDEO, video, iteration, caption=f"policy vs {VIDEO_OPPONENT}")
     return TrainResult(iteration, results, checkpoint, logger.run_dir)
 
@@ -256,6 +269,8 @@ def report(settings: TrainSettings, result: TrainResult, seconds: float) -> str:
         ("checkpoint", inside(result.checkpoint)),
         ("evaluation", f"{EVAL_MD}, {EVAL_CSV}"),
         ("video", f"{VIDEO_FILE} (policy vs {VIDEO_OPPONENT})"),
+        ("replay", f"{VIEWER_FILE} (open in a browser), {RECORDING_FILE}"),
+        ("metrics", METRICS_FILE),
         ("wandb", inside(result.wandb_run)),
         ("config", ".hydra/config.yaml"),
         ("log", "train.log"),

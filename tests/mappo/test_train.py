@@ -17,10 +17,12 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from football_env.params import EnvParams
+from football_env.recording import MatchRecording
 from mappo import schema
 from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
 from mappo.config import NetworkConfig
 from mappo.evaluation import EvalResult, evaluate
+from mappo.history import read_history
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner
 from mappo.schema import TrainSettings
@@ -85,6 +87,15 @@ def check_outputs(out: Path, *, iteration: int, seed: int) -> None:
     table = (out / "eval.md").read_text()
     assert all(f"| {name} | 4 |" in table for name in OPPONENTS)
     assert frames(out / "match.mp4") == EPISODE + 1  # the kick-off and one per step
+    match = MatchRecording.load(out / "match.npz")  # the game of the video, recorded
+    assert match.pos.shape[0] == EPISODE + 1
+    assert match.team_names[1] == "naive"
+    assert "<canvas" in (out / "match.html").read_text()
+    rows = read_history(out)  # metrics.jsonl, one row per iteration and the final evaluation
+    logged = [row["iteration"] for row in rows]  # a resumed run logs from where it went on
+    assert logged == [*range(logged[0], iteration + 1), iteration]
+    assert "losses/policy" in rows[0]
+    assert "eval/random/score" in rows[-1]
     assert (out / ".hydra" / "config.yaml").is_file()
     assert f"iteration {iteration}:" in (out / "train.log").read_text()
     run = read_run(out)
@@ -137,7 +148,13 @@ def test_the_end_of_a_run_prints_the_table_and_where_the_files_are(tiny_run):
     _, out, stdout = tiny_run
     assert "| opponent | games | W / D / L | score ± s.e. |" in stdout
     assert f"Outputs in {out}/" in stdout
-    for line in ("checkpoints/checkpoint_00000002.pt", "eval.md, eval.csv", "match.mp4"):
+    for line in (
+        "checkpoints/checkpoint_00000002.pt",
+        "eval.md, eval.csv",
+        "match.mp4",
+        "match.html",
+        "metrics.jsonl",
+    ):
         assert line in stdout
     assert "wandb sync " in stdout
 
