@@ -21,10 +21,14 @@ worker. The options every server gets (`server_arguments`):
 | `server::half_time=-1` (`half_time`)         | no half time: the trainer ends episodes     |
 | `player::allow_mult_default_type=true`       | `homogeneous`: all players keep type 0      |
 | `server::drop_ball_time`, `ball_stuck_area`  | only when set (1 and 0: drop balls at once) |
+| `server::synch_micro_sleep=1000`             | `synch_micro_sleep_us`, see below           |
 
 `homogeneous` stops the random heterogeneous types the server hands out at the first kick-off;
 `drop_ball_time=1` with `ball_stuck_area=0` turns every set piece nobody takes into a drop ball
-one cycle later (see tests/fixtures/rcss/README.md).
+one cycle later (see tests/fixtures/rcss/README.md). While it waits for the clients' `(done)`
+the server polls its sockets, sleeping `synch_micro_sleep` µs between polls; its default of 1
+keeps a busy server on a CPU the clients need: 1000 µs costs at most 1 ms a cycle and gave
+~30% more cycles/s with 22 players on a loaded 2-core machine.
 
 The server binds its ports on every interface (rcssserver has no option for the address);
 clients talk to it on `ServerConfig.host` (127.0.0.1). In synchronous mode the server waits at
@@ -117,6 +121,7 @@ class ServerConfig:
     homogeneous: bool = True
     drop_ball_time: int | None = None
     ball_stuck_area: float | None = None
+    synch_micro_sleep_us: int = 1000
     options: Mapping[str, OptionValue] = field(default_factory=dict)
     start_timeout_s: float = 20.0
     stop_timeout_s: float = 5.0
@@ -171,6 +176,7 @@ def server_arguments(config: ServerConfig, ports: ServerPorts, log_dir: str) -> 
         "server::text_log_dir": log_dir,
         "server::keepaway_log_dir": log_dir,
         "server::half_time": config.half_time,
+        "server::synch_micro_sleep": config.synch_micro_sleep_us,
     }
     if config.homogeneous:
         options["player::allow_mult_default_type"] = True

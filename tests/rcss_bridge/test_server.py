@@ -124,6 +124,7 @@ def test_default_arguments():
         "server::text_log_dir": "/tmp/run",
         "server::keepaway_log_dir": "/tmp/run",
         "server::half_time": "-1",
+        "server::synch_micro_sleep": "1000",
         "player::allow_mult_default_type": "true",
     }
 
