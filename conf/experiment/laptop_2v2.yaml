@@ -1,13 +1,13 @@
 # @package _global_
 # 2 vs 2 on a laptop's CPU (about 1,000 updates an hour on 2 cores): players spawn anywhere in
 # their half, so the policy also plays from 11v11 kick-off spots (transfer: evaluate it at
-# team_size=11). Opponents: a league of its own snapshots, the latest policy, and the random
-# and naive teams; a small attention network and the fast small-run PPO settings.
+# team_size=11). Opponents: `league_mixed` (its own snapshots, the latest policy, the random
+# and naive teams); a small attention network and the fast small-run PPO settings.
 #   python -m mappo.train experiment=laptop_2v2
 defaults:
   - override /env: 2v2  # spawn: random
   - override /network: attention
-  - override /opponent: league
+  - override /opponent: league_mixed  # snapshots, the latest policy, random and naive
   - override /system: local
   - override /logger: wandb_offline
 
@@ -19,12 +19,6 @@ network:
   embed_size: 32
   num_heads: 2
   lstm_size: 64
-
-opponent:
-  snapshot_every: 10
-  min_games: 20
-  include_latest: true
-  handcrafted: [random, naive]
 
 ppo:
   lr: 1.0e-3

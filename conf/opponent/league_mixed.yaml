@@ -1,0 +1,15 @@
+# A league for small budgets: past snapshots, the latest policy itself (self-play games) and
+# the random and naive teams as fixed members, sampled with p_i ∝ w_i^psi as in `league`;
+# win rates count from 20 games on, so new members matter sooner.
+defaults:
+  - /schema/opponent_league@_here_
+  - _self_
+
+name: league
+snapshot_every: 10
+psi: 2.0
+window: 1000
+min_games: 20
+max_size: null
+include_latest: true
+handcrafted: [random, naive]
