@@ -217,6 +217,9 @@ class SyncClients:
             if remaining <= 0:
                 self._fail_timeout(f"cycle {self.cycles + 1}", waiting)
             self._wait(remaining)
+        # A stall past the server's 1.25 s may have let it start yet another cycle while we
+        # read: pick up the (think)s already here so the step reports every missed client.
+        self._pump(0.0)
         self.cycles += 1
         missed = [client.name for client in self._stepped if len(client.batches) > 1]
         self._current = self._collect()
