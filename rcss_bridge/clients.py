@@ -29,7 +29,6 @@ at most `rcss_bridge.endpoint.MAX_MESSAGES` messages per cycle.
 from __future__ import annotations
 
 import contextlib
-import logging
 import selectors
 import time
 from collections.abc import Callable, Sequence
@@ -52,8 +51,6 @@ __all__ = [
     "SyncClients",
     "latest",
 ]
-
-logger = logging.getLogger(__name__)
 
 DEFAULT_TEAMS = ("home", "away")
 STEP_TIMEOUT_S = 5.0  # the server itself gives up on a client after 1.25 s
