@@ -132,7 +132,7 @@ def plot_positions(
         _draw_pitch(ax, params)
         if spawn is not None:
             ax.plot(*spawn[shirt], marker="x", color="cyan", markersize=7, markeredgewidth=2)
-        ax.set_title(f"shirt {shirt}", fontsize=9)
+        ax.set_title(f"shirt {shirt + 1}", fontsize=9)  # shirts 1..N, as the viewer shows
     marked = "x: kick-off spot" if spawn is not None else "random kick-off spots"
     fig.suptitle(f"{title}\nsteps per cell, attacking right; {marked}", fontsize=9)
     path = Path(path)

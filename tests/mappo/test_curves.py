@@ -1,0 +1,106 @@
+"""Training curves: a run's metrics log (metrics.jsonl, or its offline wandb run), runs of a
+label lined up by iteration, mean and standard error worked by hand, the figure and CSV."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+
+import pytest
+import wandb
+from PIL import Image
+
+from mappo.curves import curve, main, series
+from mappo.history import METRICS_FILE, HistoryError, MetricsLog, read_history
+
+SCORE = "eval/naive/score"
+
+
+def write_run(folder: Path, rows: list[dict]) -> Path:
+    folder.mkdir(parents=True)
+    (folder / METRICS_FILE).write_text("".join(json.dumps(r) + "\n" for r in rows))
+    return folder
+
+
+def row(iteration: int, score: float | None = None, **more: float) -> dict:
+    out = {"iteration": iteration, "seconds": 60.0 * iteration, "train/agent_steps": 100.0}
+    out["train/agent_steps"] = 100.0 * iteration
+    if score is not None:
+        out[SCORE] = score
+    return {**out, **more}
+
+
+def test_series_keeps_the_last_value_of_an_iteration_and_skips_rows_without_it() -> None:
+    rows = [row(1), row(2, 0.2), row(3), row(4, 0.4), row(4, 0.5)]  # a final eval repeats 4
+    assert series(rows, metric=SCORE, x="iteration") == {2: (2.0, 0.2), 4: (4.0, 0.5)}
+    assert series(rows, metric=SCORE, x="hours") == {2: (120 / 3600, 0.2), 4: (240 / 3600, 0.5)}
+
+
+def test_curve_means_over_runs_at_the_iterations_all_of_them_logged() -> None:
+    # run a: 0.2 @ 10, 0.6 @ 20, 0.9 @ 30; run b: 0.4 @ 10, 0.8 @ 20 (it stopped early)
+    a = [row(10, 0.2), row(20, 0.6), row(30, 0.9)]
+    b = [row(10, 0.4), row(20, 0.8)]
+    c = curve("full", [a, b], metric=SCORE, x="agent_steps")
+    assert c.iterations.tolist() == [10, 20]
+    assert c.x.tolist() == [1000.0, 2000.0]
+    assert c.mean.tolist() == pytest.approx([0.3, 0.7])
+    # two runs 0.2 apart: sample std 0.1414, / sqrt(2) = 0.1
+    assert c.stderr.tolist() == pytest.approx([0.1, 0.1])
+    single = curve("one", [a], metric=SCORE, x="iteration")
+    assert single.mean.tolist() == [0.2, 0.6, 0.9]
+    assert all(math.isnan(e) for e in single.stderr)
+
+
+def test_the_command_writes_the_figure_and_the_table(tmp_path: Path, capsys) -> None:
+    a = write_run(tmp_path / "a", [row(1), row(2, 0.25), row(4, 0.75)])
+    b = write_run(tmp_path / "b", [row(2, 0.75), row(4, 0.25)])
+    c = write_run(tmp_path / "c", [row(2, 0.5)])
+    out = tmp_path / "fig" / "fig6.png"
+    assert main([f"full={a},{b}", str(c), "--metric", SCORE, "--out", str(out)]) == 0
+    assert Image.open(out).size == (420, 340)
+    rows = list(csv.DictReader(out.with_suffix(".csv").open()))
+    assert [(r["label"], r["iteration"], float(r["mean"]), r["runs"]) for r in rows] == [
+        ("full", "2", 0.5, "2"),
+        ("full", "4", 0.5, "2"),
+        ("c", "2", 0.5, "1"),  # a bare run is labelled by its folder
+    ]
+    assert "full  eval/naive/score         2 run(s), 2 points" in capsys.readouterr().out
+
+
+def test_runs_that_cannot_be_read_or_have_no_such_metric_fail_clearly(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(tmp_path / "missing")])
+    assert exit_info.value.code == 2
+    run = write_run(tmp_path / "run", [row(1)])
+    with pytest.raises(SystemExit):
+        main([str(run), "--metric", "eval/nobody/score", "--out", str(tmp_path / "x.png")])
+    assert not (tmp_path / "x.png").exists()
+    (run / METRICS_FILE).write_text('{"iteration": 1}\nnot json\n{"iteration": 3}\n')
+    with pytest.raises(HistoryError, match=r"metrics.jsonl:2: not JSON"):
+        read_history(run)
+
+
+def test_metrics_log_appends_and_a_torn_last_line_is_dropped(tmp_path: Path) -> None:
+    log = MetricsLog(tmp_path / "out" / METRICS_FILE)
+    log.append({SCORE: 0.5}, iteration=1)
+    log.append({SCORE: 0.75}, iteration=2)
+    with (tmp_path / "out" / METRICS_FILE).open("a") as f:
+        f.write('{"iteration": 3, "eval/na')  # the run was killed mid-write
+    rows = read_history(tmp_path / "out")
+    assert [(r["iteration"], r[SCORE]) for r in rows] == [(1, 0.5), (2, 0.75)]
+    assert rows[0]["seconds"] <= rows[1]["seconds"]
+    resumed = MetricsLog(tmp_path / "out" / METRICS_FILE)  # a resumed run's clock goes on
+    assert resumed._offset == rows[1]["seconds"]
+
+
+def test_without_metrics_jsonl_the_offline_wandb_run_is_read(tmp_path: Path) -> None:
+    os.environ["WANDB_SILENT"] = "true"
+    run = wandb.init(mode="offline", dir=str(tmp_path), settings=wandb.Settings(console="off"))
+    for iteration, score in ((1, 0.25), (2, 0.5)):
+        run.log({SCORE: score}, step=iteration)
+    run.finish()
+    rows = read_history(tmp_path)
+    assert [(r["iteration"], r[SCORE]) for r in rows] == [(1, 0.25), (2, 0.5)]
