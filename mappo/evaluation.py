@@ -25,7 +25,7 @@ from football_env.vector_env import VectorFootballEnv
 from mappo import metrics as M
 from mappo.networks.policy import Policy
 from mappo.observation_filter import ObservationFilter
-from mappo.players import Player, make_player
+from mappo.players import Player, make_players
 
 # Called once per step before the games advance: the state the actions were chosen in (world
 # frame; overwritten by the step, so reduce it at once) and the actions of (home, away).
@@ -125,19 +125,11 @@ def play_match(
     """
     params = params.replace(shaping=False)
     env = VectorFootballEnv(games, params, seed=seed, copy=False)
-    players = tuple(
-        make_player(
-            who,
-            params=params,
-            team=side,
-            num_games=games,
-            seed=seed + 7 * side,
-            deterministic=deterministic,
-        )
-        for side, who in ((HOME, home), (AWAY, away))
+    players = make_players(
+        home, away, params=params, num_games=games, seed=seed, deterministic=deterministic
     )
     return play_episode(
-        env, (players[HOME], players[AWAY]), seed=seed, filters=filters, on_step=on_step
+        env, players, seed=seed, filters=filters, on_step=on_step
     )
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from football_env.observation import OBS_KEYS, Observation
-from football_env.params import EnvParams
+from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import Team, make_team
 from mappo.networks.policy import LSTMState, Policy
 
@@ -93,3 +93,30 @@ def make_player(
         generator=torch.Generator().manual_seed(seed),
         deterministic=deterministic,
     )
+
+
+SIDE_SEED_STRIDE = 7  # the side `s` player of a match seeded `seed` draws from `seed + 7 s`
+
+
+def make_players(
+    home: Policy | str,
+    away: Policy | str,
+    *,
+    params: EnvParams,
+    num_games: int,
+    seed: int = 0,
+    deterministic: bool = False,
+) -> tuple[PolicyPlayer | BotPlayer, PolicyPlayer | BotPlayer]:
+    """Both sides' players of a match seeded `seed` (how evaluations and videos seed them)."""
+    home_player, away_player = (
+        make_player(
+            who,
+            params=params,
+            team=side,
+            num_games=num_games,
+            seed=seed + SIDE_SEED_STRIDE * side,
+            deterministic=deterministic,
+        )
+        for side, who in ((HOME, home), (AWAY, away))
+    )
+    return home_player, away_player

@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from football_env.observation import Observation
-from football_env.params import AWAY, HOME, EnvParams
+from football_env.params import EnvParams
 from football_env.recording import MatchRecording, record_match
 from football_env.render import render_recording, write_video
 from mappo.networks.policy import Policy
-from mappo.players import Player, make_player
+from mappo.players import Player, make_players
 
 POLICY_NAME = "policy"  # a policy's name in the video's header
 
@@ -53,20 +53,15 @@ def record_policy_game(
     """Play `policy` (home) against `opponent` (away) for one episode of `num_games` games
     and record game `game`. Shaping is off, as in evaluation."""
     params = params.replace(shaping=False)
-    home, away = (
-        _Episode(
-            make_player(
-                who,
-                params=params,
-                team=side,
-                num_games=num_games,
-                seed=seed + 7 * side,
-                deterministic=deterministic,
-            ),
-            num_games,
-        )
-        for side, who in ((HOME, policy), (AWAY, opponent))
+    players = make_players(
+        policy,
+        opponent,
+        params=params,
+        num_games=num_games,
+        seed=seed,
+        deterministic=deterministic,
     )
+    home, away = (_Episode(player, num_games) for player in players)
     names = (POLICY_NAME, opponent if isinstance(opponent, str) else POLICY_NAME)
     return record_match(
         params, home, away, seed=seed, num_games=num_games, game=game, team_names=names

@@ -6,7 +6,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import io
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -28,14 +27,6 @@ PPO = PPOConfig(epochs=2, num_minibatches=2)
 LOSS_METRICS = sorted(v for k, v in vars(M).items() if k.isupper() and v.startswith("losses/"))
 TIMING_METRICS = {M.UPDATE_SECONDS, M.LEARN_AGENT_STEPS_PER_S}
 CPU = torch.device("cpu")
-
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@ import importlib.util
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -45,19 +46,12 @@ LAUNCHER = (
 )
 
 
-def test_a_ray_launcher_sweep_trains_every_job_into_its_own_folder(tmp_path):
+def run_sweep(tmp_path, *overrides: str) -> tuple[subprocess.CompletedProcess, Path]:
+    """`python -m mappo.train -m <launcher> <overrides> seed=0,1` in `tmp_path`; it must pass."""
     sweep = tmp_path / "sweep"
+    command = [sys.executable, "-m", "mappo.train", "-m", *LAUNCHER, *overrides, "seed=0,1"]
     done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mappo.train",
-            "-m",
-            *LAUNCHER,
-            *TINY,
-            "seed=0,1",
-            f"hydra.sweep.dir={sweep}",
-        ],
+        [*command, f"hydra.sweep.dir={sweep}"],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -65,6 +59,11 @@ def test_a_ray_launcher_sweep_trains_every_job_into_its_own_folder(tmp_path):
         env={**os.environ, "WANDB_MODE": "disabled", "WANDB_SILENT": "true"},
     )
     assert done.returncode == 0, done.stderr[-3000:]
+    return done, sweep
+
+
+def test_a_ray_launcher_sweep_trains_every_job_into_its_own_folder(tmp_path):
+    done, sweep = run_sweep(tmp_path, *TINY)
     assert "Ray Launcher is launching 2 jobs" in done.stdout + done.stderr
     assert sorted(p.name for p in sweep.iterdir()) == ["0", "1", "multirun.yaml"]
     for seed in (0, 1):
@@ -79,28 +78,9 @@ def test_a_ray_launcher_sweep_trains_every_job_into_its_own_folder(tmp_path):
 def test_ray_system_jobs_of_one_sweep_take_turns_on_a_small_cluster(tmp_path):
     """Two jobs whose actors each want the whole 2-CPU cluster: each reserves them at once
     (a placement group), so the second waits for the first instead of both deadlocking."""
-    sweep = tmp_path / "sweep"
     tiny = [o for o in TINY if o != "system=local"]
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mappo.train",
-            "-m",
-            *LAUNCHER,
-            *tiny,
-            "system=ray_local",  # the job's Ray system joins the launcher's Ray
-            "iterations=2",
-            "seed=0,1",
-            f"hydra.sweep.dir={sweep}",
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "WANDB_MODE": "disabled", "WANDB_SILENT": "true"},
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
+    # the job's Ray system joins the launcher's Ray
+    _, sweep = run_sweep(tmp_path, *tiny, "system=ray_local", "iterations=2")
     for seed in (0, 1):
         job = sweep / str(seed)
         assert load_checkpoint(job / "checkpoints")["iteration"] == 2

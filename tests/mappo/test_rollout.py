@@ -4,7 +4,6 @@ the stored chunk states, game results, opponent switching and kinds, both sides,
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -23,14 +22,6 @@ from mappo.trajectory import Trajectory
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 LAST_MOVE = 8  # feature index of the last move in a global-state entity row
 TOLERANCE = 0.05  # > 5 sigma of a constant policy's moves (pre-tanh std e^-5)
-
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 def sharp_weights(seed: int = 0) -> Weights:

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -38,14 +37,6 @@ from mappo.tournament import (
 
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
 SHORT_1V1 = EnvParams(team_sizes=(1, 1), episode_length=40)
-
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 def bots(*names: str) -> list[Contestant]:

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
-import torch
 
 from football_env.observation import G_BALL, G_TEAM, OBS_KEYS, SELF
 from football_env.params import EnvParams
@@ -20,14 +18,6 @@ from mappo.trajectory import Trajectory
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 NUM_GAMES, TEAM_SIZE = 3, 2
 EPISODE, FRAGMENT, CHUNK = 30, 50, 25  # the episode ends inside chunk 1 (step 29)
-
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.fixture(scope="module")
