@@ -1,6 +1,28 @@
 # football-marl on CPU: the image of the Ray head and worker nodes (docker/compose.yaml,
 # docker/cluster.yaml). Build from the repository root:
 #   docker build -f docker/Dockerfile -t football-marl:cpu .
+# With the RoboCup 2D server for rcss_bridge (env=rcss_*): name an image of yours that has
+# `rcssserver` (19.0.0) on its PATH and its libraries under /usr/local/lib, built on Debian
+# bookworm like python:3.11-slim; its binary and the libraries it links beyond this image's
+# are copied in (this project ships no rcssserver and no recipe to build one):
+#   docker build -f docker/Dockerfile --build-arg RCSSSERVER_IMAGE=my/rcssserver:19 \
+#       -t football-marl:cpu-rcss .
+# Without the argument the stage below is this image's own base and copies nothing.
+ARG RCSSSERVER_IMAGE=python:3.11-slim
+
+FROM ${RCSSSERVER_IMAGE} AS rcssserver
+# rcssserver and the shared libraries it needs that a bare python:3.11-slim lacks (its own
+# librcss*, boost_system, ...); the C and C++ runtimes stay the final image's. Plain sh (the
+# given image may have no bash), so no pipefail: an empty grep (no extra library) is fine.
+# hadolint ignore=DL4006
+RUN mkdir -p /opt/rcssserver/lib \
+    && if command -v rcssserver >/dev/null 2>&1; then \
+        cp "$(command -v rcssserver)" /opt/rcssserver/ \
+        && ldd /opt/rcssserver/rcssserver | awk '$3 ~ /^\// {print $3}' \
+            | grep -Ev '/(libc|libm|libdl|libpthread|librt|libgcc_s|libstdc\+\+)\.so' \
+            | xargs -r cp -L -t /opt/rcssserver/lib/; \
+    fi
+
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
@@ -13,6 +35,11 @@ RUN useradd --create-home --uid 1000 --shell /bin/bash football
 USER 1000
 # conf/ is read from the source tree (mappo/train.py), so runs start from this folder
 WORKDIR /home/football/app
+
+# rcssserver, when RCSSSERVER_IMAGE had one: on PATH (the rcss_bridge tests then run live)
+COPY --from=rcssserver /opt/rcssserver /opt/rcssserver
+ENV PATH=$PATH:/opt/rcssserver \
+    LD_LIBRARY_PATH=/opt/rcssserver/lib
 
 COPY --chown=football:football pyproject.toml README.md constraints.txt ./
 COPY --chown=football:football football_env football_env
