@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 import ray
 from ray.exceptions import GetTimeoutError
 from ray.util.placement_group import PlacementGroup, placement_group, remove_placement_group
 from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+
+from mappo.distributed.config import RaySystemConfig, learner_num_gpus, split_cpus
 
 log = logging.getLogger(__name__)
 
@@ -31,6 +35,45 @@ WAIT_LOG_SECONDS = 30.0  # how often a waiting reservation says what it waits fo
 
 class ReservationTimeout(RuntimeError):
     """The cluster did not have the system's resources free within the timeout."""
+
+
+@dataclass(frozen=True)
+class ResourcePlan:
+    """What the learner and each worker ask for, and the bundles that reserve it all."""
+
+    learner_cpus: float
+    learner_gpus: int
+    worker_cpus: float
+    bundles: list[Bundle]
+
+    @property
+    def learner_bundle(self) -> int:
+        return learner_bundle(self.bundles)
+
+
+def plan_resources(
+    system: RaySystemConfig, *, cluster_resources: Mapping[str, float]
+) -> ResourcePlan:
+    """The learner's GPU (`learner_num_gpus`) and CPUs fitted into the cluster's total
+    (`split_cpus`, with a warning when workers get less than a CPU each)."""
+    total = cluster_resources.get("CPU", 0.0)
+    gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=cluster_resources)
+    learner_cpus, worker_cpus = split_cpus(total=total, num_workers=system.num_workers)
+    if worker_cpus < 1:
+        log.warning(
+            "the cluster has %g CPUs for the learner and %d rollout workers: each worker "
+            "asks for %g CPUs instead of 1 (they share cores)",
+            total,
+            system.num_workers,
+            worker_cpus,
+        )
+    bundles = system_bundles(
+        learner_cpus=learner_cpus,
+        learner_gpus=gpus,
+        worker_cpus=worker_cpus,
+        num_workers=system.num_workers,
+    )
+    return ResourcePlan(learner_cpus, gpus, worker_cpus, bundles)
 
 
 def system_bundles(

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import ray
 from ray.actor import ActorHandle
 from ray.exceptions import RayActorError
@@ -39,22 +38,17 @@ from mappo.distributed.actors import (
     start_rollout_worker,
     submit_evaluation,
 )
-from mappo.distributed.config import (
-    RaySystemConfig,
-    learner_num_gpus,
-    select_batch,
-    split_cpus,
-)
-from mappo.distributed.reservation import (
-    in_bundle,
-    learner_bundle,
-    release,
-    reserve,
-    system_bundles,
-)
+from mappo.distributed.config import RaySystemConfig, select_batch
+from mappo.distributed.reservation import in_bundle, plan_resources, release, reserve
 from mappo.distributed.session import LearnerView, connect
 from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
-from mappo.runner import WORKERS_KEY, LogFn, RunConfig, load_worker_states
+from mappo.runner import (
+    WORKERS_KEY,
+    LogFn,
+    RunConfig,
+    load_worker_states,
+    merge_worker_metrics,
+)
 
 log = logging.getLogger(__name__)
 
@@ -107,25 +101,8 @@ class RayRunner:
         self.config: dict[str, Any] | None = None  # the resolved run config, saved in checkpoints
         self._owns_ray = connect(system)
         self._closed = False
-        resources = ray.cluster_resources()
-        num_gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=resources)
-        learner_cpus, self.worker_cpus = split_cpus(
-            total=resources.get("CPU", 0.0), num_workers=system.num_workers
-        )
-        if self.worker_cpus < 1:
-            log.warning(
-                "the cluster has %g CPUs for the learner and %d rollout workers: each worker "
-                "asks for %g CPUs instead of 1 (they share cores)",
-                resources.get("CPU", 0.0),
-                system.num_workers,
-                self.worker_cpus,
-            )
-        bundles = system_bundles(
-            learner_cpus=learner_cpus,
-            learner_gpus=num_gpus,
-            worker_cpus=self.worker_cpus,
-            num_workers=system.num_workers,
-        )
+        plan = plan_resources(system, cluster_resources=ray.cluster_resources())
+        self.worker_cpus = plan.worker_cpus
         self._reservation: PlacementGroup | None = None
         self._services: list[ActorHandle] = []  # the league and learner actors once started
         self.workers: list[ActorHandle] = []
@@ -143,19 +120,19 @@ class RayRunner:
         self.worker_restarts = 0
         self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
         try:  # anything that fails on the way leaves no actor, reservation or cluster behind
-            self._reservation = group = reserve(bundles, timeout_s=system.reserve_timeout_s)
+            self._reservation = group = reserve(plan.bundles, timeout_s=system.reserve_timeout_s)
             self.league = start_league(make_scheme(opponent or SelfPlayConfig(), seed=seed))
             self._services.append(self.league)
             self.learner_actor = start_learner(
-                num_cpus=learner_cpus,
-                num_gpus=num_gpus,
-                scheduling=in_bundle(group, learner_bundle(bundles)),
+                num_cpus=plan.learner_cpus,
+                num_gpus=plan.learner_gpus,
+                scheduling=in_bundle(group, plan.learner_bundle),
                 network=self.network,
                 ppo=ppo,
                 curriculum=curriculum,
-                device=device or ("cuda" if num_gpus else "cpu"),
+                device=device or ("cuda" if plan.learner_gpus else "cpu"),
                 seed=seed,
-                num_threads=max(1, int(learner_cpus)),
+                num_threads=max(1, int(plan.learner_cpus)),
             )
             self._services.append(self.learner_actor)
             self._published: Published = ray.get(self.learner_actor.publish.remote())
@@ -281,7 +258,7 @@ class RayRunner:
         self.league.on_learner_update.remote(result.published.weights, self.version)
         league_metrics = self.league.metrics.remote()  # runs after on_learner_update
         metrics = dict(result.metrics)
-        metrics.update(_mean_metrics([f.info.metrics for f in batch]))
+        metrics.update(merge_worker_metrics([f.info.metrics for f in batch]))
         metrics.update(ray.get(league_metrics))
         lags = [self.version - 1 - f.info.policy_version for f in batch]
         iteration = self.version
@@ -440,9 +417,3 @@ class RayRunner:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _mean_metrics(parts: list[dict[str, float]]) -> dict[str, float]:
-    """Per key, the mean over the parts that have it."""
-    keys = {key for part in parts for key in part}
-    return {key: float(np.mean([p[key] for p in parts if key in p])) for key in sorted(keys)}
