@@ -1,0 +1,62 @@
+"""`RcssEnvConfig`: everything an rcssserver game of the bridge is set up with.
+
+`params` is football_env's `EnvParams`, read for what both simulators share: `team_sizes`
+(home = the left team), `episode_length` (in server cycles), `spawn`, `spawn_noise`,
+`ball_spawn`, `ball_spawn_margin`, `shaping`, `goal_reward`, `ball_reward_weight`,
+`player_reward_weight`, and `max_ball_speed` / `move_speed` as football_env's speed units of
+the shaped rewards. Its physics constants play no part: the server has its own.
+
+    config = RcssEnvConfig(params=EnvParams.for_team_size(2, episode_length=200),
+                           action_mode="simple")
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, TypeAlias
+
+from football_env.params import EnvParams
+from rcss_bridge.actions import ACTION_MODES, ActionMode
+from rcss_bridge.commands import VIEW_WIDTHS
+from rcss_bridge.episode import SET_PIECE_OPTIONS, SetPieces
+from rcss_bridge.observe import VISIONS, Vision
+from rcss_bridge.server import ServerConfig
+
+ViewWidth: TypeAlias = Literal["narrow", "normal", "wide"]
+VIEW_PERIODS: dict[str, int] = {"narrow": 1, "normal": 2, "wide": 3}  # cycles between sees
+TEAM_NAMES = ("home", "away")
+
+
+@dataclass(frozen=True)
+class RcssEnvConfig:
+    """One bridge game: the shared football_env parameters and the server's own options."""
+
+    params: EnvParams = field(default_factory=EnvParams)
+    action_mode: ActionMode = "hybrid"
+    vision: Vision = "see"
+    view_width: ViewWidth = "wide"  # the server's 180° cone, football_env's; a see every 3rd cycle
+    set_pieces: SetPieces = "auto"  # "auto": skipped while shaping is on, played after
+    kick_power: float = 100.0  # `simple` mode's kick when the ball is kickable
+    goalies: bool = False  # unum 1 connects as goalie (no action catches, though)
+    teams: tuple[str, str] = TEAM_NAMES  # server team names of home (left) and away (right)
+    server: ServerConfig = field(default_factory=ServerConfig)
+    step_timeout_s: float = 5.0  # per cycle; the server gives up on a client after 1.25 s
+    connect_timeout_s: float = 20.0
+
+    def __post_init__(self) -> None:
+        choices: tuple[tuple[str, object, tuple[str, ...]], ...] = (
+            ("action_mode", self.action_mode, ACTION_MODES),
+            ("vision", self.vision, VISIONS),
+            ("view_width", self.view_width, VIEW_WIDTHS),
+            ("set_pieces", self.set_pieces, SET_PIECE_OPTIONS),
+        )
+        for name, value, allowed in choices:
+            if value not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+        if not isinstance(self.params, EnvParams):
+            raise TypeError(f"params must be an EnvParams, got {type(self.params).__name__}")
+
+    @property
+    def view_period(self) -> int:
+        """Cycles between two sees of one player at `view_width` (server synch_see mode)."""
+        return VIEW_PERIODS[self.view_width]

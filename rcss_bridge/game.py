@@ -1,0 +1,418 @@
+"""`RcssGame`: one game on its own rcssserver, in the arrays of football_env's contract.
+
+    game = RcssGame(RcssEnvConfig(params=EnvParams.for_team_size(2)))
+    out = game.reset(rng)                       # starts the server on the first call
+    while not out.done:
+        out = game.step(actions)                # [P, A]: home players, then away
+    game.close()
+
+Players are home (the left team, unums 1..N) then away; one `step` is one server cycle.
+What happens in a step, in order:
+
+1. each player's action becomes one body command (`rcss_bridge.actions`); the trainer sends
+   what the previous cycle left to do (putting the ball back in play after a set piece)
+2. the server runs the cycle; the trainer's `see_global` is the true state, each player's
+   `sense_body` and `see` update its `Localiser` (the turn it was sent is passed on) and, for
+   `vision="see"`, what it knows of the others
+3. rewards from the true state and the referee's goal calls; after a goal the trainer sets up
+   a kick-off in one more cycle (players idle), so the step returns the kick-off, as
+   football_env does
+4. the observations (`rcss_bridge.observe`) of both teams and the critic's global states
+
+Failures: a dead server, a timeout or a refused datagram ends the episode (`GameStep.failed`
+says why, with the last observations and zero rewards); `reset` then restarts the server on
+new ports and connects again. Missed cycles (`RcssMissedCycle`: the server ran a cycle without
+some commands) are not failures: the merged messages of the skipped cycles are used (the
+latest sense_body, see and see_global, every referee call) and `GameStep.missed_cycles`
+counts them; the episode clock counts steps, not server cycles.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from football_env.observation import GlobalState, Observation
+from rcss_bridge import actions as A
+from rcss_bridge import commands
+from rcss_bridge.clients import RcssMissedCycle, RcssTimeout, SyncClients, latest
+from rcss_bridge.config import RcssEnvConfig
+from rcss_bridge.endpoint import ClientEndpoint
+from rcss_bridge.episode import (
+    Placement,
+    RefereeCalls,
+    goal_rewards,
+    referee_calls,
+    reset_commands,
+    restart_commands,
+    shaped_rewards,
+    skips_set_pieces,
+    spawn,
+)
+from rcss_bridge.frames import Scales, polar_offset
+from rcss_bridge.localisation import Localiser
+from rcss_bridge.messages import Message, See, SeeGlobal, SenseBody, Side
+from rcss_bridge.observe import (
+    Truth,
+    cone_view,
+    global_state,
+    pack,
+    see_view,
+    self_features,
+    truth_from_view,
+)
+from rcss_bridge.perception import SeenWorld, seen_world
+from rcss_bridge.server import RcssError, RcssServer
+
+logger = logging.getLogger(__name__)
+
+SIDES: tuple[Side, Side] = ("l", "r")
+FAILURES = (RcssError, OSError)  # RcssServerDied, RcssTimeout, RcssDisconnected, socket errors
+
+
+@dataclass(frozen=True)
+class GameStep:
+    """One step of one game; tuples are indexed by team (home, away)."""
+
+    obs: tuple[Observation, Observation]  # each key [N_team, ...]
+    global_state: tuple[GlobalState, GlobalState]  # each key [...]
+    reward: np.ndarray  # [P] float32, home players then away
+    goals: np.ndarray  # [2] int64, goals of (home, away) in this step
+    score: np.ndarray  # [2] int64, the score after this step
+    done: bool  # the episode ended (its length reached, or `failed`)
+    failed: str | None = None  # why the server broke off the episode
+    missed_cycles: int = 0  # server cycles that ran without all commands in this step
+
+
+class RcssGame:
+    """One game: its server, the clients and each player's estimate of where it is."""
+
+    def __init__(self, config: RcssEnvConfig | None = None) -> None:
+        self.config = config or RcssEnvConfig()
+        self.params = self.config.params
+        self.server = RcssServer(self.config.server)  # RcssBinaryNotFound without a binary
+        self.clients: SyncClients | None = None
+        n_home, n_away = self.params.team_sizes
+        home, away = self.config.teams
+        self.keys = [(home, u) for u in range(1, n_home + 1)] + [
+            (away, u) for u in range(1, n_away + 1)
+        ]
+        self.n_players = n_home + n_away
+        self.members = (np.arange(n_home), np.arange(n_home, self.n_players))
+        self.scales = Scales()
+        self.limits = A.ActionLimits()
+        p = self.n_players
+        self.localisers = [Localiser() for _ in range(p)]
+        self.worlds: list[SeenWorld | None] = [None] * p
+        self.messages: list[tuple[Message, ...]] = [()] * p  # [P] each player's last cycle
+        self.start = np.zeros((p, 2))  # [P, 2] server frame, where the last kick-off put them
+        self.last_action = np.zeros((p, 2), dtype=np.float32)  # [P, 2] as [move, rotate]
+        self.speed = np.zeros(p)  # [P] speed in the last sense_body
+        self.owed = np.zeros(p)  # [P] simple mode: rotation not yet turned, degrees
+        self.truth: Truth | None = None
+        self.score = np.zeros(2, dtype=np.int64)
+        self.t = 0
+        self.cycles = 0  # server cycles since the clients connected
+        self.restarts = 0  # servers restarted after a failure
+        self._started = False  # the server clock runs
+        self._pending: list[str] = []  # trainer commands for the next cycle
+        self._last: GameStep | None = None
+
+    # -- episode -------------------------------------------------------------------------
+
+    def reset(self, rng: np.random.Generator) -> GameStep:
+        """A fresh episode (starting or restarting the server first if needed)."""
+        try:
+            if self.clients is None:
+                self._connect()
+            self.score[:] = 0
+            self.t = 0
+            self._kick_off(rng, first=self.cycles == 0)
+        except FAILURES as error:
+            self._drop(error)
+            raise
+        self._last = self._output(np.zeros(self.n_players, np.float32), np.zeros(2, np.int64))
+        return self._last
+
+    def step(self, actions: np.ndarray, rng: np.random.Generator) -> GameStep:
+        """One cycle with `actions [P, A]` (A = 11 hybrid, 2 simple), home then away."""
+        if self.clients is None or self.truth is None or self._last is None:
+            raise RuntimeError("step() before reset(), or after a failure without reset()")
+        size = A.HYBRID_SIZE if self.config.action_mode == "hybrid" else A.SIMPLE_SIZE
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (self.n_players, size):
+            raise ValueError(
+                f"actions must have shape {(self.n_players, size)}, got {actions.shape}"
+            )
+        if not np.isfinite(actions).all():
+            raise ValueError("actions contain NaN or inf; nothing was sent")
+        before = self.truth
+        turned = np.zeros(self.n_players)
+        texts = [self._command(p, actions[p], turned) for p in range(self.n_players)]
+        trainer, self._pending = self._pending, []
+        try:
+            calls, missed = self._cycle(texts, trainer, turned)
+            goals = np.array(calls.goals, dtype=np.int64)
+            reward = goal_rewards(
+                goals=calls.goals,
+                n_home=self.params.team_sizes[0],
+                n_players=self.n_players,
+                reward=self.params.goal_reward,
+            )
+            if self.params.shaping:
+                reward += shaped_rewards(
+                    before=before,
+                    after=self.truth,
+                    n_home=self.params.team_sizes[0],
+                    params=self.params,
+                    scales=self.scales,
+                )
+            self.score += goals
+            self.t += 1
+            done = self.t >= self.params.episode_length
+            if goals.any() and not done:
+                missed += self._kick_off(rng, first=False)
+            elif calls.restart is not None and self._skipping():
+                self._pending = restart_commands(
+                    mode=calls.restart, before=before, scales=self.scales
+                )
+        except FAILURES as error:
+            return self._fail(error)
+        self._last = self._output(reward, goals, done=done, missed=missed)
+        return self._last
+
+    def close(self) -> None:
+        """Disconnect and stop the server; safe to repeat."""
+        if self.clients is not None:
+            self.clients.close()
+            self.clients = None
+        self.server.stop()
+        self._started = False
+
+    def set_shaping(self, enabled: bool) -> None:
+        self.params = self.params.replace(shaping=bool(enabled))
+
+    def add_trainer_commands(self, texts: list[str]) -> None:
+        """Trainer commands (`rcss_bridge.commands`) to send with the next step: scenarios
+        such as a ball placed for a set piece."""
+        self._pending.extend(texts)
+
+    def global_state(self, team: int) -> GlobalState:
+        """The critic's state of `team` now (the trainer's true state)."""
+        if self._last is None:
+            raise RuntimeError("global_state() before reset()")
+        return self._last.global_state[team]
+
+    # -- server and clients --------------------------------------------------------------
+
+    def _connect(self) -> None:
+        if self.server.pid is None:
+            self.server.start()
+        else:  # after a failure: connecting needs a fresh server
+            self.server.restart()
+            self.restarts += 1
+        self.clients = SyncClients.connect(
+            self.server.ports,
+            teams=self.config.teams,
+            team_sizes=self.params.team_sizes,
+            goalies=self.config.goalies,
+            liveness=self.server.ensure_alive,
+            timeout_s=self.config.connect_timeout_s,
+        )
+        self.cycles = 0
+        self._started = False
+        self._pending = []
+        self._read_parameters(self.clients.players[0])
+
+    def _read_parameters(self, player: ClientEndpoint) -> None:
+        server = player.server_param.params if player.server_param else {}
+        kind = player.player_types.get(0)
+        player_type = kind.params if kind else {}
+        self.scales = Scales.from_server(server, player_type)
+        self.limits = A.ActionLimits.from_server(server, player_type)
+
+    def _drop(self, error: BaseException) -> None:
+        """Forget the clients after a failure; the next reset restarts the server."""
+        logger.warning("rcss game: %s: %s; the server restarts at the next reset",
+                       type(error).__name__, error)  # fmt: skip
+        if self.clients is not None:
+            self.clients.close()
+        self.clients = None
+        self.truth = None
+
+    def _fail(self, error: BaseException) -> GameStep:
+        self._drop(error)
+        assert self._last is not None
+        zero = np.zeros(self.n_players, np.float32)
+        last = self._last
+        return GameStep(
+            obs=last.obs,
+            global_state=last.global_state,
+            reward=zero,
+            goals=np.zeros(2, np.int64),
+            score=self.score.copy(),
+            done=True,
+            failed=f"{type(error).__name__}: {error}",
+        )
+
+    def _skipping(self) -> bool:
+        return skips_set_pieces(set_pieces=self.config.set_pieces, shaping=self.params.shaping)
+
+    # -- cycles --------------------------------------------------------------------------
+
+    def _kick_off(self, rng: np.random.Generator, *, first: bool) -> int:
+        """One cycle in which the trainer sets up a kick-off; players idle (on a fresh
+        connection they set their view width). Returns the cycles missed."""
+        placement = spawn(
+            rng=rng,
+            params=self.params,
+            half_length=self.scales.half_length,
+            half_width=self.scales.half_width,
+        )
+        trainer = reset_commands(placement=placement, keys=self.keys, start=not self._started)
+        view = self.config.view_width
+        idle = commands.change_view(view) if first and view != "normal" else ""
+        self._place(placement)
+        _, missed = self._cycle([idle] * self.n_players, trainer, np.zeros(self.n_players))
+        self._started = True
+        self._pending = []
+        return missed
+
+    def _place(self, placement: Placement) -> None:
+        self.start = placement.pos.copy()
+        self.last_action[:] = 0.0
+        self.owed[:] = 0.0
+        self.speed[:] = 0.0
+        self.worlds = [None] * self.n_players
+        for localiser, (x, y), body in zip(self.localisers, placement.pos, placement.body,
+                                           strict=True):  # fmt: skip
+            localiser.reset(x=float(x), y=float(y), body=float(body))
+
+    def _cycle(
+        self, texts: list[str], trainer: list[str], turned: np.ndarray
+    ) -> tuple[RefereeCalls, int]:
+        """Run one server cycle and take in what it showed: the referee's calls and how
+        many cycles the server ran without some client (0 or 1)."""
+        assert self.clients is not None
+        missed = 0
+        try:
+            cycle = self.clients.step(texts, trainer, timeout_s=self.config.step_timeout_s)
+        except RcssMissedCycle as skipped:
+            cycle, missed = skipped.cycle, 1
+            logger.debug("rcss game: %s", skipped)
+        self.cycles += 1
+        view = latest(cycle.trainer, SeeGlobal)
+        if view is None:
+            raise RcssTimeout(f"cycle {cycle.index}: no see_global", ["trainer"])
+        try:
+            self.truth = truth_from_view(view, self.keys)
+        except KeyError as missing:
+            raise RcssError(f"see_global lacks player {missing}") from None
+        self.messages = list(cycle.players)
+        for p, messages in enumerate(cycle.players):
+            body = latest(messages, SenseBody)
+            if body is None:
+                continue
+            see = latest(messages, See)
+            pose = self.localisers[p].update(body, see, turned=float(turned[p]))
+            self.speed[p] = body.speed
+            if see is not None and pose is not None:
+                own_vel = polar_offset(body.speed, pose.head + (body.speed_dir or 0.0))
+                self.worlds[p] = seen_world(see=see, pose=pose, own_vel=own_vel, cycle=self.cycles)
+        return referee_calls(cycle.trainer), missed
+
+    def _command(self, p: int, action: np.ndarray, turned: np.ndarray) -> str:
+        """Player p's command text for `action`; records its last action and turn."""
+        speed = float(self.speed[p])
+        if self.config.action_mode == "hybrid":
+            command = A.hybrid_command(action=action, limits=self.limits)
+            self.last_action[p] = A.equivalent_action(
+                command=command, speed=speed, limits=self.limits
+            )
+        else:
+            assert self.truth is not None
+            distance = np.linalg.norm(self.truth.ball_pos - self.truth.pos[p])
+            command, self.owed[p] = A.simple_command(
+                move=float(action[0]),
+                rotate=float(action[1]),
+                owed=float(self.owed[p]),
+                speed=speed,
+                kickable=bool(distance <= self.limits.kickable_distance),
+                limits=self.limits,
+                kick_power=self.config.kick_power,
+            )
+            self.last_action[p] = np.clip(action, -1.0, 1.0)
+        turned[p] = A.body_turn(
+            command=command, speed=speed, inertia_moment=self.limits.inertia_moment
+        )
+        return command.text()
+
+    # -- observations --------------------------------------------------------------------
+
+    def _output(
+        self, reward: np.ndarray, goals: np.ndarray, *, done: bool = False, missed: int = 0
+    ) -> GameStep:
+        home, away = self._observe(0), self._observe(1)
+        return GameStep(
+            obs=(home[0], away[0]),
+            global_state=(home[1], away[1]),
+            reward=reward,
+            goals=goals,
+            score=self.score.copy(),
+            done=done,
+            missed_cycles=missed,
+        )
+
+    def _observe(self, team: int) -> tuple[Observation, GlobalState]:
+        assert self.truth is not None
+        own, opp = self.members[team], self.members[1 - team]
+        side = SIDES[team]
+        remaining = (self.params.episode_length - self.t) / self.params.episode_length
+        poses = [self.localisers[p].pose for p in own]
+        est_pos = np.array([(q.x, q.y) if q else (0.0, 0.0) for q in poses]).reshape(-1, 2)
+        est_body = np.array([q.body if q else 0.0 for q in poses])
+        me = self_features(
+            pos=est_pos,
+            body=est_body,
+            last_action=self.last_action[own],
+            start=self.start[own],
+            remaining=remaining,
+            side=side,
+            scales=self.scales,
+        )
+        if self.config.vision == "cone":
+            ball, entities, mask = cone_view(
+                truth=self.truth, own=own, opp=opp, last_action=self.last_action,
+                scales=self.scales,
+            )  # fmt: skip
+        else:
+            fresh = [
+                world
+                if world is not None and self.cycles - world.cycle < self.config.view_period
+                else None
+                for world in (self.worlds[p] for p in own)
+            ]
+            ball, entities, mask = see_view(
+                worlds=fresh,
+                now=self.cycles,
+                origin=est_pos,
+                body=est_body,
+                keys=self.keys,
+                own=own,
+                opp=opp,
+                last_action=self.last_action,
+                scales=self.scales,
+            )
+        glob = global_state(
+            truth=self.truth,
+            own=own,
+            opp=opp,
+            start=self.start,
+            last_action=self.last_action,
+            remaining=remaining,
+            side=side,
+            scales=self.scales,
+        )
+        return pack(me, ball, entities, mask, len(own) - 1), glob

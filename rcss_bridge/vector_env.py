@@ -1,0 +1,177 @@
+"""`RCSSVectorEnv`: B rcssserver games behind `VectorFootballEnv`'s surface, so rollout
+workers and evaluations run on the real server with football_env policies and bots.
+
+    env = RCSSVectorEnv(4, EnvParams.for_team_size(2), seed=0)   # 4 servers, simple mode
+    out = env.reset()
+    while True:
+        out = env.step(home_actions, away_actions)                 # [4, 2, 2] each
+        out.reward[HOME], out.done, out.final_score[out.done]
+    env.close()
+
+One server per game, each started by the first `reset` (a few seconds each) and stopped by
+`close`; the games step one after another (each step waits for its server's cycle). Actions
+are football_env's `[move, rotate]` (`action_mode="simple"`); `params` (an `EnvParams`) is
+what the games share with football_env (`rcss_bridge.config`), so `env.params.episode_length`
+and `env.params.team_sizes` mean what they mean there. Finished games restart inside `step`
+(one kick-off cycle): where `out.done` is set, `out.obs` shows the new episode and
+`out.final_score` the one that ended. A game whose server broke off is done too (its
+`final_score` the score so far); its server restarts at once, `failures` counts these and a
+warning is logged.
+
+Unlike football_env, games in progress cannot be saved: `state_dict` keeps the seed and the
+shaping switch, and `load_state_dict` starts fresh episodes from them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from football_env.observation import observation_space
+from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
+from football_env.vector_env import VecStep
+from rcss_bridge.actions import SIMPLE_SIZE, action_space
+from rcss_bridge.config import RcssEnvConfig
+from rcss_bridge.game import GameStep, RcssGame
+
+logger = logging.getLogger(__name__)
+
+
+class RCSSVectorEnv:
+    """`num_games` rcssserver games stepped together, arrays shaped `[B, N_team, ...]`."""
+
+    def __init__(
+        self,
+        num_games: int,
+        params: EnvParams | None = None,
+        *,
+        seed: int = 0,
+        config: RcssEnvConfig | None = None,
+    ) -> None:
+        if num_games < 1:
+            raise ValueError(f"num_games must be >= 1, got {num_games}")
+        config = config or RcssEnvConfig(action_mode="simple")
+        if params is not None:
+            config = dataclasses.replace(config, params=params)
+        if config.action_mode != "simple":
+            raise ValueError("RCSSVectorEnv plays football_env's actions: action_mode='simple'")
+        self.config = config
+        self.params = config.params
+        self.num_games = num_games
+        self.failures = 0  # episodes the server broke off
+        self._seed = seed
+        self._rngs = self._generators(seed)
+        self.games = [RcssGame(config) for _ in range(num_games)]
+
+    def _generators(self, seed: int) -> list[np.random.Generator]:
+        """One kick-off generator per game, independent streams of `seed`."""
+        children = np.random.SeedSequence(seed).spawn(self.num_games)
+        return [np.random.default_rng(child) for child in children]
+
+    def __enter__(self) -> RCSSVectorEnv:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    @property
+    def team_sizes(self) -> tuple[int, int]:
+        return self.params.team_sizes
+
+    def observation_space(self, team: int) -> spaces.Dict:
+        """The space of one player's observation of `team`."""
+        return observation_space(self.params, team)
+
+    @property
+    def action_space(self) -> spaces.Box:
+        """The space of one player's action: `[move, rotate]`."""
+        return action_space("simple")
+
+    def set_shaping(self, enabled: bool) -> None:
+        """Switch the shaped reward terms (and with `set_pieces="auto"` the set pieces)."""
+        self.params = self.params.replace(shaping=bool(enabled))
+        for game in self.games:
+            game.set_shaping(enabled)
+
+    def reset(self, seed: int | None = None) -> VecStep:
+        """Fresh episodes in every game (kick-offs drawn from `seed`, else the next seed)."""
+        self._seed = self._seed + 1 if seed is None else seed
+        self._rngs = self._generators(self._seed)
+        outs = [game.reset(rng) for game, rng in zip(self.games, self._rngs, strict=True)]
+        zeros = np.zeros((self.num_games, 2), dtype=np.int64)
+        return self._stack(outs, np.zeros(self.num_games, dtype=bool), zeros, zeros.copy())
+
+    def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep:
+        """Step every game with `[B, N_team, 2]` actions per team."""
+        b = self.num_games
+        n_home, n_away = self.team_sizes
+        home = _checked(home_actions, (b, n_home, SIMPLE_SIZE), TEAM_NAMES[HOME])
+        away = _checked(away_actions, (b, n_away, SIMPLE_SIZE), TEAM_NAMES[AWAY])
+        outs, rewards, goals = [], [], np.zeros((b, 2), dtype=np.int64)
+        done = np.zeros(b, dtype=bool)
+        final_score = np.zeros((b, 2), dtype=np.int64)
+        for g, (game, rng) in enumerate(zip(self.games, self._rngs, strict=True)):
+            out = game.step(np.concatenate([home[g], away[g]]), rng)
+            rewards.append(out.reward)
+            goals[g], final_score[g], done[g] = out.goals, out.score, out.done
+            if out.failed is not None:
+                self.failures += 1
+                logger.warning("game %d: %s; its server restarts", g, out.failed)
+            if out.done:
+                out = game.reset(rng)
+            outs.append(out)
+        return self._stack(outs, done, goals, final_score, np.stack(rewards))
+
+    def state_dict(self) -> dict[str, Any]:
+        """The next seed in line and the shaping switch (games in progress are not kept)."""
+        return {"seed": self._seed, "shaping": self.params.shaping}
+
+    def load_state_dict(self, saved: Mapping[str, Any]) -> VecStep:
+        """Fresh episodes from a `state_dict`'s seed and shaping switch."""
+        self.set_shaping(bool(saved["shaping"]))
+        return self.reset(seed=int(saved["seed"]))
+
+    def close(self) -> None:
+        for game in self.games:
+            game.close()
+
+    def _stack(
+        self,
+        outs: list[GameStep],
+        done: np.ndarray,
+        goals: np.ndarray,
+        final_score: np.ndarray,
+        rewards: np.ndarray | None = None,
+    ) -> VecStep:
+        n_home = self.team_sizes[0]
+        if rewards is None:
+            rewards = np.zeros((self.num_games, sum(self.team_sizes)), dtype=np.float32)
+        obs = tuple({k: np.stack([o.obs[t][k] for o in outs]) for k in outs[0].obs[t]}
+                    for t in (HOME, AWAY))  # fmt: skip
+        glob = tuple(
+            {k: np.stack([o.global_state[t][k] for o in outs]) for k in outs[0].global_state[t]}
+            for t in (HOME, AWAY)
+        )
+        return VecStep(
+            obs=(obs[HOME], obs[AWAY]),
+            global_state=(glob[HOME], glob[AWAY]),
+            reward=(rewards[:, :n_home], rewards[:, n_home:]),
+            done=done,
+            goals=goals,
+            score=np.stack([o.score for o in outs]),
+            final_score=final_score,
+        )
+
+
+def _checked(actions: np.ndarray, shape: tuple[int, ...], team: str) -> np.ndarray:
+    array = np.asarray(actions, dtype=np.float64)
+    if array.shape != shape:
+        raise ValueError(
+            f"{team} actions must have shape {shape} ([move, rotate]), got {array.shape}"
+        )
+    return array

@@ -1,0 +1,204 @@
+"""RCSSParallelEnv and RCSSVectorEnv on a real rcssserver 19 (skipped when it is not on PATH).
+
+Episodes are short and nothing is timed: the machine may be loaded.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+
+import numpy as np
+import pytest
+import torch
+from pettingzoo.test import parallel_api_test
+
+from football_env.observation import G_BALL, G_TEAM, OBS_KEYS, obs_shapes
+from football_env.params import AWAY, HOME, EnvParams
+from mappo.evaluation import play_episode
+from mappo.networks.policy import Policy
+from mappo.players import make_players
+from rcss_bridge import commands
+from rcss_bridge.actions import BodyCommand, hybrid_action
+from rcss_bridge.config import RcssEnvConfig
+from rcss_bridge.env import GOALS, OUTCOME, SCORE, SERVER_ERROR, RCSSParallelEnv
+from rcss_bridge.localisation import normalize_angle
+from rcss_bridge.messages import Hear
+from rcss_bridge.naive import NaivePlayer
+from rcss_bridge.vector_env import RCSSVectorEnv
+
+pytestmark = pytest.mark.skipif(
+    shutil.which("rcssserver") is None, reason="rcssserver 19 is not on PATH"
+)
+
+
+def config(n_home: int, n_away: int, length: int, **kwargs) -> RcssEnvConfig:
+    return RcssEnvConfig(
+        params=EnvParams(team_sizes=(n_home, n_away), episode_length=length), **kwargs
+    )
+
+
+def test_parallel_api():
+    env = RCSSParallelEnv(config(2, 1, 12, action_mode="hybrid"))
+    try:
+        parallel_api_test(env, num_cycles=20)  # three episodes of 12 cycles on one server
+        obs, _ = env.reset(seed=1)
+        for agent, view in obs.items():
+            assert env.observation_space(agent).contains(view), agent
+        assert env.state().shape == (5 + 2 * 10 + 1 * 10,)
+    finally:
+        env.close()
+
+
+def test_11v11_episode_with_random_actions_localises():
+    # 100 cycles (not 400, for time): every player's pose estimate against the truth
+    env = RCSSParallelEnv(config(11, 11, 100, action_mode="simple"))
+    try:
+        obs, _ = env.reset(seed=0)
+        shapes = obs_shapes(env.params, AWAY)
+        assert {k: v.shape for k, v in obs["away_10"].items()} == shapes
+        game = env.game
+        position, heading = [], []
+        rng = np.random.default_rng(0)
+        steps = 0
+        while env.agents:
+            actions = {a: rng.uniform([0, -1], [1, 1]).astype(np.float32) for a in env.agents}
+            obs, rewards, _, truncations, infos = env.step(actions)
+            steps += 1
+            assert all(math.isfinite(r) for r in rewards.values())
+            truth = game.truth
+            assert truth is not None
+            for p, localiser in enumerate(game.localisers):
+                pose = localiser.pose
+                assert pose is not None
+                position.append(math.dist((pose.x, pose.y), truth.pos[p]))
+                heading.append(abs(normalize_angle(pose.body - truth.body[p])))
+        assert steps == 100
+        assert all(truncations.values())
+        assert OUTCOME in infos["home_0"]
+        assert np.median(position) < 0.5
+        assert np.percentile(position, 95) < 2.0
+        assert np.median(heading) < 3.0
+        # both teams see their own canonical frames: home starts in x < 0, away too
+        assert env.global_state(HOME)[G_TEAM][:, 6].max() <= 0.0
+        assert env.global_state(AWAY)[G_TEAM][:, 6].max() <= 0.0
+        obs, _ = env.reset()  # the next episode on the same server
+        assert obs["home_0"]["self"][8] == 1.0  # time remaining
+    finally:
+        env.close()
+
+
+def parse(command: str) -> BodyCommand:
+    """NaivePlayer's command text as a BodyCommand: `(kick 100.0 30.0)` -> kick 100, 30."""
+    if not command:
+        return BodyCommand("none")
+    name, *values = command.strip("()").split()
+    numbers = [float(v) for v in values]
+    if name == "turn":
+        return BodyCommand("turn", numbers[0])
+    return BodyCommand(name, numbers[0], numbers[1] if len(numbers) > 1 else 0.0)  # type: ignore[arg-type]
+
+
+def test_naive_rcss_team_scores_against_a_standing_team():
+    # two rcss naive players (through the hybrid actions) against one that stands still;
+    # the ball starts at the centre spot
+    cfg = config(2, 1, 800, action_mode="hybrid")
+    cfg = RcssEnvConfig(params=cfg.params.replace(ball_spawn="centre"), action_mode="hybrid")
+    env = RCSSParallelEnv(cfg)
+    try:
+        env.reset(seed=0)
+        game = env.game
+        bots = [NaivePlayer(side="l") for _ in range(2)]
+        cycles = 0
+        while cycles < 800:
+            cycles += 1
+            texts = [bot.act(game.messages[i]) for i, bot in enumerate(bots)]
+            actions = {
+                f"home_{i}": hybrid_action(command=parse(text), limits=game.limits)
+                for i, text in enumerate(texts)
+            }
+            actions["away_0"] = hybrid_action(command=BodyCommand("none"), limits=game.limits)
+            _, rewards, _, _, infos = env.step(actions)
+            if infos["home_0"][GOALS] != (0, 0):
+                break
+        assert infos["home_0"][GOALS] == (1, 0), f"no goal in {cycles} cycles"
+        assert infos["away_0"][SCORE] == (0, 1)
+        assert rewards["home_0"] > 0.5
+        assert rewards["away_0"] < -0.5
+        # the step returns the kick-off: the ball back at the centre spot, play on
+        assert env.global_state(HOME)[G_BALL][:2] == pytest.approx([0.0, 0.0], abs=0.01)
+    finally:
+        env.close()
+
+
+def test_a_ball_kicked_out_is_put_back_while_shaping():
+    # referee_events.txt's kick-in: home 1 at (0, 31) facing the touch line kicks the ball
+    # at (0, 31.6) out; the referee calls kick_in_r and the trainer plays on at once
+    env = RCSSParallelEnv(config(1, 1, 50, action_mode="hybrid"))
+    try:
+        env.reset(seed=0)
+        game = env.game
+        game.add_trainer_commands(
+            [commands.move_player("home", 1, 0, 31, 90, 0, 0), commands.move_ball(0, 31.6, 0, 0)]
+        )
+        idle = hybrid_action(command=BodyCommand("none"), limits=game.limits)
+        kick = hybrid_action(command=BodyCommand("kick", 100.0, 0.0), limits=game.limits)
+        env.step({"home_0": idle, "away_0": idle})
+        heard = []
+        for action in [kick] + [idle] * 6:
+            env.step({"home_0": action, "away_0": idle})
+            heard += [m.message for m in game.messages[1] if isinstance(m, Hear)]
+        assert "kick_in_r" in heard
+        assert heard[-1] == "play_on"  # put back in play by the trainer
+        assert game.truth is not None
+        assert abs(game.truth.ball_pos[1]) < 34.0
+    finally:
+        env.close()
+
+
+def test_killed_server_truncates_and_the_next_reset_restarts_it():
+    env = RCSSParallelEnv(config(1, 1, 50, action_mode="simple"))
+    try:
+        env.reset(seed=0)
+        still = {agent: np.zeros(2, np.float32) for agent in env.agents}
+        env.step(still)
+        pid = env.game.server.pid
+        assert pid is not None
+        os.kill(pid, signal.SIGKILL)
+        obs, rewards, _, truncations, infos = env.step(still)
+        assert all(truncations.values())
+        assert "RcssServerDied" in infos["home_0"][SERVER_ERROR]
+        assert set(obs) == set(env.possible_agents)
+        assert rewards == {"home_0": 0.0, "away_0": 0.0}
+        assert env.agents == []
+        env.reset()
+        assert env.game.server.pid != pid
+        assert env.game.restarts == 1
+        _, _, _, truncations, _ = env.step(still)
+        assert not any(truncations.values())
+    finally:
+        env.close()
+
+
+def test_vector_env_plays_a_football_env_policy():
+    # a fresh football_env Policy against football_env's naive bot, in mappo's episode loop
+    torch.manual_seed(0)
+    params = EnvParams.for_team_size(1, episode_length=30, shaping=False)
+    with RCSSVectorEnv(2, params, seed=0) as env:
+        players = make_players(Policy(), "naive", params=params, num_games=2, seed=0)
+        final = play_episode(env, players, seed=0)  # type: ignore[arg-type]
+        assert final.shape == (2, 2)
+        out = env.reset(seed=3)
+        for key in OBS_KEYS:
+            assert out.obs[HOME][key].shape == (2, 1, *obs_shapes(params, HOME)[key])
+        still = np.zeros((2, 1, 2))
+        for t in range(1, 31):
+            out = env.step(still, still)
+            assert out.done.all() == (t == 30)
+        assert (out.score == 0).all()  # a new episode runs
+        assert out.reward[HOME].shape == (2, 1)
+        env.set_shaping(True)
+        assert env.params.shaping
+        assert env.failures == 0
