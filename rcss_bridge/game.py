@@ -110,6 +110,7 @@ class RcssGame:
         self.start = np.zeros((p, 2))  # [P, 2] server frame, where the last kick-off put them
         self.last_action = np.zeros((p, 2), dtype=np.float32)  # [P, 2] as [move, rotate]
         self.speed = np.zeros(p)  # [P] speed in the last sense_body
+        self.turns = np.zeros(p, dtype=np.int64)  # [P] turns the server has executed
         self.owed = np.zeros(p)  # [P] simple mode: rotation not yet turned, degrees
         self.truth: Truth | None = None
         self.score = np.zeros(2, dtype=np.int64)
@@ -222,6 +223,7 @@ class RcssGame:
             timeout_s=self.config.connect_timeout_s,
         )
         self.cycles = 0
+        self.turns[:] = 0
         self._started = False
         self._pending = []
         self._read_parameters(self.clients.players[0])
@@ -316,7 +318,11 @@ class RcssGame:
             if body is None:
                 continue
             see = latest(messages, See)
-            pose = self.localisers[p].update(body, see, turned=float(turned[p]))
+            # a turn the server did not execute (a tackling player is frozen) turned nothing
+            executed = body.counts.turn > self.turns[p]
+            self.turns[p] = body.counts.turn
+            turn = float(turned[p]) if executed else 0.0
+            pose = self.localisers[p].update(body, see, turned=turn)
             self.speed[p] = body.speed
             if see is not None and pose is not None:
                 own_vel = polar_offset(body.speed, pose.head + (body.speed_dir or 0.0))

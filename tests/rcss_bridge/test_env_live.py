@@ -22,8 +22,9 @@ from mappo.networks.policy import Policy
 from mappo.players import make_players
 from rcss_bridge import commands
 from rcss_bridge.actions import BodyCommand, hybrid_action
+from rcss_bridge.clients import RcssMissedCycle
 from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.env import GOALS, OUTCOME, SCORE, SERVER_ERROR, RCSSParallelEnv
+from rcss_bridge.env import GOALS, MISSED_CYCLES, OUTCOME, SCORE, SERVER_ERROR, RCSSParallelEnv
 from rcss_bridge.localisation import normalize_angle
 from rcss_bridge.messages import Hear
 from rcss_bridge.naive import NaivePlayer
@@ -154,6 +155,41 @@ def test_a_ball_kicked_out_is_put_back_while_shaping():
         assert heard[-1] == "play_on"  # put back in play by the trainer
         assert game.truth is not None
         assert abs(game.truth.ball_pos[1]) < 34.0
+    finally:
+        env.close()
+
+
+def test_simple_rotate_turns_0_4_rad_and_missed_cycles_are_counted():
+    env = RCSSParallelEnv(config(1, 1, 50, action_mode="simple"))
+    try:
+        obs, _ = env.reset(seed=0)
+        game = env.game
+        spin = {"home_0": np.array([0.0, 1.0]), "away_0": np.zeros(2)}
+        directions, headings = [], []
+        for _ in range(6):
+            obs, *_ = env.step(spin)
+            assert game.truth is not None
+            directions.append(game.truth.body[0])
+            headings.append(math.atan2(obs["home_0"]["self"][3], obs["home_0"]["self"][2]))
+        # the server turns clockwise by degrees(0.4) = 22.9 a cycle (its noise is +-10%);
+        # the player's own canonical heading (y up) falls by 0.4 rad a cycle
+        turns = np.diff(np.unwrap(np.radians(directions)))
+        assert np.degrees(turns.mean()) == pytest.approx(22.92, abs=2.0)
+        assert np.diff(np.unwrap(headings)).mean() == pytest.approx(-0.4, abs=0.04)
+        # a cycle the server ran without some client's commands: its messages are merged
+        # and the step goes on, counting it
+        step = game.clients.step
+
+        def skipped(*args, **kwargs):
+            raise RcssMissedCycle(step(*args, **kwargs), ["home 1"])
+
+        game.clients.step = skipped  # type: ignore[method-assign]
+        _, _, _, truncations, infos = env.step(spin)
+        game.clients.step = step  # type: ignore[method-assign]
+        assert infos["home_0"][MISSED_CYCLES] == 1
+        assert not any(truncations.values())
+        _, _, _, _, infos = env.step(spin)
+        assert infos["home_0"][MISSED_CYCLES] == 0
     finally:
         env.close()
 
