@@ -93,7 +93,10 @@ def plot_wdl(result: TournamentResult, path: str | Path) -> Path:
             stacked += shares[:, k]
         ax.set_title(team, fontsize=10)
         ax.set_ylim(0, 1)
-        ax.tick_params(axis="x", labelrotation=30, labelsize=8)
+        # labels end at their bar (anchored right), so long ones reach down, not sideways
+        ax.set_xticks(range(len(opponents)), opponents, rotation=30, ha="right", fontsize=8)
+        for tick in ax.get_xticklabels():
+            tick.set_rotation_mode("anchor")
     axes[0].set_ylabel("share of games")
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, loc="upper center", ncol=3, frameon=False, fontsize=9)
