@@ -52,7 +52,10 @@ class RCSSVectorEnv:
         *,
         seed: int = 0,
         config: RcssEnvConfig | None = None,
+        copy: bool = True,
     ) -> None:
+        """`params` replaces `config.params`; `copy` is VectorFootballEnv's (every step's
+        arrays are fresh here anyway)."""
         if num_games < 1:
             raise ValueError(f"num_games must be >= 1, got {num_games}")
         config = config or RcssEnvConfig(action_mode="simple")

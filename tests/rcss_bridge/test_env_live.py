@@ -15,7 +15,15 @@ import pytest
 import torch
 from pettingzoo.test import parallel_api_test
 
-from football_env.observation import G_BALL, G_TEAM, OBS_KEYS, obs_shapes
+from football_env.observation import (
+    BALL,
+    G_BALL,
+    G_TEAM,
+    OBS_KEYS,
+    OPPONENTS_MASK,
+    TEAMMATES_MASK,
+    obs_shapes,
+)
 from football_env.params import AWAY, HOME, EnvParams
 from mappo.evaluation import play_episode
 from mappo.networks.policy import Policy
@@ -28,6 +36,7 @@ from rcss_bridge.env import GOALS, MISSED_CYCLES, OUTCOME, SCORE, SERVER_ERROR, 
 from rcss_bridge.localisation import normalize_angle
 from rcss_bridge.messages import Hear
 from rcss_bridge.naive import NaivePlayer
+from rcss_bridge.observe import cone_view
 from rcss_bridge.vector_env import RCSSVectorEnv
 
 pytestmark = pytest.mark.skipif(
@@ -42,7 +51,7 @@ def config(n_home: int, n_away: int, length: int, **kwargs) -> RcssEnvConfig:
 
 
 def test_parallel_api():
-    env = RCSSParallelEnv(config(2, 1, 12, action_mode="hybrid"))
+    env = RCSSParallelEnv(config(2, 1, 12, action_mode="hybrid", vision="cone"))
     try:
         parallel_api_test(env, num_cycles=20)  # three episodes of 12 cycles on one server
         obs, _ = env.reset(seed=1)
@@ -54,14 +63,16 @@ def test_parallel_api():
 
 
 def test_11v11_episode_with_random_actions_localises():
-    # 100 cycles (not 400, for time): every player's pose estimate against the truth
+    # 100 cycles (not 400, for time): every player's pose estimate against the truth, and
+    # what the home team's sees show against football_env's cone on the true state
     env = RCSSParallelEnv(config(11, 11, 100, action_mode="simple"))
     try:
         obs, _ = env.reset(seed=0)
         shapes = obs_shapes(env.params, AWAY)
         assert {k: v.shape for k, v in obs["away_10"].items()} == shapes
         game = env.game
-        position, heading = [], []
+        position, heading, ball_error = [], [], []
+        seen = in_cone = 0.0
         rng = np.random.default_rng(0)
         steps = 0
         while env.agents:
@@ -76,12 +87,27 @@ def test_11v11_episode_with_random_actions_localises():
                 assert pose is not None
                 position.append(math.dist((pose.x, pose.y), truth.pos[p]))
                 heading.append(abs(normalize_angle(pose.body - truth.body[p])))
+            home = game.members[HOME]
+            ball, _, mask = cone_view(
+                truth=truth, own=home, opp=game.members[AWAY], last_action=game.last_action,
+                scales=game.scales,
+            )  # fmt: skip
+            view = out_of(obs, "home")
+            seen += view[TEAMMATES_MASK].sum() + view[OPPONENTS_MASK].sum()
+            in_cone += mask.sum()
+            both = (view[BALL][:, 0] > 0) & (ball[:, 0] > 0)
+            ego = (view[BALL][both, 1:3] - ball[both, 1:3]) * game.scales.half_length
+            ball_error += np.hypot(ego[:, 0], ego[:, 1]).tolist()
         assert steps == 100
         assert all(truncations.values())
         assert OUTCOME in infos["home_0"]
         assert np.median(position) < 0.5
         assert np.percentile(position, 95) < 2.0
         assert np.median(heading) < 3.0
+        # the wide view is football_env's 180 degree cone; a see every third cycle, and
+        # object distances quantised by about 5%
+        assert seen > 0.8 * in_cone
+        assert np.median(ball_error) < 1.5
         # both teams see their own canonical frames: home starts in x < 0, away too
         assert env.global_state(HOME)[G_TEAM][:, 6].max() <= 0.0
         assert env.global_state(AWAY)[G_TEAM][:, 6].max() <= 0.0
@@ -89,6 +115,12 @@ def test_11v11_episode_with_random_actions_localises():
         assert obs["home_0"]["self"][8] == 1.0  # time remaining
     finally:
         env.close()
+
+
+def out_of(obs: dict, team: str) -> dict[str, np.ndarray]:
+    """One team's `[N, ...]` arrays from the per-agent observations."""
+    agents = sorted((a for a in obs if a.startswith(team)), key=lambda a: int(a.split("_")[1]))
+    return {key: np.stack([obs[a][key] for a in agents]) for key in OBS_KEYS}
 
 
 def parse(command: str) -> BodyCommand:
