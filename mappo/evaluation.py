@@ -26,6 +26,7 @@ from mappo import metrics as M
 from mappo.networks.policy import Policy
 from mappo.observation_filter import ObservationFilter
 from mappo.players import Player, make_players
+from mappo.simulator import SimulatorConfig, VectorEnv, close_env, make_vector_env
 
 # Called once per step before the games advance: the state the actions were chosen in (world
 # frame; overwritten by the step, so reduce it at once) and the actions of (home, away).
@@ -75,7 +76,7 @@ def summarise(goals_for: np.ndarray, goals_against: np.ndarray) -> EvalResult:
 
 
 def play_episode(
-    env: VectorFootballEnv,
+    env: VectorEnv,
     players: tuple[Player, Player],
     *,
     seed: int,
@@ -99,7 +100,8 @@ def play_episode(
             )
             for side, obs_filter in zip((HOME, AWAY), filters, strict=True)
         )
-        if on_step is not None:
+        if on_step is not None:  # football_env only: the hook reads the state
+            assert isinstance(env, VectorFootballEnv), "step hooks need football_env's state"
             on_step(env.state, (actions[HOME], actions[AWAY]))
         out = env.step(actions[HOME], actions[AWAY])
         starts = out.done
@@ -116,21 +118,24 @@ def play_match(
     deterministic: bool = False,
     filters: tuple[ObservationFilter | None, ObservationFilter | None] = (None, None),
     on_step: StepHook | None = None,
+    simulator: SimulatorConfig | None = None,
 ) -> np.ndarray:
     """Final scores [games, 2] of `games` full episodes of `home` against `away`, in one batch.
 
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
     team name. Shaping is switched off (it changes no game, only rewards). The env plays
-    from `seed`, the side `s` player from `seed + 7 s`.
+    from `seed`, the side `s` player from `seed + 7 s`, on `simulator` (football_env when
+    None; `on_step` needs football_env).
     """
     params = params.replace(shaping=False)
-    env = VectorFootballEnv(games, params, seed=seed, copy=False)
+    env = make_vector_env(simulator, games, params, seed=seed)
     players = make_players(
         home, away, params=params, num_games=games, seed=seed, deterministic=deterministic
     )
-    return play_episode(
-        env, players, seed=seed, filters=filters, on_step=on_step
-    )
+    try:
+        return play_episode(env, players, seed=seed, filters=filters, on_step=on_step)
+    finally:
+        close_env(env)
 
 
 def evaluate(
@@ -142,17 +147,25 @@ def evaluate(
     params: EnvParams | None = None,
     seed: int = 0,
     deterministic: bool = False,
+    simulator: SimulatorConfig | None = None,
 ) -> EvalResult:
     """Play `games` full episodes of `team` (home) against `opponent` (away).
 
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
     team name (`random`, `naive`, `teamwork`). Give `team_size` for n-vs-n, or full `params`.
+    The games run on `simulator` (football_env when None).
     """
     if params is None:
         if team_size is None:
             raise ValueError("give team_size or params")
         params = EnvParams.for_team_size(team_size)
     final = play_match(
-        team, opponent, params=params, games=games, seed=seed, deterministic=deterministic
+        team,
+        opponent,
+        params=params,
+        games=games,
+        seed=seed,
+        deterministic=deterministic,
+        simulator=simulator,
     )
     return summarise(final[:, HOME].astype(float), final[:, AWAY].astype(float))

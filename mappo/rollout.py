@@ -26,13 +26,14 @@ import torch
 from football_env.observation import OBS_KEYS, obs_shapes
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import make_team
-from football_env.vector_env import VecStep, VectorFootballEnv
+from football_env.vector_env import VecStep
 from league.core import LATEST_ID, GameResult, OpponentChoice, OpponentKind, Weights
 from mappo import metrics as M
 from mappo.checkpoint import to_arrays, to_tensors
 from mappo.config import NetworkConfig
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
 from mappo.players import BotPlayer, PolicyPlayer
+from mappo.simulator import SimulatorConfig, close_env, make_vector_env
 from mappo.trajectory import Trajectory
 
 SELF_PLAY = OpponentChoice(LATEST_ID, OpponentKind.LATEST)
@@ -61,7 +62,9 @@ class RolloutWorker:
         both_sides: bool = False,
         seed: int = 0,
         worker_id: int = 0,
+        simulator: SimulatorConfig | None = None,
     ) -> None:
+        """`simulator` picks where the games run (`mappo.simulator`; football_env when None)."""
         if fragment_length % chunk_length != 0:
             raise ValueError(
                 f"fragment_length ({fragment_length}) must be a multiple of "
@@ -82,7 +85,7 @@ class RolloutWorker:
         self._opponent_key: tuple[str, int | None] | None = None
         self.version = -1
         self._generator = torch.Generator().manual_seed(seed)
-        self.env = VectorFootballEnv(num_games, env_params, seed=seed, copy=False)
+        self.env = make_vector_env(simulator, num_games, env_params, seed=seed)
         self._out: VecStep = self.env.reset(seed=seed)
         self._starts = np.ones(num_games, dtype=bool)  # [B] the next step starts an episode
         self._pending: tuple[OpponentChoice, Weights | None] | None = None
@@ -148,6 +151,10 @@ class RolloutWorker:
             metrics[M.ENV_GOALS_AGAINST] = float(np.mean([r.goals_against for r in finished]))
         return trajectories, metrics
 
+    def close(self) -> None:
+        """Stop the simulator's processes (rcssserver); a football_env worker has none."""
+        close_env(self.env)
+
     # -- checkpoints ---------------------------------------------------------------------
 
     def state_dict(self) -> dict[str, Any]:
@@ -175,8 +182,11 @@ class RolloutWorker:
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Continue exactly where `state_dict` was taken (same env params and sizes). The
         learning side's weights are not part of it: `set_weights` before `collect`."""
-        self._out = self.env.load_state_dict(to_arrays(state["env"]))
+        saved_env = to_arrays(state["env"])
+        self._out = self.env.load_state_dict(saved_env)
         self._starts = state["starts"].numpy().copy()
+        if "state" not in saved_env:  # a simulator that restarts its games (rcssserver)
+            self._starts[:] = True
         self._generator.set_state(state["generator"])
         self.version = int(state["version"])
         self.seed = int(state["seed"])

@@ -27,6 +27,7 @@ from mappo.curriculum import CurriculumConfig
 from mappo.evaluation import evaluate
 from mappo.learner import Learner
 from mappo.rollout import RolloutWorker
+from mappo.simulator import SimulatorConfig
 from mappo.trajectory import Trajectory
 
 log = logging.getLogger(__name__)
@@ -112,8 +113,10 @@ class LocalRunner:
         seed: int = 0,
         device: str | None = None,
         log_fn: LogFn | None = None,
+        simulator: SimulatorConfig | None = None,
     ) -> None:
         self.env_params = env_params
+        self.simulator = simulator
         self.run_config = run = run or RunConfig()
         self.network = network or NetworkConfig()
         self.out_dir = Path(out_dir) if out_dir is not None else None
@@ -135,6 +138,7 @@ class LocalRunner:
                 both_sides=run.both_sides,
                 seed=seed * 1000 + i,
                 worker_id=i,
+                simulator=simulator,
             )
             for i in range(run.num_workers)
         ]
@@ -206,6 +210,7 @@ class LocalRunner:
                 games=games or self.run_config.eval_games,
                 params=self.env_params,
                 seed=self.seed + self.learner.version,
+                simulator=self.simulator,
             )
             metrics.update(result.as_metrics(opponent))
         return metrics
@@ -239,3 +244,14 @@ class LocalRunner:
     def resume(self, path: str | Path) -> None:
         """Continue from a checkpoint file or directory (the newest file in it)."""
         self.load_state_dict(load_checkpoint(path))
+
+    def close(self) -> None:
+        """Stop the workers' simulator processes (rcssservers); football_env has none."""
+        for worker in self.workers:
+            worker.close()
+
+    def __enter__(self) -> LocalRunner:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

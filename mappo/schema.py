@@ -26,6 +26,7 @@ Groups and where their values go:
 | `ppo`        | `PPOConfig`                     | `PPOConfig`                                 |
 | `curriculum` | `CurriculumConfig`              | `CurriculumConfig`                          |
 | `run`        | `RunConfig` less worker fields  | `RunConfig`                                 |
+| `simulator`  | `SimulatorConfig`               | `SimulatorConfig` (football_env or rcss)    |
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from league.config import CONFIG_TYPES, NAME_KEY, SchemeConfig
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.runner import RunConfig
+from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
 from mappo.wandb_logger import WandbConfig
 
 if TYPE_CHECKING:
@@ -123,6 +125,7 @@ class TrainSettings:
     curriculum: CurriculumConfig
     run: RunConfig
     ray: RaySystemConfig | None  # set when system.runner is "ray"
+    simulator: SimulatorConfig = FOOTBALL_ENV  # where the games run
 
 
 class ConfigError(ValueError):
@@ -180,6 +183,7 @@ CurriculumSchema = mirror(CurriculumConfig)
 RunSchema = mirror(RunConfig, exclude=SYSTEM_RUN_FIELDS)
 SystemSchema = mirror(SystemConfig)
 LoggerSchema = mirror(WandbConfig)
+SimulatorSchema = mirror(SimulatorConfig)
 OPPONENT_SCHEMAS = {name: mirror(cls, first={NAME_KEY: name}) for name, cls in CONFIG_TYPES.items()}
 
 
@@ -200,6 +204,7 @@ class TrainSchema:
     ppo: Any = dataclasses.field(default_factory=PPOSchema)
     curriculum: Any = dataclasses.field(default_factory=CurriculumSchema)
     run: Any = dataclasses.field(default_factory=RunSchema)
+    simulator: Any = dataclasses.field(default_factory=SimulatorSchema)
 
 
 def register() -> None:
@@ -249,6 +254,7 @@ def build(cfg: DictConfig) -> TrainSettings:
         curriculum=_make("curriculum", CurriculumConfig, values["curriculum"]),
         run=_make("run", RunConfig, run_values, paths=run_paths),
         ray=_ray_config(system) if system.runner == "ray" else None,
+        simulator=_make("simulator", SimulatorConfig, values["simulator"]),
     )
 
 

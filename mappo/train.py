@@ -108,9 +108,11 @@ def build_runner(settings: TrainSettings, *, log_fn: LogFn) -> Iterator[Runner]:
         "seed": settings.seed,
         "device": settings.system.device,
         "log_fn": log_fn,
+        "simulator": settings.simulator,
     }
     if settings.ray is None:
-        yield LocalRunner(**parts)
+        with LocalRunner(**parts) as local:
+            yield local
         return
     from mappo.distributed import RayRunner
 
@@ -124,6 +126,7 @@ class TrainResult:
     results: dict[str, EvalResult]  # the final evaluation, by opponent
     checkpoint: Path | None
     wandb_run: Path | None  # the wandb run folder; None when the logger is disabled
+    video: bool = True  # match.mp4/.html/.npz were written (football_env runs)
 
 
 def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
@@ -147,6 +150,12 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
     history = MetricsLog(out / METRICS_FILE)  # always written, whatever logger.mode is
     trained: list[Runner] = []  # the runner, once built, for the periodic videos
+    # videos and replays are drawn from football_env games; a server run has none
+    videos = settings.simulator.name == "football_env"
+    if not videos:
+        log.info(
+            "games run on %s: no match videos (watch with rcssmonitor)", settings.simulator.name
+        )
 
     def record(metrics: Mapping[str, float], iteration: int) -> None:
         logger.log(metrics, iteration)
@@ -155,7 +164,7 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     def log_iteration(metrics: Mapping[str, float], iteration: int) -> None:
         record(metrics, iteration)
         every = settings.logger.video_every
-        if every and iteration % every == 0 and trained:
+        if videos and every and iteration % every == 0 and trained:
             policy = Policy(settings.network)
             policy.load_state_dict(trained[0].learner.weights())
             path = out / "videos" / f"match_{iteration:08d}.mp4"
@@ -185,6 +194,7 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
                 games=settings.run.eval_games,
                 params=settings.env,
                 seed=settings.seed + iteration,
+                simulator=settings.simulator,
             )
             for opponent in settings.run.eval_opponents
         }
@@ -192,13 +202,17 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
         record(eval_metrics(results), iteration)
         logger.log_table(EVAL_TABLE, EVAL_COLUMNS, eval_rows(results), iteration)
 
-        match = record_policy_game(policy, VIDEO_OPPONENT, params=settings.env, seed=settings.seed)
-        video = out / VIDEO_FILE
-        write_video(render_recording(match), video)
-        match.save(out / RECORDING_FILE)
-        write_viewer(match, out / VIEWER_FILE)
-        logger.log_video(VIDEO, video, iteration, caption=f"policy vs {VIDEO_OPPONENT}")
-    return TrainResult(iteration, results, checkpoint, logger.run_dir)
+        if videos:
+            match = record_policy_game(
+                policy, VIDEO_OPPONENT, params=settings.env, seed=settings.seed
+            )
+            write_video(render_recording(match), out / VIDEO_FILE)
+            match.save(out / RECORDING_FILE)
+            write_viewer(match, out / VIEWER_FILE)
+            logger.log_video(
+                VIDEO, out / VIDEO_FILE, iteration, caption=f"policy vs {VIDEO_OPPONENT}"
+            )
+    return TrainResult(iteration, results, checkpoint, logger.run_dir, videos)
 
 
 def checkpoint_source(path: Path) -> Path:
@@ -268,8 +282,8 @@ def report(settings: TrainSettings, result: TrainResult, seconds: float) -> str:
     rows = [
         ("checkpoint", inside(result.checkpoint)),
         ("evaluation", f"{EVAL_MD}, {EVAL_CSV}"),
-        ("video", f"{VIDEO_FILE} (policy vs {VIDEO_OPPONENT})"),
-        ("replay", f"{VIEWER_FILE} (open in a browser), {RECORDING_FILE}"),
+        ("video", f"{VIDEO_FILE} (policy vs {VIDEO_OPPONENT})" if result.video else "-"),
+        ("replay", f"{VIEWER_FILE} (open in a browser), {RECORDING_FILE}" if result.video else "-"),
         ("metrics", METRICS_FILE),
         ("wandb", inside(result.wandb_run)),
         ("config", ".hydra/config.yaml"),

@@ -35,6 +35,7 @@ from mappo.evaluation import evaluate
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker
+from mappo.simulator import SimulatorConfig
 from mappo.trajectory import Trajectory
 
 OPPONENT_CACHE_SIZE = 8  # opponent weight sets a worker keeps (a league samples few at once)
@@ -90,6 +91,7 @@ class RolloutHost:
         both_sides: bool,
         seed: int,
         worker_index: int,
+        simulator: SimulatorConfig | None = None,
     ) -> None:
         torch.set_num_threads(1)
         self.worker = RolloutWorker(
@@ -101,12 +103,17 @@ class RolloutHost:
             both_sides=both_sides,
             seed=seed,
             worker_id=worker_index,
+            simulator=simulator,
         )
         self.worker_index = worker_index
         self.node_id = ray.get_runtime_context().get_node_id()
         self._league = league
         self._weights_id: bytes | None = None  # the ObjectRef id of the weights now loaded
         self._cache: OrderedDict[tuple[str, int], Weights] = OrderedDict()
+
+    def close(self) -> None:
+        """Stop the worker's simulator processes (its rcssservers) before the actor goes."""
+        self.worker.close()
 
     def node(self) -> str:
         return self.node_id
@@ -227,12 +234,13 @@ def evaluate_weights(
     games: int,
     params: EnvParams,
     seed: int,
+    simulator: SimulatorConfig | None = None,
 ) -> dict[str, float]:
     """`eval/<opponent>/*` of a policy with `weights` (a task: weights come resolved)."""
     torch.set_num_threads(1)
     policy = Policy(network).eval()
     policy.load_state_dict(weights)
-    result = evaluate(policy, opponent, games=games, params=params, seed=seed)
+    result = evaluate(policy, opponent, games=games, params=params, seed=seed, simulator=simulator)
     return result.as_metrics(opponent)
 
 

@@ -49,6 +49,7 @@ from mappo.runner import (
     load_worker_states,
     merge_worker_metrics,
 )
+from mappo.simulator import SimulatorConfig
 
 log = logging.getLogger(__name__)
 
@@ -90,8 +91,10 @@ class RayRunner:
         seed: int = 0,
         device: str | None = None,
         log_fn: LogFn | None = None,
+        simulator: SimulatorConfig | None = None,
     ) -> None:
         self.env_params = env_params
+        self.simulator = simulator
         self.run_config = run or RunConfig()
         self.system = system = system or RaySystemConfig()
         self.network = network or NetworkConfig()
@@ -185,6 +188,7 @@ class RayRunner:
             both_sides=run.both_sides,
             seed=self.seed * 1000 + index,
             worker_index=index,
+            simulator=self.simulator,
         )
 
     def _submit(self, slot: int) -> None:
@@ -314,6 +318,7 @@ class RayRunner:
                 games=games or self.run_config.eval_games,
                 params=self.env_params,
                 seed=self.seed + self.version,
+                simulator=self.simulator,
             )
             for opponent in self.run_config.eval_opponents
         ]
@@ -401,6 +406,9 @@ class RayRunner:
         if self._closed:
             return
         self._closed = True
+        if self.simulator is not None and self.simulator.name != "football_env":
+            # the workers stop their servers first (after the collect each may be in)
+            ray.wait([w.close.remote() for w in self.workers], num_returns=len(self.workers))
         for actor in [*self.workers, *self._services]:
             ray.kill(actor, no_restart=True)
         if self._reservation is not None:

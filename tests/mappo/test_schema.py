@@ -61,7 +61,7 @@ def settings(*overrides: str) -> TrainSettings:
 
 
 def test_every_group_has_the_options_the_design_names():
-    assert options("env") == ["11v11", "1v1", "2v2", "5v5"]
+    assert options("env") == ["11v11", "1v1", "2v2", "5v5", "rcss_11v11", "rcss_2v2"]
     assert options("network") == ["attention", "feedforward"]
     assert options("opponent") == ["fixed", "league", "league_mixed", "polyak", "self_play"]
     assert options("system") == ["cluster", "local", "ray_local"]
@@ -324,3 +324,16 @@ def test_the_command_line_prints_a_config_error_in_one_line(tmp_path):
     ]
     assert "Traceback" not in done.stdout + done.stderr
     assert list((tmp_path / "cwd").iterdir()) == []
+
+
+def test_rcss_env_options_put_the_games_on_the_server(hydra_context):
+    for option, size in (("rcss_2v2", 2), ("rcss_11v11", 11)):
+        built = settings(f"env={option}")
+        assert built.env.team_sizes == (size, size)
+        assert built.simulator.name == "rcss"
+        assert built.simulator.set_pieces == "auto"
+    assert settings().simulator.name == "football_env"
+    with pytest.raises(ConfigError, match=r"simulator\.name: .*got 'mujoco'"):
+        settings("simulator.name=mujoco")
+    with pytest.raises(ConfigError, match=r"simulator.*set_pieces"):
+        settings("env=rcss_2v2", "simulator.set_pieces=sometimes")

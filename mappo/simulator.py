@@ -1,0 +1,105 @@
+"""Which simulator a run's games are played on: football_env (the default) or the official
+RoboCup 2D server through `rcss_bridge`.
+
+    simulator = SimulatorConfig(name="rcss")                  # config key `simulator`
+    env = make_vector_env(simulator, 4, params, seed=0)       # RCSSVectorEnv, 4 servers
+
+Both give `VectorFootballEnv`'s surface (`reset`, `step`, `set_shaping`, `params`,
+`state_dict`, ...) with football_env's observations and `[move, rotate]` actions, so rollout
+workers, evaluations and the trainer run on either unchanged. `params` (an `EnvParams`) holds
+what the two share (team sizes, episode length, spawn, reward); on the server the physics
+are the server's own. Server games cannot be saved mid-episode: a resumed run starts new
+episodes there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Final, Literal, Protocol
+
+import numpy as np
+
+from football_env.params import EnvParams
+from football_env.vector_env import VecStep, VectorFootballEnv
+
+SimulatorName = Literal["football_env", "rcss"]
+SIMULATORS: Final[tuple[SimulatorName, ...]] = ("football_env", "rcss")
+
+
+class VectorEnv(Protocol):
+    """What rollout workers and evaluations use of `VectorFootballEnv`."""
+
+    params: EnvParams
+    num_games: int
+
+    def reset(self, seed: int | None = None) -> VecStep: ...
+
+    def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep: ...
+
+    def set_shaping(self, enabled: bool) -> None: ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, saved: Any) -> VecStep: ...
+
+
+@dataclass(frozen=True)
+class SimulatorConfig:
+    """The `simulator` config section; every field but `name` is for `rcss` only and is
+    passed to `rcss_bridge.RcssEnvConfig` (`binary` to its `ServerConfig`)."""
+
+    name: str = "football_env"
+    binary: str | None = None  # rcssserver: a path or a name on PATH; None: "rcssserver"
+    vision: str = "see"  # "see": what each player's `see` shows; "cone": football_env's rule
+    view_width: str = "wide"  # the players' view: wide is the 180° cone, a see every 3 cycles
+    set_pieces: str = "auto"  # "auto": skipped while shaping is on; "skip"; "play"
+    kick_power: float = 100.0  # the kick of `[move, rotate]` actions when the ball is kickable
+    step_timeout_s: float = 5.0  # how long one cycle may take before the game is given up
+
+    def __post_init__(self) -> None:
+        if self.name not in SIMULATORS:
+            raise ValueError(f"SimulatorConfig.name must be one of {SIMULATORS}, got {self.name!r}")
+        if self.name == "rcss":
+            self.rcss_config(EnvParams())  # the bridge checks its own fields
+
+    def rcss_config(self, params: EnvParams) -> Any:
+        """The `rcss_bridge.RcssEnvConfig` of these settings for games of `params`."""
+        from rcss_bridge.config import RcssEnvConfig
+        from rcss_bridge.server import ServerConfig
+
+        return RcssEnvConfig(
+            params=params,
+            action_mode="simple",
+            vision=self.vision,  # type: ignore[arg-type]
+            view_width=self.view_width,  # type: ignore[arg-type]
+            set_pieces=self.set_pieces,  # type: ignore[arg-type]
+            kick_power=self.kick_power,
+            server=ServerConfig(binary=self.binary),
+            step_timeout_s=self.step_timeout_s,
+        )
+
+
+FOOTBALL_ENV = SimulatorConfig()
+
+
+def make_vector_env(
+    simulator: SimulatorConfig | None,
+    num_games: int,
+    params: EnvParams,
+    *,
+    seed: int = 0,
+    copy: bool = False,
+) -> VectorEnv:
+    """`num_games` games of `params` on the simulator (football_env when None)."""
+    if simulator is None or simulator.name == "football_env":
+        return VectorFootballEnv(num_games, params, seed=seed, copy=copy)
+    from rcss_bridge.vector_env import RCSSVectorEnv
+
+    return RCSSVectorEnv(num_games, seed=seed, config=simulator.rcss_config(params), copy=copy)
+
+
+def close_env(env: VectorEnv) -> None:
+    """Stop what the env runs (the servers of an `RCSSVectorEnv`); football_env has nothing."""
+    close = getattr(env, "close", None)
+    if close is not None:
+        close()

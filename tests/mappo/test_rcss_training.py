@@ -1,0 +1,121 @@
+"""The trainer on the official RoboCup 2D server (`simulator.name=rcss`): rollout workers own
+their servers, learn from server games, evaluate there and stop their servers at the end.
+Skipped where `rcssserver` is not on PATH (see README: rcss_bridge)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from football_env.params import EnvParams
+from league import FixedConfig
+from mappo import metrics as M
+from mappo.checkpoint import load_checkpoint
+from mappo.config import NetworkConfig, PPOConfig
+from mappo.distributed import RayRunner, RaySystemConfig
+from mappo.runner import LocalRunner, RunConfig
+from mappo.simulator import SimulatorConfig
+
+pytestmark = pytest.mark.skipif(
+    shutil.which("rcssserver") is None, reason="rcssserver is not on PATH"
+)
+
+RCSS = SimulatorConfig(name="rcss")
+NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
+PARAMS = EnvParams.for_team_size(1).replace(episode_length=30)  # 30 server cycles
+RUN = RunConfig(
+    games_per_worker=1,
+    fragment_length=30,
+    chunk_length=15,
+    eval_every=2,
+    eval_games=1,
+    eval_opponents=("random",),
+    checkpoint_every=0,
+)
+
+
+def servers() -> int:
+    """rcssserver processes running on this machine (read from /proc)."""
+    count = 0
+    for comm in Path("/proc").glob("[0-9]*/comm"):
+        try:
+            count += comm.read_text().strip() == "rcssserver"
+        except OSError:  # the process ended while we looked
+            continue
+    return count
+
+
+def test_a_local_run_learns_from_server_games_and_stops_its_servers() -> None:
+    before = servers()
+    with LocalRunner(
+        env_params=PARAMS,
+        network=NET,
+        ppo=PPOConfig(epochs=1),
+        opponent=FixedConfig(team="random"),
+        run=RUN,
+        simulator=RCSS,
+        device="cpu",
+    ) as runner:
+        history = runner.run(iterations=2)
+        assert servers() == before + 1  # the worker's one game (the evaluation's has stopped)
+    assert [m[M.ITERATION] for m in history] == [1.0, 2.0]
+    assert history[-1][M.eval_metric("random", "score")] in (0.0, 0.5, 1.0)  # one game
+    assert runner.league.games_played() == {"bot_random": 2}  # a 30-cycle episode each
+    assert servers() == before
+
+
+def test_ray_workers_each_own_a_server(ray_cluster) -> None:
+    before = servers()
+    runner = RayRunner(
+        env_params=PARAMS,
+        network=NET,
+        ppo=PPOConfig(epochs=1),
+        run=RUN,
+        system=RaySystemConfig(num_workers=2),
+        simulator=RCSS,
+        device="cpu",
+    )
+    try:
+        history = runner.run(iterations=1)
+        assert history[-1][M.ITERATION] == 1.0
+        assert servers() == before + 2
+    finally:
+        runner.close()
+    assert servers() == before
+
+
+def test_the_trainer_runs_on_the_server_from_the_command_line(tmp_path) -> None:
+    out = tmp_path / "run"
+    overrides = [
+        "env=rcss_2v2",
+        "experiment=smoke",
+        "system=local",
+        "iterations=1",
+        "system.games_per_worker=1",
+        "system.fragment_length=25",
+        "env.episode_length=25",
+        "run.eval_games=1",
+        "run.eval_opponents=[naive]",
+        "logger=disabled",
+        f"hydra.run.dir={out}",
+    ]
+    done = subprocess.run(
+        [sys.executable, "-m", "mappo.train", *overrides],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "WANDB_MODE": "disabled"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    checkpoint = load_checkpoint(out / "checkpoints")
+    assert checkpoint["config"]["simulator"]["name"] == "rcss"
+    assert checkpoint["config"]["env"]["team_sizes"] == [2, 2]
+    assert (out / "eval.csv").is_file()
+    assert not (out / "match.mp4").exists()  # no football_env video of a server run
+    assert "no match videos" in (out / "train.log").read_text()
