@@ -8,6 +8,11 @@ the shaped rewards. Its physics constants play no part: the server has its own.
 
     config = RcssEnvConfig(params=EnvParams.for_team_size(2, episode_length=200),
                            action_mode="simple")
+    config = RcssEnvConfig(scripted=(None, "naive"))   # away: the rcss naive team
+
+`scripted` names, per team (home, away), a scripted rcss team that plays that side from its
+players' own server messages (`SCRIPTS`: "naive" is `rcss_bridge.naive.NaivePlayer`); the
+env ignores the actions given for a scripted side.
 """
 
 from __future__ import annotations
@@ -25,6 +30,8 @@ from rcss_bridge.server import ServerConfig
 ViewWidth: TypeAlias = Literal["narrow", "normal", "wide"]
 VIEW_PERIODS: dict[str, int] = {"narrow": 1, "normal": 2, "wide": 3}  # cycles between sees
 TEAM_NAMES = ("home", "away")
+Script: TypeAlias = Literal["naive"]
+SCRIPTS: tuple[Script, ...] = ("naive",)  # scripted rcss teams (`rcss_bridge.naive`)
 
 
 @dataclass(frozen=True)
@@ -39,6 +46,7 @@ class RcssEnvConfig:
     kick_power: float = 100.0  # `simple` mode's kick when the ball is kickable
     goalies: bool = False  # unum 1 connects as goalie (no action catches, though)
     teams: tuple[str, str] = TEAM_NAMES  # server team names of home (left) and away (right)
+    scripted: tuple[Script | None, Script | None] = (None, None)  # per team: a SCRIPTS name
     server: ServerConfig = field(default_factory=ServerConfig)
     step_timeout_s: float = 5.0  # per cycle; the server gives up on a client after 1.25 s
     connect_timeout_s: float = 20.0
@@ -53,6 +61,11 @@ class RcssEnvConfig:
         for name, value, allowed in choices:
             if value not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+        if len(self.scripted) != len(TEAM_NAMES):
+            raise ValueError(f"scripted must be (home, away), got {self.scripted!r}")
+        for team, script in zip(TEAM_NAMES, self.scripted, strict=True):
+            if script is not None and script not in SCRIPTS:
+                raise ValueError(f"scripted {team} team must be one of {SCRIPTS}, got {script!r}")
         if not isinstance(self.params, EnvParams):
             raise TypeError(f"params must be an EnvParams, got {type(self.params).__name__}")
 

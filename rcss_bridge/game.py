@@ -19,6 +19,11 @@ What happens in a step, in order:
    football_env does
 4. the observations (`rcss_bridge.observe`) of both teams and the critic's global states
 
+A side that `RcssEnvConfig.scripted` names is played by that scripted team (`NaivePlayer`,
+deciding from its own messages of the last cycle): its rows of `actions` are ignored.
+`played [P, 2]` holds the football_env `[move, rotate]` equivalents of every command the
+last step sent, a scripted side's included.
+
 Failures: a dead server, a timeout or a refused datagram ends the episode (`GameStep.failed`
 says why, with the last observations and zero rewards); `reset` then restarts the server on
 new ports and connects again. Missed cycles (`RcssMissedCycle`: the server ran a cycle without
@@ -54,6 +59,7 @@ from rcss_bridge.episode import (
 from rcss_bridge.frames import Scales, polar_offset
 from rcss_bridge.localisation import Localiser
 from rcss_bridge.messages import Message, See, SeeGlobal, SenseBody, Side
+from rcss_bridge.naive import NaivePlayer
 from rcss_bridge.observe import (
     Truth,
     cone_view,
@@ -109,6 +115,12 @@ class RcssGame:
         self.messages: list[tuple[Message, ...]] = [()] * p  # [P] each player's last cycle
         self.start = np.zeros((p, 2))  # [P, 2] server frame, where the last kick-off put them
         self.last_action = np.zeros((p, 2), dtype=np.float32)  # [P, 2] as [move, rotate]
+        self.played = np.zeros((p, 2), dtype=np.float32)  # [P, 2] the last step's, kept
+        self.scripts = [
+            NaivePlayer(side=SIDES[team]) if self.config.scripted[team] == "naive" else None
+            for team, members in enumerate(self.members)
+            for _ in members
+        ]  # [P] the scripted players
         self.speed = np.zeros(p)  # [P] speed in the last sense_body
         self.turns = np.zeros(p, dtype=np.int64)  # [P] turns the server has executed
         self.owed = np.zeros(p)  # [P] simple mode: rotation not yet turned, degrees
@@ -152,6 +164,7 @@ class RcssGame:
         before = self.truth
         turned = np.zeros(self.n_players)
         texts = [self._command(p, actions[p], turned) for p in range(self.n_players)]
+        self.played = self.last_action.copy()
         trainer, self._pending = self._pending, []
         try:
             calls, missed = self._cycle(texts, trainer, turned)
@@ -288,9 +301,11 @@ class RcssGame:
         self.owed[:] = 0.0
         self.speed[:] = 0.0
         self.worlds = [None] * self.n_players
-        for localiser, (x, y), body in zip(self.localisers, placement.pos, placement.body,
-                                           strict=True):  # fmt: skip
-            localiser.reset(x=float(x), y=float(y), body=float(body))
+        for p, ((x, y), body) in enumerate(zip(placement.pos, placement.body, strict=True)):
+            self.localisers[p].reset(x=float(x), y=float(y), body=float(body))
+            script = self.scripts[p]
+            if script is not None:
+                script.reset(x=float(x), y=float(y), body=float(body))
 
     def _cycle(
         self, texts: list[str], trainer: list[str], turned: np.ndarray
@@ -330,10 +345,16 @@ class RcssGame:
         return referee_calls(cycle.trainer), missed
 
     def _command(self, p: int, action: np.ndarray, turned: np.ndarray) -> str:
-        """Player p's command text for `action`; records its last action and turn."""
+        """Player p's command text for `action` (or its script's); records its last action
+        and turn."""
         speed = float(self.speed[p])
-        if self.config.action_mode == "hybrid":
-            command = A.hybrid_command(action=action, limits=self.limits)
+        script = self.scripts[p]
+        if script is not None or self.config.action_mode == "hybrid":
+            command = (
+                script.decide(self.messages[p])
+                if script is not None
+                else A.hybrid_command(action=action, limits=self.limits)
+            )
             self.last_action[p] = A.equivalent_action(
                 command=command, speed=speed, limits=self.limits
             )

@@ -20,7 +20,8 @@ cycle at normal view width):
 
 The goal direction comes from the player's pose (`rcss_bridge.localisation.Localiser`), or
 from the goal itself when it is in view; directions in see are from the head, so the body
-direction adds the neck angle.
+direction adds the neck angle. `decide` gives the same command as a `BodyCommand` (how
+`RcssGame` plays a scripted side, `RcssEnvConfig.scripted`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from rcss_bridge import commands
+from rcss_bridge.actions import NO_COMMAND, BodyCommand
 from rcss_bridge.clients import latest
 from rcss_bridge.landmarks import LANDMARKS
 from rcss_bridge.localisation import DEFAULT_PLAYER_DECAY, Localiser, Pose, normalize_angle
@@ -41,6 +42,7 @@ SEARCH_TURN = 60.0
 KICK_POWER = 100.0
 DASH_POWER = 100.0
 OPPONENT_GOAL: dict[Side, str] = {"l": "g r", "r": "g l"}
+SEARCH = BodyCommand("turn", SEARCH_TURN)
 
 
 def kick_direction(*, pose: Pose, goal: tuple[float, float]) -> float:
@@ -69,31 +71,41 @@ class NaivePlayer:
         self.kickable_distance = kickable_distance
         self.aim_tolerance = aim_tolerance
         self.localiser = Localiser(player_decay=player_decay)
-        self.last_command = ""
+        self.last_command = NO_COMMAND
+
+    def reset(self, *, x: float, y: float, body: float) -> None:
+        """A new start where the trainer placed the player (server frame, body in degrees)."""
+        self.localiser.reset(x=x, y=y, body=body)
+        self.last_command = NO_COMMAND
 
     def act(self, messages: Sequence[Message]) -> str:
+        """This cycle's command text (`""`: none)."""
+        return self.decide(messages).text()
+
+    def decide(self, messages: Sequence[Message]) -> BodyCommand:
+        """This cycle's command."""
         body = latest(messages, SenseBody)
         see = latest(messages, See)
         if body is None:
-            return ""
+            return NO_COMMAND
         pose = self.localiser.update(body, see)
         if see is None:
-            command = self.last_command if self._repeatable(self.last_command) else ""
+            command = self.last_command if self._repeatable(self.last_command) else NO_COMMAND
         else:
             command = self._decide(body, see, pose)
         self.last_command = command
         return command
 
-    def _decide(self, body: SenseBody, see: See, pose: Pose | None) -> str:
+    def _decide(self, body: SenseBody, see: See, pose: Pose | None) -> BodyCommand:
         ball = see.ball
         if ball is None:
-            return commands.turn(SEARCH_TURN)
+            return SEARCH
         if ball.distance <= self.kickable_distance:
-            return commands.kick(KICK_POWER, self._goal_direction(body, see, pose))
+            return BodyCommand("kick", KICK_POWER, self._goal_direction(body, see, pose))
         to_ball = normalize_angle(ball.direction + body.head_angle)  # relative to the body
         if abs(to_ball) > self.aim_tolerance:
-            return commands.turn(to_ball)
-        return commands.dash(DASH_POWER)
+            return BodyCommand("turn", to_ball)
+        return BodyCommand("dash", DASH_POWER)
 
     def _goal_direction(self, body: SenseBody, see: See, pose: Pose | None) -> float:
         """Where the opponents' goal is, relative to the body: seen, else from the pose."""
@@ -105,5 +117,5 @@ class NaivePlayer:
         return 0.0
 
     @staticmethod
-    def _repeatable(command: str) -> bool:
-        return command.startswith("(dash") or command == commands.turn(SEARCH_TURN)
+    def _repeatable(command: BodyCommand) -> bool:
+        return command.kind == "dash" or command == SEARCH

@@ -18,6 +18,12 @@ and `env.params.team_sizes` mean what they mean there. Finished games restart in
 `final_score` the score so far); its server restarts at once, `failures` counts these and a
 warning is logged.
 
+`state` is the true state of every game (the trainer's see_global) as football_env's
+`EnvState`, on football_env's pitch (`football_frame`), and `played` what every player did in
+the last step as `[move, rotate]`: with them evaluations reduce the same per-step team metrics
+and heatmaps as on football_env. A side that `config.scripted` names (`"naive"`: the rcss
+naive team) plays from its own server messages; the actions given for it are ignored.
+
 Unlike football_env, games in progress cannot be saved: `state_dict` keeps the seed and the
 shaping switch, and `load_state_dict` starts fresh episodes from them.
 """
@@ -34,9 +40,11 @@ from gymnasium import spaces
 
 from football_env.observation import observation_space
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
+from football_env.state import EnvState, make_state
 from football_env.vector_env import VecStep
 from rcss_bridge.actions import SIMPLE_SIZE, action_space
 from rcss_bridge.config import RcssEnvConfig
+from rcss_bridge.frames import Scales, canonical_xy
 from rcss_bridge.game import GameStep, RcssGame
 
 logger = logging.getLogger(__name__)
@@ -130,6 +138,45 @@ class RCSSVectorEnv:
             outs.append(out)
         return self._stack(outs, done, goals, final_score, np.stack(rewards))
 
+    @property
+    def state(self) -> EnvState:
+        """The true state of every game now, in football_env's world frame (home attacks
+        +x, y up) and on its pitch (`football_frame`): `pos`, `start_pos` [B, P, 2], `heading`
+        [B, P] radians, `vel` [B, P, 2] the last cycle's displacement, `ball_pos`, `ball_vel`
+        [B, 2], `last_action` [B, P, 2], `score` [B, 2], `t` [B]. A fresh copy each time."""
+        games = self.games
+        truths = [game.truth for game in games]
+        if None in truths:
+            raise RuntimeError("state before reset()")
+
+        def frame(points: list[np.ndarray]) -> np.ndarray:  # [B, ..., 2]
+            return np.stack([football_frame(xy=xy, scales=game.scales, params=self.params)
+                             for xy, game in zip(points, games, strict=True)])  # fmt: skip
+
+        known = [truth for truth in truths if truth is not None]
+        return make_state(
+            self.params,
+            pos=frame([truth.pos for truth in known]),
+            heading=np.stack([-np.radians(truth.body) for truth in known]),
+            vel=frame([t.vel / g.scales.player_decay for t, g in zip(known, games, strict=True)]),
+            ball_pos=frame([truth.ball_pos for truth in known]),
+            ball_vel=frame([truth.ball_vel for truth in known]),
+            start_pos=frame([game.start for game in games]),
+            last_action=np.stack([game.last_action for game in games]),
+            score=np.stack([game.score for game in games]),
+            t=np.array([game.t for game in games]),
+            seed=self._seed,
+        )
+
+    @property
+    def played(self) -> tuple[np.ndarray, np.ndarray]:
+        """What every player did in the last step as `[move, rotate]` (the equivalents of the
+        commands sent, `rcss_bridge.actions.equivalent_action`, for scripted sides):
+        (home [B, N_home, 2], away [B, N_away, 2])."""
+        played = np.stack([game.played for game in self.games])  # [B, P, 2]
+        n_home = self.team_sizes[HOME]
+        return played[:, :n_home], played[:, n_home:]
+
     def state_dict(self) -> dict[str, Any]:
         """The next seed in line and the shaping switch (games in progress are not kept)."""
         return {"seed": self._seed, "shaping": self.params.shaping}
@@ -178,3 +225,14 @@ def _checked(actions: np.ndarray, shape: tuple[int, ...], team: str) -> np.ndarr
             f"{team} actions must have shape {shape} ([move, rotate]), got {array.shape}"
         )
     return array
+
+
+def football_frame(*, xy: np.ndarray, scales: Scales, params: EnvParams) -> np.ndarray:
+    """Server points or vectors `[..., 2]` in football_env's world frame (the home team's
+    canonical frame: y up) on its pitch: x · 50 / 52.5, y · 35 / 34 for the default sizes.
+
+    >>> football_frame(xy=np.array([52.5, -17.0]), scales=Scales(), params=EnvParams()).tolist()
+    [50.0, 17.5]
+    """
+    pitch = np.array([params.half_length, params.half_width])
+    return scales.position(canonical_xy(np.asarray(xy, dtype=np.float64), "l")) * pitch

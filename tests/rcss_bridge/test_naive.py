@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from rcss_bridge.actions import NO_COMMAND, BodyCommand
 from rcss_bridge.localisation import Pose
 from rcss_bridge.messages import See, SeenBall, SeenLandmark, SenseBody
 from rcss_bridge.naive import NaivePlayer, kick_direction
@@ -81,3 +82,20 @@ def test_does_not_repeat_a_kick_or_an_aiming_turn():
 
 def test_no_body_no_command():
     assert NaivePlayer(side="l").act([]) == ""
+
+
+def test_decide_gives_the_command_of_act():
+    player = NaivePlayer(side="l")
+    assert player.decide([body(neck=5.0), see(SeenBall(12.0, -25.0))]) == BodyCommand("turn", -20.0)
+    assert player.decide([body(), see(SeenBall(12.0, 4.0))]) == BodyCommand("dash", 100.0)
+    assert player.decide([]) == NO_COMMAND
+
+
+def test_reset_forgets_the_last_command_and_takes_the_placement():
+    player = NaivePlayer(side="l")
+    assert player.act([body(), see(SeenBall(12.0, 4.0))]) == "(dash 100.0)"
+    player.reset(x=-10.0, y=5.0, body=90.0)
+    assert player.act([body()]) == ""  # the dash is not repeated after a kick-off
+    pose = player.localiser.pose
+    assert pose is not None
+    assert (pose.x, pose.y, pose.body) == pytest.approx((-10.0, 5.0, 90.0))
