@@ -40,14 +40,27 @@ RUN = RunConfig(
 
 
 def servers() -> int:
-    """rcssserver processes running on this machine (read from /proc)."""
-    count = 0
-    for comm in Path("/proc").glob("[0-9]*/comm"):
+    """rcssserver processes started by this test process or its descendants (its Ray
+    cluster's actors): read from /proc, so servers of other programs do not count."""
+    parents: dict[int, int] = {}
+    names: dict[int, str] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
-            count += comm.read_text().strip() == "rcssserver"
+            text = stat.read_text()
         except OSError:  # the process ended while we looked
             continue
-    return count
+        pid = int(text.split(" ", 1)[0])
+        name, rest = text[text.index("(") + 1 : text.rindex(")")], text[text.rindex(")") + 2 :]
+        parents[pid], names[pid] = int(rest.split()[1]), name
+
+    def ours(pid: int) -> bool:
+        while pid > 1:
+            if pid == os.getpid():
+                return True
+            pid = parents.get(pid, 0)
+        return False
+
+    return sum(name == "rcssserver" and ours(pid) for pid, name in names.items())
 
 
 def test_a_local_run_learns_from_server_games_and_stops_its_servers() -> None:
