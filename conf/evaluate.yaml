@@ -4,8 +4,11 @@
 #   python -m mappo.evaluate teams=[random,naive,teamwork] games=500 team_size=11 out=DIR
 #   python -m mappo.evaluate teams=[naive,teamwork,league:outputs/run,l3:outputs/run@nearest3]
 #   python -m mappo.evaluate team_size=2 games=100 env.spawn=random logger=wandb_offline
-# A team is `[label=]source[@nearestK]`: a handcrafted team (random, naive, teamwork) or a
-# checkpoint file or folder; `label:source` is the same and needs no quotes in a list here.
+#   python -m mappo.evaluate simulator.name=rcss team_size=2 games=4 batch=2 \
+#       teams=[rcss_naive,mine:outputs/run] out=DIR     # on the RoboCup server
+# A team is `[label=]source[@nearestK]`: a handcrafted team (random, naive, teamwork; on the
+# server also rcss_naive) or a checkpoint file or folder; `label:source` is the same and needs
+# no quotes in a list here.
 # Every key is checked against mappo/evaluate.py (EvaluateSchema) at start.
 defaults:
   - schema/evaluate@_here_
@@ -28,6 +31,17 @@ out: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}  # tables, figures, .hydra/, evalu
 env:  # football_env.params.EnvParams without team_sizes (use team_size) and shaping
   episode_length: 400
   spawn: formation  # 11 a side; smaller teams always spawn at random in their half
+
+simulator:  # where the games run (mappo.simulator.SimulatorConfig)
+  name: football_env  # or rcss: the RoboCup server (rcssserver 19), one server per game of a
+  #                     batch; there rcss_naive (the rcss naive team) may play, and the team
+  #                     metrics and heatmaps come from the trainer's true state
+  binary: null  # rcss: rcssserver on PATH, or a path
+  vision: see  # rcss: what each player's see shows; "cone": football_env's rule on the truth
+  view_width: wide  # rcss: the 180° cone of football_env; a see every 3rd cycle
+  set_pieces: auto  # rcss: "auto" plays them here (evaluations have no shaping); "skip"
+  kick_power: 100.0  # rcss: the kick of [move, rotate] actions when the ball is kickable
+  step_timeout_s: 5.0  # rcss: how long one cycle may take before the game is given up
 
 hydra:
   help:

@@ -10,9 +10,15 @@ checkpoints), play the round robin (`mappo.tournament`), write the tables and fi
     python -m mappo.evaluate 'teams=[naive,teamwork,"league=outputs/run/checkpoints"]'
     python -m mappo.evaluate teams=[naive,league:outputs/run,league3:outputs/run@nearest3]
     python -m mappo.evaluate games=20 team_size=2 env.episode_length=100 logger=wandb_offline
+    python -m mappo.evaluate simulator.name=rcss team_size=2 games=4 batch=2 \
+        teams=[rcss_naive,mine:outputs/run] out=DIR
 
 A team is `[label=]source[@nearestK]` (`label:source` works unquoted on the command line;
-see `mappo.tournament`). Everything lands in `out` (default `outputs/evaluate/<date_time>`,
+see `mappo.tournament`). `simulator` (`mappo.simulator.SimulatorConfig`) says where the games
+run: football_env, or `rcss`, the RoboCup server through `rcss_bridge`, where `rcss_naive`
+(the rcss naive team) may play too, every game of a batch on its own rcssserver (so `batch`
+is the number of servers at once) and the team metrics and heatmaps come from the trainer's
+true state. Everything lands in `out` (default `outputs/evaluate/<date_time>`,
 Hydra's run folder; `<out>/<job number>` in a `-m` sweep): the files of
 `mappo.analysis.report`, `.hydra/` and `evaluate.log`. A bad key, value, team or checkpoint
 stops the run before any game with one `config error: ...` or `checkpoint error: ...` line
@@ -23,6 +29,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import sys
 import time
 from collections.abc import Mapping
@@ -41,12 +48,21 @@ from football_env.teams import TEAM_REGISTRY
 from mappo import schema
 from mappo.analysis import report, tables
 from mappo.checkpoint import CheckpointError
-from mappo.schema import SCHEMA_GROUP, ConfigError, _check_no_unknown_keys, _make, mirror
+from mappo.schema import (
+    SCHEMA_GROUP,
+    ConfigError,
+    SimulatorSchema,
+    _check_no_unknown_keys,
+    _make,
+    mirror,
+)
+from mappo.simulator import SimulatorConfig
 from mappo.tournament import (
     TeamError,
     TeamSpec,
     TournamentResult,
     check_labels,
+    check_simulator,
     check_source,
     load_contestant,
     parse_team,
@@ -86,6 +102,7 @@ class EvaluateSchema:
     progress: bool = True  # a progress bar with an ETA on stderr
     out: str = MISSING  # everything is written here
     env: Any = field(default_factory=EnvSchema)  # game settings (team sizes: `team_size`)
+    simulator: Any = field(default_factory=SimulatorSchema)  # football_env or rcss
     logger: Any = MISSING
 
 
@@ -106,6 +123,7 @@ class EvaluateSettings:
     out: Path
     params: EnvParams
     logger: WandbConfig
+    simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
 
 
 def register() -> None:
@@ -132,11 +150,13 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         {**values["env"], "team_sizes": (size, size), "shaping": False},
         paths={"team_sizes": "team_size"},
     )
+    simulator = _make("simulator", SimulatorConfig, values["simulator"])
     try:
         teams = tuple(parse_team(text) for text in values["teams"])
         check_labels([t.label for t in teams])
         for spec in teams:
             check_source(spec)
+            check_simulator(spec, simulator)
     except TeamError as error:
         raise ConfigError(f"teams: {error}") from None
     labels = [t.label for t in teams]
@@ -156,6 +176,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         out=Path(values["out"] if out is None else out),
         params=params,
         logger=_make("logger", WandbConfig, values["logger"]),
+        simulator=simulator,
     )
 
 
@@ -171,16 +192,22 @@ def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> Tourna
             one_line = " ".join(str(error).split())  # torch's messages span lines
             raise CheckpointError(f"team {spec.label!r}: {one_line}") from None
     n = settings.params.team_sizes[0]
+    simulator = settings.simulator.name
     log.info(
-        "%s: %d teams, %d games per pairing, %dv%d, batch %d, %s",
+        "%s: %d teams, %d games per pairing, %dv%d on %s, batch %d, %s",
         settings.name,
         len(contestants),
         settings.games,
         n,
         n,
+        simulator,
         settings.batch,
         f"{settings.workers} Ray workers" if settings.workers else "in this process",
     )
+    servers = min(settings.batch, settings.games) * max(settings.workers, 1)
+    if simulator == "rcss" and servers > (os.cpu_count() or 1):
+        log.warning("up to %d rcssserver processes at once on %d cores: lower batch", servers,
+                    os.cpu_count() or 1)  # fmt: skip
     result = run_tournament(
         contestants,
         params=settings.params,
@@ -191,6 +218,7 @@ def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> Tourna
         workers=settings.workers,
         address=settings.address,
         progress=settings.progress,
+        simulator=settings.simulator,
     )
     files = report.write_report(result, settings.out, reference=settings.reference)
     if settings.logger.mode != "disabled":
@@ -236,8 +264,8 @@ def summary(settings: EvaluateSettings, result: TournamentResult, seconds: float
     """What the command prints: the outcome matrix, the team metrics and where the files are."""
     return "\n".join(
         [
-            f"{settings.name}: {len(result.labels)} teams, {settings.games} games per pairing, "
-            f"{seconds:.0f} s",
+            f"{settings.name}: {len(result.labels)} teams, {settings.games} games per pairing "
+            f"on {settings.simulator.name}, {seconds:.0f} s",
             "",
             tables.outcomes_markdown(result),
             "",

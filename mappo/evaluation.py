@@ -9,12 +9,21 @@ the final scores and can filter what each side sees and watch every step:
 
     final = play_match("naive", policy, params=params, games=64, seed=0,
                        filters=(None, nearest_to_ball(3)), on_step=stats.update)
+
+On the RoboCup server (`simulator=SimulatorConfig(name="rcss")`) football_env's policies and
+bots play through `rcss_bridge`, and `rcss_naive` (`mappo.players.RCSS_TEAMS`) is the rcss
+naive team, which the server env plays from its own server messages:
+
+    result = evaluate(policy, "rcss_naive", games=4, team_size=2,
+                      simulator=SimulatorConfig(name="rcss"))
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,11 +34,16 @@ from football_env.vector_env import VectorFootballEnv
 from mappo import metrics as M
 from mappo.networks.policy import Policy
 from mappo.observation_filter import ObservationFilter
-from mappo.players import Player, make_players
+from mappo.players import SERVER_ONLY, Player, make_players, rcss_script
 from mappo.simulator import SimulatorConfig, VectorEnv, close_env, make_vector_env
 
-# Called once per step before the games advance: the state the actions were chosen in (world
-# frame; overwritten by the step, so reduce it at once) and the actions of (home, away).
+if TYPE_CHECKING:
+    from rcss_bridge.vector_env import RCSSVectorEnv
+
+# Called once per step with the state the actions were chosen in (world frame; football_env's
+# is overwritten by the step, so reduce it at once; the server's is its true state on
+# football_env's pitch, `RCSSVectorEnv.state`) and the actions of (home, away) as played (a
+# scripted side's: its commands' `[move, rotate]` equivalents, `RCSSVectorEnv.played`).
 StepHook = Callable[[EnvState, tuple[np.ndarray, np.ndarray]], None]
 
 
@@ -100,12 +114,45 @@ def play_episode(
             )
             for side, obs_filter in zip((HOME, AWAY), filters, strict=True)
         )
-        if on_step is not None:  # football_env only: the hook reads the state
-            assert isinstance(env, VectorFootballEnv), "step hooks need football_env's state"
-            on_step(env.state, (actions[HOME], actions[AWAY]))
-        out = env.step(actions[HOME], actions[AWAY])
+        if on_step is None:
+            out = env.step(actions[HOME], actions[AWAY])
+        elif isinstance(env, VectorFootballEnv):
+            on_step(env.state, (actions[HOME], actions[AWAY]))  # before the step overwrites it
+            out = env.step(actions[HOME], actions[AWAY])
+        else:
+            before = _server(env).state  # a copy
+            out = env.step(actions[HOME], actions[AWAY])
+            on_step(before, _server(env).played)
         starts = out.done
     return out.final_score.copy()  # every game ended with the last step
+
+
+def _server(env: VectorEnv) -> RCSSVectorEnv:
+    from rcss_bridge.vector_env import RCSSVectorEnv
+
+    if not isinstance(env, RCSSVectorEnv):
+        raise TypeError(f"step hooks read football_env's or the server's state, not {env!r}")
+    return env
+
+
+def match_env(
+    simulator: SimulatorConfig | None,
+    games: int,
+    params: EnvParams,
+    *,
+    seed: int,
+    scripted: tuple[str | None, str | None] = (None, None),
+) -> VectorEnv:
+    """`make_vector_env`'s games, the sides that `scripted` names (`RcssEnvConfig.scripted`)
+    played by the server env itself (which needs `simulator.name == "rcss"`)."""
+    if scripted == (None, None):
+        return make_vector_env(simulator, games, params, seed=seed)
+    if simulator is None or simulator.name != "rcss":
+        raise ValueError(f"scripted sides {scripted}: {SERVER_ONLY}")
+    from rcss_bridge.vector_env import RCSSVectorEnv
+
+    config = dataclasses.replace(simulator.rcss_config(params), scripted=scripted)
+    return RCSSVectorEnv(games, seed=seed, config=config)
 
 
 def play_match(
@@ -123,14 +170,22 @@ def play_match(
     """Final scores [games, 2] of `games` full episodes of `home` against `away`, in one batch.
 
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
-    team name. Shaping is switched off (it changes no game, only rewards). The env plays
-    from `seed`, the side `s` player from `seed + 7 s`, on `simulator` (football_env when
-    None; `on_step` needs football_env).
+    team name, or on the server `rcss_naive`. Shaping is switched off (it changes no game,
+    only rewards). The env plays from `seed`, the side `s` player from `seed + 7 s`, on
+    `simulator` (football_env when None).
     """
     params = params.replace(shaping=False)
-    env = make_vector_env(simulator, games, params, seed=seed)
     players = make_players(
-        home, away, params=params, num_games=games, seed=seed, deterministic=deterministic
+        home,
+        away,
+        params=params,
+        num_games=games,
+        seed=seed,
+        deterministic=deterministic,
+        on_server=simulator is not None and simulator.name == "rcss",
+    )  # before any server starts: `rcss_naive` off the server fails here
+    env = match_env(
+        simulator, games, params, seed=seed, scripted=(rcss_script(home), rcss_script(away))
     )
     try:
         return play_episode(env, players, seed=seed, filters=filters, on_step=on_step)
@@ -152,8 +207,9 @@ def evaluate(
     """Play `games` full episodes of `team` (home) against `opponent` (away).
 
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
-    team name (`random`, `naive`, `teamwork`). Give `team_size` for n-vs-n, or full `params`.
-    The games run on `simulator` (football_env when None).
+    team name (`random`, `naive`, `teamwork`; on the server also `rcss_naive`). Give
+    `team_size` for n-vs-n, or full `params`. The games run on `simulator` (football_env
+    when None); `rcss_naive` elsewhere is a `ValueError`.
     """
     if params is None:
         if team_size is None:

@@ -3,11 +3,15 @@
 Both take the team's observation arrays `[B, N_team, ...]` and the episode-start flags `[B]`
 and return actions `[B, N_team, 2]`; a `PolicyPlayer` runs ONE forward pass for all players of
 all games and carries their LSTM states.
+
+`rcss_naive` (`RCSS_TEAMS`) is the rcss naive team (`rcss_bridge.naive`): it plays on the
+RoboCup server only, where the env runs it from its players' own server messages
+(`RcssEnvConfig.scripted`); its `ScriptedPlayer` here only fills that side's ignored actions.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Final, Protocol
 
 import numpy as np
 import torch
@@ -16,6 +20,20 @@ from football_env.observation import OBS_KEYS, Observation
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import Team, make_team
 from mappo.networks.policy import LSTMState, Policy
+
+# Teams the RoboCup server env plays itself: evaluation name -> `RcssEnvConfig.scripted` name.
+RCSS_TEAMS: Final[dict[str, str]] = {"rcss_naive": "naive"}
+
+
+SERVER_ONLY: Final = (
+    "the rcss naive team plays on the RoboCup server only: set simulator.name=rcss "
+    "(simulator=SimulatorConfig(name='rcss'))"
+)
+
+
+def rcss_script(who: Policy | str) -> str | None:
+    """The `RcssEnvConfig.scripted` name of a server-side team name, else None."""
+    return RCSS_TEAMS.get(who) if isinstance(who, str) else None
 
 
 class Player(Protocol):
@@ -74,6 +92,16 @@ class BotPlayer:
         return self.team.act(obs)
 
 
+class ScriptedPlayer:
+    """A side the server env plays itself (`RCSS_TEAMS`): zero actions, which it ignores."""
+
+    def __init__(self, *, num_games: int, team_size: int) -> None:
+        self.shape = (num_games, team_size, 2)
+
+    def act(self, obs: Observation, starts: np.ndarray) -> np.ndarray:
+        return np.zeros(self.shape, dtype=np.float32)
+
+
 def make_player(
     who: Policy | str,
     *,
@@ -82,8 +110,14 @@ def make_player(
     num_games: int,
     seed: int = 0,
     deterministic: bool = False,
-) -> PolicyPlayer | BotPlayer:
-    """A player for `team` from a policy or a handcrafted team name."""
+    on_server: bool = False,
+) -> PolicyPlayer | BotPlayer | ScriptedPlayer:
+    """A player for `team` from a policy, a handcrafted team name or, for games `on_server`
+    (the RoboCup server), an `RCSS_TEAMS` name."""
+    if rcss_script(who) is not None:
+        if not on_server:
+            raise ValueError(f"{who!r}: {SERVER_ONLY}")
+        return ScriptedPlayer(num_games=num_games, team_size=params.team_sizes[team])
     if isinstance(who, str):
         return BotPlayer(make_team(who, params, team, seed=seed))
     return PolicyPlayer(
@@ -106,8 +140,10 @@ def make_players(
     num_games: int,
     seed: int = 0,
     deterministic: bool = False,
-) -> tuple[PolicyPlayer | BotPlayer, PolicyPlayer | BotPlayer]:
-    """Both sides' players of a match seeded `seed` (how evaluations and videos seed them)."""
+    on_server: bool = False,
+) -> tuple[Player, Player]:
+    """Both sides' players of a match seeded `seed` (how evaluations and videos seed them);
+    `on_server`: the games run on the RoboCup server (`RCSS_TEAMS` may play)."""
     home_player, away_player = (
         make_player(
             who,
@@ -116,6 +152,7 @@ def make_players(
             num_games=num_games,
             seed=seed + SIDE_SEED_STRIDE * side,
             deterministic=deterministic,
+            on_server=on_server,
         )
         for side, who in ((HOME, home), (AWAY, away))
     )

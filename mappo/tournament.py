@@ -6,8 +6,10 @@
     result.record("league", "naive").outcomes      # [500] win 1 / draw 0.5 / loss 0
 
 Teams are written `[label=]source[@nearestK]`: `source` is a handcrafted team (`random`,
-`naive`, `teamwork`) or a checkpoint file or folder (a training run's output folder means its
-`checkpoints/`); the label names the team in every table (default: the whole text); `@nearestK`
+`naive`, `teamwork`; on the RoboCup server also `rcss_naive`, the rcss naive team that the
+server env plays from its own messages, `mappo.players.RCSS_TEAMS`) or a checkpoint file or
+folder (a training run's output folder means its `checkpoints/`); the label names the team in
+every table (default: the whole text); `@nearestK`
 shows the team only the K other players nearest the ball (`mappo.observation_filter`). On
 the Hydra command line `=` inside a list needs quotes, so `label:source` means the same.
 A checkpoint plays at the tournament's team size whatever size it was trained at (the
@@ -23,7 +25,11 @@ as Ray tasks (one CPU each, at most `workers` at a time) on the cluster that
 
 While a chunk plays, each side's `team_metrics.step_metrics` and `heatmaps.position_counts`
 are reduced every step in its canonical frame (it attacks +x): what comes back per game is a
-final score and one mean per metric, per team the position counts.
+final score and one mean per metric, per team the position counts. On the RoboCup server
+(`simulator.name == "rcss"`) they are reduced from the trainer's true state, mapped onto
+football_env's pitch (`RCSSVectorEnv.state`: x · 50 / 52.5, y · 35 / 34, so distances are
+in football_env's units), and the actions as played (`rcss_naive`'s: the `[move, rotate]`
+equivalents of its commands); every game of a chunk runs its own server.
 """
 
 from __future__ import annotations
@@ -49,6 +55,8 @@ from mappo.checkpoint import load_policy
 from mappo.evaluation import play_match
 from mappo.networks.policy import Policy
 from mappo.observation_filter import ObservationFilter, nearest_to_ball
+from mappo.players import RCSS_TEAMS, SERVER_ONLY, rcss_script
+from mappo.simulator import SimulatorConfig
 
 log = logging.getLogger(__name__)
 
@@ -70,7 +78,8 @@ class TeamSpec:
 
     @property
     def is_bot(self) -> bool:
-        return self.source in TEAM_REGISTRY
+        """A handcrafted team (football_env's or `RCSS_TEAMS`), not a checkpoint."""
+        return self.source in TEAM_REGISTRY or self.source in RCSS_TEAMS
 
 
 def parse_team(text: str) -> TeamSpec:
@@ -124,8 +133,18 @@ def check_source(spec: TeamSpec) -> None:
     if not spec.is_bot and not Path(spec.source).exists():
         raise TeamError(
             f"team {spec.label!r}: {spec.source!r} is not one of the handcrafted teams "
-            f"{list(TEAM_REGISTRY)} and no checkpoint file or folder exists there"
+            f"{[*TEAM_REGISTRY, *RCSS_TEAMS]} and no checkpoint file or folder exists there"
         )
+
+
+def check_simulator(spec: TeamSpec, simulator: SimulatorConfig | None) -> None:
+    """`TeamError` for a server-only team (`rcss_naive`) off the server."""
+    if rcss_script(spec.source) is not None and not _on_server(simulator):
+        raise TeamError(f"team {spec.label!r}: {SERVER_ONLY}")
+
+
+def _on_server(simulator: SimulatorConfig | None) -> bool:
+    return simulator is not None and simulator.name == "rcss"
 
 
 def check_labels(labels: Sequence[str]) -> None:
@@ -264,9 +283,11 @@ def play_chunk(
     params: EnvParams,
     deterministic: bool = False,
     progress: Callable[[float], None] | None = None,
+    simulator: SimulatorConfig | None = None,
 ) -> tuple[SideRecord, SideRecord]:
-    """Play `chunk` between the pair's `first` and `second` teams; their records, in that
-    order. `progress` hears the games' share played after every step."""
+    """Play `chunk` between the pair's `first` and `second` teams on `simulator` (None:
+    football_env); their records, in that order. `progress` hears the games' share played
+    after every step."""
     home, away = (first, second) if chunk.first_home else (second, first)
     stats = [SideStats(params=params, side=side, num_games=chunk.games) for side in (HOME, AWAY)]
     per_step = chunk.games / params.episode_length
@@ -286,6 +307,7 @@ def play_chunk(
         deterministic=deterministic,
         filters=(_observation_filter(home), _observation_filter(away)),
         on_step=on_step,
+        simulator=simulator,
     )  # [G, 2] home, away
     records = [
         SideRecord(
@@ -309,14 +331,19 @@ def run_tournament(
     workers: int = 0,
     address: str | None = None,
     progress: bool = False,
+    simulator: SimulatorConfig | None = None,
 ) -> TournamentResult:
-    """Every pair of `contestants` plays `games` games (see the module docstring).
+    """Every pair of `contestants` plays `games` games (see the module docstring) on
+    `simulator` (None: football_env).
 
     `workers > 0` runs the chunks as Ray tasks (`address`: None starts an embedded cluster,
     "auto" joins a running one); `progress` shows a bar with an ETA on stderr.
     """
     labels = tuple(c.label for c in contestants)
     check_labels(labels)
+    for c in contestants:
+        if isinstance(c.who, str):
+            check_simulator(TeamSpec(c.label, c.who), simulator)
     if games < 1 or batch < 1:
         raise ValueError(f"games and batch must be >= 1, got {games} and {batch}")
     if params.team_sizes[HOME] != params.team_sizes[AWAY]:
@@ -335,6 +362,7 @@ def run_tournament(
                     workers=workers,
                     address=address,
                     done=bar.update,
+                    simulator=simulator,
                 )
             )
         else:
@@ -346,6 +374,7 @@ def run_tournament(
                     params=params,
                     deterministic=deterministic,
                     progress=bar.update,
+                    simulator=simulator,
                 )
                 for chunk in chunks
             }
@@ -367,6 +396,7 @@ def _play_on_ray(
     workers: int,
     address: str | None,
     done: Callable[[float], object],
+    simulator: SimulatorConfig | None = None,
 ) -> Iterator[tuple[Chunk, tuple[SideRecord, SideRecord]]]:
     """(chunk, records) as Ray tasks finish, at most `workers` in flight; each contestant is
     put in the object store once."""
@@ -385,7 +415,14 @@ def _play_on_ray(
             while waiting and len(running) < workers:
                 chunk = waiting.pop(0)
                 first, second = (teams[i] for i in chunk.pair)
-                ref = task.remote(first, second, chunk, params=params, deterministic=deterministic)
+                ref = task.remote(
+                    first,
+                    second,
+                    chunk,
+                    params=params,
+                    deterministic=deterministic,
+                    simulator=simulator,
+                )
                 running[ref] = chunk
             finished, _ = ray.wait(list(running), num_returns=1)
             for ref in finished:

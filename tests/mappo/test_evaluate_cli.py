@@ -1,12 +1,14 @@
 """`python -m mappo.evaluate`: the config and its checks (in process, through Hydra's compose),
 an offline wandb run holding the tables, and the command end to end with a checkpoint team,
-failing cleanly on a bad key and on a bad checkpoint."""
+failing cleanly on a bad key, a bad checkpoint and a bad simulator; on the RoboCup server
+(skipped without rcssserver) a checkpoint against the rcss naive team."""
 
 from __future__ import annotations
 
 import csv
 import dataclasses
 import os
+import shutil
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -26,6 +28,7 @@ from mappo.checkpoint import save_checkpoint, with_config
 from mappo.config import NetworkConfig
 from mappo.learner import Learner
 from mappo.schema import ConfigError
+from mappo.simulator import SimulatorConfig
 from mappo.tournament import TeamSpec
 from mappo.wandb_reader import read_run
 
@@ -89,6 +92,14 @@ def test_overrides(hydra_context: None, tmp_path: Path) -> None:
         (("teams=[naive]",), "at least two teams"),
         (("teams=[naive,foo]",), "teams: team 'foo'.*not one of the handcrafted teams"),
         (("+bogus=1",), "bogus: unknown config key"),
+        (("simulator.name=bogus",), "simulator.name: SimulatorConfig.name must be one of"),
+        (("simulator.name=rcss", "simulator.vision=x"), "simulator.vision: vision must be one"),
+        (("+simulator.speed=2",), "simulator.speed: unknown config key"),
+        (
+            ("teams=[rcss_naive,naive]",),
+            r"teams: team 'rcss_naive': the rcss naive team plays on the RoboCup server only: "
+            r"set simulator\.name=rcss",
+        ),
     ],
 )
 def test_bad_values_name_their_key(
@@ -98,7 +109,16 @@ def test_bad_values_name_their_key(
         settings(*overrides)
 
 
-@pytest.mark.parametrize("override", ["gamez=3", "games=many", "env.spawnn=random"])
+def test_the_simulator_key(hydra_context: None) -> None:
+    assert settings().simulator == SimulatorConfig()  # football_env
+    s = settings("simulator.name=rcss", "simulator.vision=cone", "teams=[rcss_naive,naive]")
+    assert s.simulator == SimulatorConfig(name="rcss", vision="cone")
+    assert s.teams[0] == TeamSpec("rcss_naive", "rcss_naive")
+
+
+@pytest.mark.parametrize(
+    "override", ["gamez=3", "games=many", "env.spawnn=random", "simulator.kick_power=hard"]
+)
 def test_hydra_rejects_unknown_keys_and_wrong_types(hydra_context: None, override: str) -> None:
     with pytest.raises(ConfigCompositionException):
         composed(override)
@@ -136,9 +156,7 @@ def run_cli(cwd: Path, *overrides: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_the_command_plays_a_checkpoint_against_the_bots(tmp_path: Path) -> None:
-    learner = Learner(network=NET, device="cpu")
-    config = {"network": dataclasses.asdict(NET), "env": {"team_sizes": [1, 1]}}
-    save_checkpoint(tmp_path / "ckpt", 2, with_config({"learner": learner.state_dict()}, config))
+    save_small_checkpoint(tmp_path / "ckpt")
     out = tmp_path / "out"
     done = run_cli(
         tmp_path,
@@ -185,3 +203,49 @@ def test_the_command_fails_cleanly(tmp_path: Path) -> None:
     assert lines[0].startswith("checkpoint error: team 'bad': ")
     assert "is not a football-marl/checkpoint file" in lines[0]
     assert not (tmp_path / "b" / report.OUTCOMES_CSV).exists()
+
+    bad_simulator = run_cli(tmp_path, *SMALL, "simulator.name=gazebo", f"out={tmp_path / 'c'}")
+    assert bad_simulator.returncode == 1
+    assert bad_simulator.stderr.strip().splitlines() == [
+        "config error: simulator.name: SimulatorConfig.name must be one of "
+        "('football_env', 'rcss'), got 'gazebo'"
+    ]
+
+
+def save_small_checkpoint(path: Path) -> Path:
+    """A random-init checkpoint of the small network, "trained" at 1v1."""
+    learner = Learner(network=NET, device="cpu")
+    config = {"network": dataclasses.asdict(NET), "env": {"team_sizes": [1, 1]}}
+    save_checkpoint(path, 2, with_config({"learner": learner.state_dict()}, config))
+    return path
+
+
+@pytest.mark.skipif(shutil.which("rcssserver") is None, reason="rcssserver is not on PATH")
+def test_the_command_plays_a_checkpoint_against_rcss_naive_on_the_server(tmp_path: Path) -> None:
+    checkpoint = save_small_checkpoint(tmp_path / "ckpt")
+    out = tmp_path / "out"
+    done = run_cli(
+        tmp_path,
+        "simulator.name=rcss",
+        "team_size=1",
+        "games=2",
+        "batch=1",  # one server at a time
+        "env.episode_length=100",
+        "progress=false",
+        f"teams=[rcss_naive,mine:{checkpoint}]",
+        "reference=rcss_naive",
+        f"out={out}",
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "2 games per pairing on rcss" in done.stdout
+    with (out / report.WDL_CSV).open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    wdl = {(row["team"], row["opponent"]): row for row in rows}
+    naive, mine = wdl["rcss_naive", "mine"], wdl["mine", "rcss_naive"]
+    assert int(naive["games"]) == int(naive["wins"]) + int(naive["draws"]) + int(naive["losses"])
+    assert int(naive["games"]) == 2
+    # the same games from both sides
+    assert (naive["wins"], naive["draws"]) == (mine["losses"], mine["draws"])
+    with Image.open(out / "positions_rcss_naive.png") as image:  # heatmaps on the server too
+        assert image.size == figure_pixels(1)
+    assert (out / report.TEAM_METRICS_CSV).is_file()

@@ -1,8 +1,11 @@
-"""Evaluation: `summarise` on hand-worked goals, handcrafted matches, a policy on either side."""
+"""Evaluation: `summarise` on hand-worked goals, handcrafted matches, a policy on either side;
+on the RoboCup server (skipped without rcssserver) the rcss naive team against a bot and a
+policy."""
 
 from __future__ import annotations
 
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -13,6 +16,8 @@ from football_env.state import EnvState
 from mappo.config import NetworkConfig
 from mappo.evaluation import EvalResult, evaluate, play_match, summarise
 from mappo.networks import Policy
+from mappo.players import ScriptedPlayer, make_player
+from mappo.simulator import SimulatorConfig
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 
@@ -122,3 +127,60 @@ def test_play_match_shows_every_step_before_it_is_played() -> None:
     result = evaluate("naive", "random", games=3, params=params, seed=5)
     assert final.shape == (3, 2)
     assert (result.goals_for, result.goals_against) == (final[:, 0].mean(), final[:, 1].mean())
+
+
+# -- on the RoboCup server -----------------------------------------------------------------
+
+RCSS = SimulatorConfig(name="rcss")
+on_the_server = pytest.mark.skipif(
+    shutil.which("rcssserver") is None, reason="rcssserver is not on PATH"
+)
+
+
+def test_rcss_naive_plays_on_the_server_only() -> None:
+    with pytest.raises(ValueError, match="'rcss_naive': the rcss naive team plays on the RoboCup"):
+        evaluate(Policy(NET), "rcss_naive", games=1, team_size=1)
+    with pytest.raises(ValueError, match=r"simulator\.name=rcss"):
+        play_match("rcss_naive", "naive", params=EnvParams.for_team_size(1), games=1)
+    player = make_player(
+        "rcss_naive", params=EnvParams.for_team_size(2), team=AWAY, num_games=3, on_server=True
+    )
+    assert isinstance(player, ScriptedPlayer)  # zeros for the actions the server env ignores
+    assert player.act({}, np.ones(3, dtype=bool)).tolist() == np.zeros((3, 2, 2)).tolist()
+
+
+@on_the_server
+def test_rcss_naive_beats_random_on_the_server() -> None:
+    params = EnvParams.for_team_size(1, episode_length=300)
+    result = evaluate("rcss_naive", "random", games=2, params=params, simulator=RCSS)
+    check_counts(result, 2)
+    assert result.goals_for > result.goals_against
+    assert result.wins >= 1
+
+
+@on_the_server
+def test_a_policy_against_rcss_naive_shows_every_step_of_the_true_state() -> None:
+    """`on_step` on the server: the true state each action was chosen in and the actions as
+    played, the rcss naive team's from its commands; W/D/L follow the final scores."""
+    params = EnvParams.for_team_size(1, episode_length=200)
+    seen: list[tuple[int, np.ndarray, np.ndarray]] = []
+
+    def on_step(state: EnvState, actions: tuple[np.ndarray, np.ndarray]) -> None:
+        seen.append((int(state.t[0]), actions[HOME].copy(), actions[AWAY].copy()))
+
+    torch.manual_seed(0)
+    policy = Policy(NET).eval()
+    final = play_match(
+        policy, "rcss_naive", params=params, games=1, seed=2, simulator=RCSS, on_step=on_step
+    )
+    assert final.shape == (1, 2)
+    assert [t for t, *_ in seen] == list(range(200))
+    home = np.concatenate([h for _, h, _ in seen])  # [200, 1, 2] the policy's, clipped
+    away = np.concatenate([a for _, _, a in seen])  # the naive team's dashes and turns
+    assert np.abs(home).max() <= 1.0
+    assert np.abs(home).sum() > 0
+    assert away[..., 0].max() == 1.0  # a full dash
+    result = summarise(final[:, HOME].astype(float), final[:, AWAY].astype(float))
+    check_counts(result, 1)
+    outcome = {1: "wins", 0: "draws", -1: "losses"}[int(np.sign(final[0, 0] - final[0, 1]))]
+    assert getattr(result, outcome) == 1

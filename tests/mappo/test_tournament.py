@@ -1,12 +1,14 @@
 """The tournament engine: team entries, the schedule and its seeds, records that count every
 game from both sides, metrics against a plain loop over a replay of the same games, the
-handcrafted teams' order at 11v11, a checkpoint trained at 2v2 playing 3v3, and Ray tasks
-giving exactly the local result."""
+handcrafted teams' order at 11v11, a checkpoint trained at 2v2 playing 3v3, Ray tasks
+giving exactly the local result, and `rcss_naive` on the RoboCup server (skipped without
+rcssserver)."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +24,14 @@ from mappo.config import NetworkConfig
 from mappo.evaluation import play_match
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
+from mappo.simulator import SimulatorConfig
 from mappo.tournament import (
     Chunk,
     Contestant,
     TeamError,
     TeamSpec,
+    check_simulator,
+    check_source,
     load_contestant,
     parse_team,
     play_chunk,
@@ -252,3 +257,41 @@ def test_ray_tasks_give_the_local_result(ray_cluster) -> None:
         np.testing.assert_array_equal(remote.records[key].goals, record.goals)
         np.testing.assert_array_equal(remote.records[key].metrics, record.metrics)
         np.testing.assert_array_equal(remote.records[key].positions, record.positions)
+
+
+# -- on the RoboCup server -------------------------------------------------------------
+
+RCSS = SimulatorConfig(name="rcss")
+
+
+def test_rcss_naive_is_a_handcrafted_team_of_the_server_only() -> None:
+    spec = parse_team("rcss_naive")
+    assert spec.is_bot
+    check_source(spec)  # no checkpoint path needed
+    check_simulator(spec, RCSS)
+    with pytest.raises(TeamError, match="team 'rcss_naive': the rcss naive team plays on the Robo"):
+        check_simulator(spec, None)
+    with pytest.raises(TeamError, match=r"simulator\.name=rcss"):
+        run_tournament(bots("rcss_naive", "naive"), params=SHORT_1V1, games=2, batch=2)
+
+
+@pytest.mark.skipif(shutil.which("rcssserver") is None, reason="rcssserver is not on PATH")
+def test_a_chunk_on_the_server_reduces_metrics_and_positions_from_the_true_state() -> None:
+    params = EnvParams(team_sizes=(1, 1), episode_length=150)
+    rcss_naive, random = bots("rcss_naive", "random")
+    chunk = Chunk(pair=(0, 1), first_home=True, index=0, games=2, seed=3)  # two servers
+    naive_record, random_record = play_chunk(rcss_naive, random, chunk, params=params,
+                                             simulator=RCSS)  # fmt: skip
+    np.testing.assert_array_equal(naive_record.goals, random_record.goals[:, ::-1])
+    for record in (naive_record, random_record):
+        assert record.metrics.shape == (2, len(T.STEP_METRICS))
+        # a team of one has no teammate distance; every other metric is a number
+        column = T.STEP_METRICS.index(T.TEAMMATE_DISTANCE)
+        assert np.isnan(record.metrics[:, column]).all()
+        assert np.isfinite(np.delete(record.metrics, column, axis=1)).all()
+        assert record.positions.sum() == 2 * 150  # every step of both games, one player
+    naive = dict(zip(T.STEP_METRICS, naive_record.metrics.mean(axis=0), strict=True))
+    rand = dict(zip(T.STEP_METRICS, random_record.metrics.mean(axis=0), strict=True))
+    assert naive[T.MOVE] > 0.5  # the naive team mostly dashes (its commands' equivalents)
+    assert abs(rand[T.MOVE]) < 0.2  # random moves average out
+    assert naive[T.BALL_DISTANCE] < rand[T.BALL_DISTANCE]  # it chases the ball
