@@ -20,7 +20,6 @@ naive team, which the server env plays from its own server messages:
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -34,7 +33,7 @@ from football_env.vector_env import VectorFootballEnv
 from mappo import metrics as M
 from mappo.networks.policy import Policy
 from mappo.observation_filter import ObservationFilter
-from mappo.players import SERVER_ONLY, Player, make_players, rcss_script
+from mappo.players import Player, make_players, rcss_script
 from mappo.simulator import SimulatorConfig, VectorEnv, close_env, make_vector_env
 
 if TYPE_CHECKING:
@@ -135,26 +134,6 @@ def _server(env: VectorEnv) -> RCSSVectorEnv:
     return env
 
 
-def match_env(
-    simulator: SimulatorConfig | None,
-    games: int,
-    params: EnvParams,
-    *,
-    seed: int,
-    scripted: tuple[str | None, str | None] = (None, None),
-) -> VectorEnv:
-    """`make_vector_env`'s games, the sides that `scripted` names (`RcssEnvConfig.scripted`)
-    played by the server env itself (which needs `simulator.name == "rcss"`)."""
-    if scripted == (None, None):
-        return make_vector_env(simulator, games, params, seed=seed)
-    if simulator is None or simulator.name != "rcss":
-        raise ValueError(f"scripted sides {scripted}: {SERVER_ONLY}")
-    from rcss_bridge.vector_env import RCSSVectorEnv
-
-    config = dataclasses.replace(simulator.rcss_config(params), scripted=scripted)
-    return RCSSVectorEnv(games, seed=seed, config=config)
-
-
 def play_match(
     home: Policy | str,
     away: Policy | str,
@@ -184,7 +163,7 @@ def play_match(
         deterministic=deterministic,
         on_server=simulator is not None and simulator.name == "rcss",
     )  # before any server starts: `rcss_naive` off the server fails here
-    env = match_env(
+    env = make_vector_env(
         simulator, games, params, seed=seed, scripted=(rcss_script(home), rcss_script(away))
     )
     try:

@@ -14,6 +14,7 @@ episodes there.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Final, Literal, Protocol
 
@@ -89,13 +90,24 @@ def make_vector_env(
     *,
     seed: int = 0,
     copy: bool = False,
+    scripted: tuple[str | None, str | None] = (None, None),
 ) -> VectorEnv:
-    """`num_games` games of `params` on the simulator (football_env when None)."""
-    if simulator is None or simulator.name == "football_env":
+    """`num_games` games of `params` on the simulator (football_env when None).
+
+    `scripted` names sides the server env plays itself (`RcssEnvConfig.scripted`, e.g.
+    `(None, "naive")`), which needs the rcss simulator.
+    """
+    on_server = simulator is not None and simulator.name == "rcss"
+    if scripted != (None, None) and not on_server:
+        raise ValueError(
+            f"scripted sides {scripted} play on the RoboCup server only: set simulator.name=rcss"
+        )
+    if simulator is None or not on_server:
         return VectorFootballEnv(num_games, params, seed=seed, copy=copy)
     from rcss_bridge.vector_env import RCSSVectorEnv
 
-    return RCSSVectorEnv(num_games, seed=seed, config=simulator.rcss_config(params), copy=copy)
+    config = dataclasses.replace(simulator.rcss_config(params), scripted=scripted)
+    return RCSSVectorEnv(num_games, seed=seed, config=config, copy=copy)
 
 
 def close_env(env: VectorEnv) -> None:
