@@ -52,8 +52,8 @@ from mappo.schema import (
     SCHEMA_GROUP,
     ConfigError,
     SimulatorSchema,
-    _check_no_unknown_keys,
-    _make,
+    check_no_unknown_keys,
+    make_config,
     mirror,
 )
 from mappo.simulator import SimulatorConfig
@@ -138,19 +138,19 @@ register()
 def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings:
     """The `EvaluateSettings` of a composed config (`out` replaces `cfg.out`); `ConfigError`
     names the key of a bad value."""
-    _check_no_unknown_keys(cfg, path="")
+    check_no_unknown_keys(cfg, path="")
     values: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
     for key, low in (("games", 1), ("batch", 1), ("workers", 0)):
         if values[key] < low:
             raise ConfigError(f"{key} must be an integer >= {low}, got {values[key]}")
     size = values["team_size"]
-    params = _make(
+    params = make_config(
         "env",
         EnvParams,
         {**values["env"], "team_sizes": (size, size), "shaping": False},
         paths={"team_sizes": "team_size"},
     )
-    simulator = _make("simulator", SimulatorConfig, values["simulator"])
+    simulator = make_config("simulator", SimulatorConfig, values["simulator"])
     try:
         teams = tuple(parse_team(text) for text in values["teams"])
         check_labels([t.label for t in teams])
@@ -175,7 +175,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         progress=values["progress"],
         out=Path(values["out"] if out is None else out),
         params=params,
-        logger=_make("logger", WandbConfig, values["logger"]),
+        logger=make_config("logger", WandbConfig, values["logger"]),
         simulator=simulator,
     )
 

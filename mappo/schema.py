@@ -227,7 +227,7 @@ def register() -> None:
 
 def build(cfg: DictConfig) -> TrainSettings:
     """The validated `TrainSettings` of a composed config, or a `ConfigError`."""
-    _check_no_unknown_keys(cfg, path="")
+    check_no_unknown_keys(cfg, path="")
     values: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
     if not isinstance(values["iterations"], int) or values["iterations"] < 1:
         raise ConfigError(f"iterations must be a positive integer, got {values['iterations']!r}")
@@ -238,23 +238,23 @@ def build(cfg: DictConfig) -> TrainSettings:
     run_values = {**values["run"], **{k: system_values[k] for k in SYSTEM_RUN_FIELDS}}
     run_paths = {k: f"system.{k}" for k in SYSTEM_RUN_FIELDS}
     opponent_values = {k: v for k, v in values["opponent"].items() if k != NAME_KEY}
-    system = _make("system", SystemConfig, system_values)
+    system = make_config("system", SystemConfig, system_values)
     return TrainSettings(
         name=values["name"],
         seed=values["seed"],
         iterations=values["iterations"],
         resume=None if resume is None else Path(resume),
         out_dir=Path(values["out_dir"]),
-        env=_make("env", EnvParams, values["env"]),
-        network=_make("network", NetworkConfig, values["network"]),
-        opponent=_make("opponent", _opponent_type(values["opponent"]), opponent_values),
+        env=make_config("env", EnvParams, values["env"]),
+        network=make_config("network", NetworkConfig, values["network"]),
+        opponent=make_config("opponent", _opponent_type(values["opponent"]), opponent_values),
         system=system,
-        logger=_make("logger", WandbConfig, values["logger"]),
-        ppo=_make("ppo", PPOConfig, values["ppo"]),
-        curriculum=_make("curriculum", CurriculumConfig, values["curriculum"]),
-        run=_make("run", RunConfig, run_values, paths=run_paths),
+        logger=make_config("logger", WandbConfig, values["logger"]),
+        ppo=make_config("ppo", PPOConfig, values["ppo"]),
+        curriculum=make_config("curriculum", CurriculumConfig, values["curriculum"]),
+        run=make_config("run", RunConfig, run_values, paths=run_paths),
         ray=_ray_config(system) if system.runner == "ray" else None,
-        simulator=_make("simulator", SimulatorConfig, values["simulator"]),
+        simulator=make_config("simulator", SimulatorConfig, values["simulator"]),
     )
 
 
@@ -266,7 +266,7 @@ def _ray_config(system: SystemConfig) -> RaySystemConfig:
             f"system.runner: 'ray' needs mappo.distributed, which cannot be imported ({error}); "
             "use system=local"
         ) from None
-    return _make("system", RaySystemConfig, {k: getattr(system, k) for k in RAY_FIELDS})
+    return make_config("system", RaySystemConfig, {k: getattr(system, k) for k in RAY_FIELDS})
 
 
 def _opponent_type(values: Mapping[str, Any]) -> Callable[..., SchemeConfig]:
@@ -278,7 +278,7 @@ def _opponent_type(values: Mapping[str, Any]) -> Callable[..., SchemeConfig]:
     return CONFIG_TYPES[name]
 
 
-def _make(
+def make_config(
     group: str,
     cls: Callable[..., T],
     values: Mapping[str, Any],
@@ -301,7 +301,7 @@ def _make(
         raise ConfigError(f"{where}: {message}") from None
 
 
-def _check_no_unknown_keys(node: Any, *, path: str) -> None:
+def check_no_unknown_keys(node: Any, *, path: str) -> None:
     """Keys a schema does not define (Hydra lets `+key=value` add them) are errors."""
     if not isinstance(node, DictConfig):
         return
@@ -316,4 +316,4 @@ def _check_no_unknown_keys(node: Any, *, path: str) -> None:
             )
     for key in node:
         name = str(key)
-        _check_no_unknown_keys(node._get_node(name), path=f"{path}.{name}" if path else name)
+        check_no_unknown_keys(node._get_node(name), path=f"{path}.{name}" if path else name)
