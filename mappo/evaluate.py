@@ -48,6 +48,15 @@ from football_env.teams import TEAM_REGISTRY
 from mappo import schema
 from mappo.analysis import report, tables
 from mappo.checkpoint import CheckpointError
+from mappo.contestants import (
+    TeamError,
+    TeamSpec,
+    check_labels,
+    check_simulator,
+    check_source,
+    load_contestant,
+    parse_team,
+)
 from mappo.schema import (
     SCHEMA_GROUP,
     ConfigError,
@@ -57,17 +66,7 @@ from mappo.schema import (
     mirror,
 )
 from mappo.simulator import SimulatorConfig
-from mappo.tournament import (
-    TeamError,
-    TeamSpec,
-    TournamentResult,
-    check_labels,
-    check_simulator,
-    check_source,
-    load_contestant,
-    parse_team,
-    run_tournament,
-)
+from mappo.tournament import TournamentResult, run_tournament
 from mappo.wandb_logger import WandbConfig, WandbLogger
 
 log = logging.getLogger(__name__)

@@ -5,15 +5,8 @@
                             params=EnvParams.for_team_size(11), games=500, batch=250, seed=0)
     result.record("league", "naive").outcomes      # [500] win 1 / draw 0.5 / loss 0
 
-Teams are written `[label=]source[@nearestK]`: `source` is a handcrafted team (`random`,
-`naive`, `teamwork`; on the RoboCup server also `rcss_naive`, the rcss naive team that the
-server env plays from its own messages, `mappo.players.RCSS_TEAMS`) or a checkpoint file or
-folder (a training run's output folder means its `checkpoints/`); the label names the team in
-every table (default: the whole text); `@nearestK`
-shows the team only the K other players nearest the ball (`mappo.observation_filter`). On
-the Hydra command line `=` inside a list needs quotes, so `label:source` means the same.
-A checkpoint plays at the tournament's team size whatever size it was trained at (the
-attention networks take any number of players).
+Teams are written `[label=]source[@nearestK]`: a handcrafted team or a checkpoint, parsed,
+checked and loaded by `mappo.contestants` (its docstring has the details).
 
 Every pair of teams plays `games` games (teams never play themselves), each team home in half
 of them (with an odd number, the label that sorts first is home once more). Each side's games
@@ -34,12 +27,9 @@ equivalents of its commands); every game of a chunk runs its own server.
 
 from __future__ import annotations
 
-import logging
-import re
 import zlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -48,115 +38,12 @@ from tqdm import tqdm
 from football_env import core
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
-from football_env.teams import TEAM_REGISTRY
 from mappo.analysis.heatmaps import PositionCounts
 from mappo.analysis.team_metrics import MetricSums, step_metrics
-from mappo.checkpoint import load_policy
+from mappo.contestants import Contestant, TeamSpec, check_labels, check_simulator
 from mappo.evaluation import play_match
-from mappo.networks.policy import Policy
 from mappo.observation_filter import ObservationFilter, nearest_to_ball
-from mappo.players import RCSS_TEAMS, SERVER_ONLY, rcss_script
 from mappo.simulator import SimulatorConfig
-
-log = logging.getLogger(__name__)
-
-_LABEL_SEPARATORS = ("=", ":")
-_NEAREST = re.compile(r"^(?P<source>.*)@nearest(?P<k>\d+)$")
-
-
-class TeamError(ValueError):
-    """A team entry that names no handcrafted team and no checkpoint, or a bad option."""
-
-
-@dataclass(frozen=True)
-class TeamSpec:
-    """One entry of a tournament's `teams`, as written."""
-
-    label: str
-    source: str  # a handcrafted team name or a checkpoint path
-    nearest: int | None = None  # show only this many other players (nearest the ball)
-
-    @property
-    def is_bot(self) -> bool:
-        """A handcrafted team (football_env's or `RCSS_TEAMS`), not a checkpoint."""
-        return self.source in TEAM_REGISTRY or self.source in RCSS_TEAMS
-
-
-def parse_team(text: str) -> TeamSpec:
-    """`[label=]source[@nearestK]` (or `label:source`): "naive" -> TeamSpec("naive", "naive"),
-    "league=runs/a@nearest3" -> TeamSpec("league", "runs/a", 3)."""
-    entry = text.strip()
-    cuts = [i for i in (entry.find(sep) for sep in _LABEL_SEPARATORS) if i >= 0]
-    label, rest = (entry[: min(cuts)], entry[min(cuts) + 1 :]) if cuts else (None, entry)
-    match = _NEAREST.match(rest)
-    source, nearest = (match["source"], int(match["k"])) if match else (rest, None)
-    if label is not None and not label.strip():
-        raise TeamError(f"team {text!r}: the label before {entry[min(cuts)]!r} is empty")
-    if not source:
-        raise TeamError(f"team {text!r} names no team or checkpoint")
-    return TeamSpec(label=entry if label is None else label.strip(), source=source, nearest=nearest)
-
-
-@dataclass(frozen=True)
-class Contestant:
-    """A team ready to play: a bot name or a restored policy."""
-
-    label: str
-    who: Policy | str
-    nearest: int | None = None
-    trained_on: EnvParams | None = None  # a checkpoint's training env, when it recorded one
-
-
-def load_contestant(spec: TeamSpec) -> Contestant:
-    """The bot or the checkpoint's policy of `spec`; `TeamError` or `CheckpointError`."""
-    check_source(spec)
-    if spec.is_bot:
-        return Contestant(spec.label, spec.source, spec.nearest)
-    path = Path(spec.source)
-    if path.is_dir() and (path / "checkpoints").is_dir():
-        path = path / "checkpoints"  # a training run's output folder
-    trained = load_policy(path)
-    if trained.env is not None:
-        log.info(
-            "%s: %s (iteration %d), trained at %dv%d",
-            spec.label,
-            trained.path,
-            trained.iteration,
-            *trained.env.team_sizes,
-        )
-    return Contestant(spec.label, trained.policy, spec.nearest, trained.env)
-
-
-def check_source(spec: TeamSpec) -> None:
-    """A handcrafted team or an existing path (whether it holds a checkpoint is checked when
-    it is loaded); `TeamError` otherwise."""
-    if not spec.is_bot and not Path(spec.source).exists():
-        raise TeamError(
-            f"team {spec.label!r}: {spec.source!r} is not one of the handcrafted teams "
-            f"{[*TEAM_REGISTRY, *RCSS_TEAMS]} and no checkpoint file or folder exists there"
-        )
-
-
-def check_simulator(spec: TeamSpec, simulator: SimulatorConfig | None) -> None:
-    """`TeamError` for a server-only team (`rcss_naive`) off the server."""
-    if rcss_script(spec.source) is not None and not _on_server(simulator):
-        raise TeamError(f"team {spec.label!r}: {SERVER_ONLY}")
-
-
-def _on_server(simulator: SimulatorConfig | None) -> bool:
-    return simulator is not None and simulator.name == "rcss"
-
-
-def check_labels(labels: Sequence[str]) -> None:
-    """At least two teams, each label once."""
-    if len(labels) < 2:
-        raise TeamError(f"a tournament needs at least two teams, got {list(labels)}")
-    seen = set()
-    for label in labels:
-        if label in seen:
-            raise TeamError(f"team label {label!r} appears twice; give each team its own label")
-        seen.add(label)
-
 
 # -- the schedule --------------------------------------------------------------------------
 

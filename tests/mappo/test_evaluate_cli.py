@@ -26,10 +26,10 @@ from mappo.analysis import plots, report
 from mappo.analysis.heatmaps import figure_pixels
 from mappo.checkpoint import save_checkpoint, with_config
 from mappo.config import NetworkConfig
+from mappo.contestants import TeamSpec
 from mappo.learner import Learner
 from mappo.schema import ConfigError
 from mappo.simulator import SimulatorConfig
-from mappo.tournament import TeamSpec
 from mappo.wandb_reader import read_run
 
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)

@@ -21,12 +21,7 @@ from mappo.analysis import tables
 from mappo.analysis import team_metrics as T
 from mappo.checkpoint import CheckpointError, save_checkpoint, with_config
 from mappo.config import NetworkConfig
-from mappo.evaluation import play_match
-from mappo.learner import Learner
-from mappo.networks.policy import Policy
-from mappo.simulator import SimulatorConfig
-from mappo.tournament import (
-    Chunk,
+from mappo.contestants import (
     Contestant,
     TeamError,
     TeamSpec,
@@ -34,11 +29,12 @@ from mappo.tournament import (
     check_source,
     load_contestant,
     parse_team,
-    play_chunk,
-    run_tournament,
-    schedule,
-    to_canonical,
 )
+from mappo.evaluation import play_match
+from mappo.learner import Learner
+from mappo.networks.policy import Policy
+from mappo.simulator import SimulatorConfig
+from mappo.tournament import Chunk, play_chunk, run_tournament, schedule, to_canonical
 
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
 SHORT_1V1 = EnvParams(team_sizes=(1, 1), episode_length=40)
