@@ -9,7 +9,7 @@
 Players are home (the left team, unums 1..N) then away; one `step` is one server cycle.
 What happens in a step, in order:
 
-1. each player's action becomes one body command (`rcss_bridge.actions`); the trainer sends
+1. each player's action becomes one body command (`rcss_bridge.policy_io`); the trainer sends
    what the previous cycle left to do (putting the ball back in play after a set piece)
 2. the server runs the cycle; the trainer's `see_global` is the true state, each player's
    `sense_body` and `see` update its `Localiser` (the turn it was sent is passed on) and, for
@@ -17,7 +17,7 @@ What happens in a step, in order:
 3. rewards from the true state and the referee's goal calls; after a goal the trainer sets up
    a kick-off in one more cycle (players idle), so the step returns the kick-off, as
    football_env does
-4. the observations (`rcss_bridge.observe`) of both teams and the critic's global states
+4. the observations (`rcss_bridge.policy_io`) of both teams and the critic's global states
 
 A side that `RcssEnvConfig.scripted` names is played by that scripted team (`NaivePlayer`,
 deciding from its own messages of the last cycle): its rows of `actions` are ignored.
@@ -60,16 +60,9 @@ from rcss_bridge.frames import Scales, polar_offset
 from rcss_bridge.localisation import Localiser
 from rcss_bridge.messages import Message, See, SeeGlobal, SenseBody, Side
 from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.observe import (
-    Truth,
-    cone_view,
-    global_state,
-    pack,
-    see_view,
-    self_features,
-    truth_from_view,
-)
+from rcss_bridge.observe import Truth, truth_from_view
 from rcss_bridge.perception import SeenWorld, seen_world
+from rcss_bridge.policy_io import player_command, team_observation
 from rcss_bridge.server import RcssError, RcssServer
 
 logger = logging.getLogger(__name__)
@@ -347,34 +340,21 @@ class RcssGame:
     def _command(self, p: int, action: np.ndarray, turned: np.ndarray) -> str:
         """Player p's command text for `action` (or its script's); records its last action
         and turn."""
-        speed = float(self.speed[p])
-        script = self.scripts[p]
-        if script is not None or self.config.action_mode == "hybrid":
-            command = (
-                script.decide(self.messages[p])
-                if script is not None
-                else A.hybrid_command(action=action, limits=self.limits)
-            )
-            self.last_action[p] = A.equivalent_action(
-                command=command, speed=speed, limits=self.limits
-            )
-        else:
-            assert self.truth is not None
-            distance = np.linalg.norm(self.truth.ball_pos - self.truth.pos[p])
-            command, self.owed[p] = A.simple_command(
-                move=float(action[0]),
-                rotate=float(action[1]),
-                owed=float(self.owed[p]),
-                speed=speed,
-                kickable=bool(distance <= self.limits.kickable_distance),
-                limits=self.limits,
-                kick_power=self.config.kick_power,
-            )
-            self.last_action[p] = np.clip(action, -1.0, 1.0)
-        turned[p] = A.body_turn(
-            command=command, speed=speed, inertia_moment=self.limits.inertia_moment
+        assert self.truth is not None
+        distance = np.linalg.norm(self.truth.ball_pos - self.truth.pos[p])
+        sent = player_command(
+            action=action,
+            script=self.scripts[p],
+            messages=self.messages[p],
+            mode=self.config.action_mode,
+            speed=float(self.speed[p]),
+            owed=float(self.owed[p]),
+            kickable=bool(distance <= self.limits.kickable_distance),
+            limits=self.limits,
+            kick_power=self.config.kick_power,
         )
-        return command.text()
+        self.last_action[p], self.owed[p], turned[p] = sent.action, sent.owed, sent.turned
+        return sent.text
 
     # -- observations --------------------------------------------------------------------
 
@@ -394,52 +374,20 @@ class RcssGame:
 
     def _observe(self, team: int) -> tuple[Observation, GlobalState]:
         assert self.truth is not None
-        own, opp = self.members[team], self.members[1 - team]
-        side = SIDES[team]
-        remaining = (self.params.episode_length - self.t) / self.params.episode_length
-        poses = [self.localisers[p].pose for p in own]
-        est_pos = np.array([(q.x, q.y) if q else (0.0, 0.0) for q in poses]).reshape(-1, 2)
-        est_body = np.array([q.body if q else 0.0 for q in poses])
-        me = self_features(
-            pos=est_pos,
-            body=est_body,
-            last_action=self.last_action[own],
-            start=self.start[own],
-            remaining=remaining,
-            side=side,
-            scales=self.scales,
-        )
-        if self.config.vision == "cone":
-            ball, entities, mask = cone_view(
-                truth=self.truth, own=own, opp=opp, last_action=self.last_action,
-                scales=self.scales,
-            )  # fmt: skip
-        else:
-            fresh = [
-                world
-                if world is not None and self.cycles - world.cycle < self.config.view_period
-                else None
-                for world in (self.worlds[p] for p in own)
-            ]
-            ball, entities, mask = see_view(
-                worlds=fresh,
-                now=self.cycles,
-                origin=est_pos,
-                body=est_body,
-                keys=self.keys,
-                own=own,
-                opp=opp,
-                last_action=self.last_action,
-                scales=self.scales,
-            )
-        glob = global_state(
+        own = self.members[team]
+        return team_observation(
             truth=self.truth,
             own=own,
-            opp=opp,
-            start=self.start,
+            opp=self.members[1 - team],
+            side=SIDES[team],
+            poses=[self.localisers[p].pose for p in own],
+            worlds=[self.worlds[p] for p in own],
+            now=self.cycles,
+            keys=self.keys,
             last_action=self.last_action,
-            remaining=remaining,
-            side=side,
+            start=self.start,
+            remaining=(self.params.episode_length - self.t) / self.params.episode_length,
+            vision=self.config.vision,
+            view_period=self.config.view_period,
             scales=self.scales,
         )
-        return pack(me, ball, entities, mask, len(own) - 1), glob
