@@ -1,5 +1,5 @@
 # @package _global_
-# 2 vs 2 on a laptop's CPU (about 1,000 updates an hour on 2 cores): players spawn anywhere in
+# 2 vs 2 on a laptop's CPU (1,000 updates took 26 minutes on 2 cores): players spawn anywhere in
 # their half, so the policy also plays from 11v11 kick-off spots (transfer: evaluate it at
 # team_size=11). Opponents: `league_mixed` (its own snapshots, the latest policy, the random
 # and naive teams); a small attention network and the fast small-run PPO settings.
