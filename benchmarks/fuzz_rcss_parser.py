@@ -16,24 +16,15 @@ import argparse
 import random
 import sys
 import time
-import typing
 from pathlib import Path
 
-from rcss_bridge.messages import Message
-from rcss_bridge.protocol import parse_message
-from rcss_bridge.sexp import ProtocolError, Quoted, SExpr, parse_sexp, to_text
+from rcss_bridge.fuzzing import ODD_TOKENS, WORDS, judge
+from rcss_bridge.sexp import Quoted, SExpr, parse_sexp, to_text
 
 FIXTURES = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "rcss"
-MESSAGE_TYPES = typing.get_args(Message)
-_WORD_TEXT = (
-    "see sense_body hear fullstate see_global ok init reconnect think score error warning clang "
-    "server_param player_param player_type change_player_type look check_ball team_names team "
-    "f g l b p F G B P c t r goalie referee our opp self k y view_mode stamina speed head_angle "
-    "arm movable expires target count focus tackle collision none ball player foul charged card "
-    "yellow red focus_point pmode vmode score ver id play_on kick_off_l goal_l_1 high normal"
-)
-WORDS = _WORD_TEXT.split()
-ODD_TOKENS = ('"', "(", ")", "1e999", "-", "nan", "-inf", "\u0663", "9" * 30, "1_0", "\x00", " ")
+
+
+COUNTERS = {"message": "messages", "protocol_error": "protocol_errors", "net": "net"}
 
 
 def received_lines() -> list[str]:
@@ -150,20 +141,15 @@ def main() -> int:
     for _ in range(args.cases):
         case = make_case(rng, lines)
         try:
-            message = parse_message(case)
-        except ProtocolError as error:
-            cause = error.__cause__
-            if cause is None or isinstance(cause, UnicodeDecodeError):
-                counts["protocol_errors"] += 1
-            else:
-                counts["net"] += 1
-                examples.append(f"net {type(cause).__name__}: {case!r:.300}")
-        except Exception as error:  # counting exactly these is the point
+            outcome, error = judge(case)
+        except Exception as crash:  # counting exactly these is the point
             counts["crashes"] += 1
-            examples.append(f"crash {type(error).__name__}: {case!r:.300}")
-        else:
-            assert isinstance(message, MESSAGE_TYPES)
-            counts["messages"] += 1
+            examples.append(f"crash {type(crash).__name__}: {case!r:.300}")
+            continue
+        counts[COUNTERS[outcome]] += 1
+        if outcome == "net":
+            assert error is not None
+            examples.append(f"net {type(error.__cause__).__name__}: {case!r:.300}")
     elapsed = time.perf_counter() - start
     print(f"cases: {args.cases} (seed {args.seed}, {args.cases / elapsed:.0f} cases/s)")
     for name, count in counts.items():

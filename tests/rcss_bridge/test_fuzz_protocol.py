@@ -8,46 +8,26 @@ TypeError, ...) counts as a failure too: it would mean a parser bug. The long ru
 
 from __future__ import annotations
 
-import typing
-
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rcss_bridge.messages import Message
-from rcss_bridge.protocol import parse_message
-from rcss_bridge.sexp import CLIP_CHARS, ProtocolError, Quoted, SExpr, parse_sexp, to_text
+from rcss_bridge.fuzzing import ODD_TOKENS, WORDS, judge
+from rcss_bridge.sexp import CLIP_CHARS, Quoted, SExpr, parse_sexp, to_text
 
-MESSAGE_TYPES = typing.get_args(Message)
 FUZZ = settings(
     max_examples=800,
     deadline=None,
     derandomize=True,  # the same cases on every CI run; the benchmark script explores more
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
-# Words the parsers look for, so random trees reach deep into them.
-_WORD_TEXT = (
-    "see sense_body hear fullstate see_global ok init reconnect think score error warning clang "
-    "server_param player_param player_type change_player_type look check_ball team_names team "
-    "f g l b p F G B P c t r goalie referee our opp self k y view_mode stamina speed head_angle "
-    "arm movable expires target count focus tackle collision none ball player foul charged card "
-    "yellow red focus_point pmode vmode score ver id play_on kick_off_l goal_l_1 high normal"
-)
-WORDS = _WORD_TEXT.split()
-ODD_TOKENS = ('"', "(", ")", "1e999", "-", "nan", "-inf", "\u0663", "9" * 30, "1_0", "\x00", " ")
 
 
 def check(text: str | bytes) -> None:
     """`parse_message(text)` returns a message or raises a deliberate ProtocolError."""
-    failure: ProtocolError | None = None
-    try:
-        message = parse_message(text)
-    except ProtocolError as error:
-        failure = error
-    if failure is None:
-        assert isinstance(message, MESSAGE_TYPES)
-        return
-    assert failure.__cause__ is None or isinstance(failure.__cause__, UnicodeDecodeError), failure
-    assert len(failure.text) <= CLIP_CHARS + 3
+    outcome, error = judge(text)
+    assert outcome != "net", error
+    if error is not None:
+        assert len(error.text) <= CLIP_CHARS + 3
 
 
 atoms = st.one_of(
@@ -119,3 +99,19 @@ def test_random_s_expressions(head, body):
 @given(st.one_of(st.binary(max_size=60), st.text(max_size=60)))
 def test_random_bytes_and_text(raw):
     check(raw)
+
+
+def test_the_judge_tells_a_parser_bug_from_a_refusal(monkeypatch) -> None:
+    from rcss_bridge import protocol
+
+    assert judge("(think)")[0] == "message"
+    assert judge("(see 12")[0] == "protocol_error"  # unbalanced: refused on purpose
+    assert judge(b"\xff")[0] == "protocol_error"  # not UTF-8
+
+    def buggy(expr):
+        raise IndexError("a parser bug")
+
+    monkeypatch.setitem(protocol._PARSERS, "think", buggy)
+    outcome, error = judge("(think)")
+    assert outcome == "net"
+    assert isinstance(error.__cause__, IndexError)
