@@ -99,7 +99,45 @@ def merge_worker_metrics(per_worker: list[dict[str, float]]) -> dict[str, float]
     return merged
 
 
-class LocalRunner:
+class Checkpoints:
+    """Checkpoint files of a runner (`LocalRunner`, `RayRunner`): written under
+    `out_dir/checkpoints` with the run config, the last `run_config.keep_checkpoints` kept."""
+
+    out_dir: Path | None
+    run_config: RunConfig
+    config: dict[str, Any] | None  # the resolved run config, saved in every checkpoint
+
+    @property
+    def checkpoint_dir(self) -> Path | None:
+        return self.out_dir / "checkpoints" if self.out_dir is not None else None
+
+    def save(self) -> Path | None:
+        """Write the runner's `state_dict` as the checkpoint of its learner's version."""
+        if self.checkpoint_dir is None:
+            return None
+        return save_checkpoint(
+            self.checkpoint_dir,
+            self._version(),
+            with_config(self.state_dict(), self.config),
+            keep=self.run_config.keep_checkpoints,
+        )
+
+    def resume(self, path: str | Path) -> None:
+        """Continue from a checkpoint file or directory (the newest file in it); files of
+        either runner load in both."""
+        self.load_state_dict(load_checkpoint(path))
+
+    def _version(self) -> int:
+        raise NotImplementedError
+
+    def state_dict(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        raise NotImplementedError
+
+
+class LocalRunner(Checkpoints):
     def __init__(
         self,
         *,
@@ -143,9 +181,8 @@ class LocalRunner:
             for i in range(run.num_workers)
         ]
 
-    @property
-    def checkpoint_dir(self) -> Path | None:
-        return self.out_dir / "checkpoints" if self.out_dir is not None else None
+    def _version(self) -> int:
+        return self.learner.version
 
     def collect(self) -> tuple[list[Trajectory], dict[str, float]]:
         """One fragment from every worker, each against an opponent the league picks."""
@@ -230,20 +267,6 @@ class LocalRunner:
         self.learner.load_state_dict(state["learner"])
         self.league.load_state_dict(state["league"])
         load_worker_states(self.workers, state.get(WORKERS_KEY), load=_load_worker)
-
-    def save(self) -> Path | None:
-        if self.checkpoint_dir is None:
-            return None
-        return save_checkpoint(
-            self.checkpoint_dir,
-            self.learner.version,
-            with_config(self.state_dict(), self.config),
-            keep=self.run_config.keep_checkpoints,
-        )
-
-    def resume(self, path: str | Path) -> None:
-        """Continue from a checkpoint file or directory (the newest file in it)."""
-        self.load_state_dict(load_checkpoint(path))
 
     def close(self) -> None:
         """Stop the workers' simulator processes (rcssservers); football_env has none."""

@@ -26,7 +26,6 @@ from ray.util.placement_group import PlacementGroup
 from football_env.params import EnvParams
 from league import SchemeConfig, SelfPlayConfig, make_scheme
 from mappo import metrics as M
-from mappo.checkpoint import load_checkpoint, save_checkpoint, with_config
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.distributed.actors import (
@@ -44,6 +43,7 @@ from mappo.distributed.session import LearnerView, connect
 from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 from mappo.runner import (
     WORKERS_KEY,
+    Checkpoints,
     LogFn,
     RunConfig,
     load_worker_states,
@@ -70,7 +70,7 @@ class _Fragment:
     trajectories: ray.ObjectRef
 
 
-class RayRunner:
+class RayRunner(Checkpoints):
     """Rollout worker actors, one learner actor and one league actor, driven from here.
 
     Arguments as `LocalRunner`'s, plus `system`; the number of workers is
@@ -165,9 +165,8 @@ class RayRunner:
         """The learner's version (updates done), as last published."""
         return self._published.version
 
-    @property
-    def checkpoint_dir(self) -> Path | None:
-        return self.out_dir / "checkpoints" if self.out_dir is not None else None
+    def _version(self) -> int:
+        return self.version
 
     # -- workers -------------------------------------------------------------------------
 
@@ -382,21 +381,6 @@ class RayRunner:
         self._generation += 1
         self._buffer.clear()
         self._worker_states = [None] * len(self.workers)
-
-    def save(self) -> Path | None:
-        if self.checkpoint_dir is None:
-            return None
-        return save_checkpoint(
-            self.checkpoint_dir,
-            self.version,
-            with_config(self.state_dict(), self.config),
-            keep=self.run_config.keep_checkpoints,
-        )
-
-    def resume(self, path: str | Path) -> None:
-        """Continue from a checkpoint file or directory (the newest file in it); files of a
-        `LocalRunner` load as well."""
-        self.load_state_dict(load_checkpoint(path))
 
     # -- shutdown ------------------------------------------------------------------------
 
