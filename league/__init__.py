@@ -19,6 +19,7 @@ from league.core import (
     OpponentScheme,
     Weights,
     handcrafted_id,
+    is_handcrafted_id,
     snapshot_id,
 )
 from league.fixed import FixedOpponent
@@ -56,6 +57,7 @@ __all__ = [
     "config_from_dict",
     "game_outcome",
     "handcrafted_id",
+    "is_handcrafted_id",
     "make_scheme",
     "polyak_update",
     "sampling_probabilities",

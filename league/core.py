@@ -50,9 +50,17 @@ def snapshot_id(iteration: int) -> str:
     return f"snapshot_{iteration}"
 
 
+HANDCRAFTED_PREFIX = "bot_"
+
+
 def handcrafted_id(team_name: str) -> str:
     """The id of the handcrafted team `team_name` (a `football_env.teams` name)."""
-    return f"bot_{team_name}"
+    return f"{HANDCRAFTED_PREFIX}{team_name}"
+
+
+def is_handcrafted_id(opponent_id: str) -> bool:
+    """Whether `opponent_id` names a handcrafted team (`handcrafted_id`), not a policy."""
+    return opponent_id.startswith(HANDCRAFTED_PREFIX)
 
 
 # Metric names (all under `league/`).

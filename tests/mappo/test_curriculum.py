@@ -11,9 +11,9 @@ from league import GameResult
 from mappo.curriculum import CurriculumConfig, ShapingCurriculum
 
 
-def game(goals_for: int, goals_against: int = 0) -> GameResult:
+def game(goals_for: int, goals_against: int = 0, opponent_id: str = "bot_naive") -> GameResult:
     return GameResult.from_goals(
-        opponent_id="bot_naive",
+        opponent_id=opponent_id,
         goals_for=goals_for,
         goals_against=goals_against,
         policy_version=0,
@@ -120,6 +120,30 @@ def test_a_switched_off_state_stays_off_after_loading() -> None:
     assert not restored.shaping
 
 
+def test_counting_policies_skips_the_handcrafted_teams() -> None:
+    c = ShapingCurriculum(CurriculumConfig(window=2, threshold=0.5, count="policies"))
+    # goals against bots fill nothing: shaping stays on however often the team scores
+    assert not c.record([game(3, opponent_id="bot_random")] * 10)
+    assert c.shaping
+    assert c.scoring_fraction == 0.0
+    # against the latest policy and a snapshot: [0, 1] is 0.5, not more than 0.5; then [1, 1]
+    assert not c.record([game(0, opponent_id="latest"), game(1, opponent_id="snapshot_10")])
+    assert c.scoring_fraction == 0.5
+    assert c.record([game(1, opponent_id="bot_naive"), game(2, opponent_id="polyak")])
+    assert not c.shaping
+
+
+def test_counting_all_games_lets_a_bot_switch_shaping_off() -> None:
+    c = ShapingCurriculum(CurriculumConfig(window=2, threshold=0.5))
+    assert c.record([game(3, opponent_id="bot_random")] * 2)
+
+
+def test_threshold_one_keeps_shaping_on() -> None:
+    c = curriculum(window=2, threshold=1.0)
+    assert not c.record([SCORED] * 50)
+    assert c.shaping
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
@@ -127,6 +151,7 @@ def test_a_switched_off_state_stays_off_after_loading() -> None:
         ({"threshold": -0.1}, "threshold"),
         ({"window": 0}, "window"),
         ({"window": 2.5}, "window"),
+        ({"count": "bots"}, "count"),
     ],
 )
 def test_config_validation(kwargs: dict, message: str) -> None:
