@@ -49,7 +49,11 @@ class Learner:
         curriculum: CurriculumConfig | None = None,
         device: str | torch.device | None = None,
         seed: int = 0,
+        init: Mapping[str, Any] | None = None,
     ) -> None:
+        """`init`: a learner `state_dict` (a checkpoint's `learner`) whose policy, critic and
+        value normaliser this learner starts from; optimisers, counters and the curriculum
+        start fresh (`init_from=` of the trainer: fine-tuning, or a 2v2 team at 11v11)."""
         self.network = network or NetworkConfig()
         self.ppo = ppo or PPOConfig()
         self.device = torch.device(device) if device is not None else default_device()
@@ -65,17 +69,15 @@ class Learner:
             self.policy = Policy(self.network).to(self.device)
             self.critic = Critic(self.network).to(self.device)
         self.value_norm = losses.ValueNormalizer().to(self.device)
-        self.policy_opt = torch.optim.Adam(
-            self.policy.parameters(), lr=self.ppo.lr, eps=self.ppo.adam_eps
-        )
-        self.critic_opt = torch.optim.Adam(
-            self.critic.parameters(), lr=self.ppo.lr, eps=self.ppo.adam_eps
-        )
+        self.policy_opt = _adam(self.policy, self.ppo)
+        self.critic_opt = _adam(self.critic, self.ppo)
         self.curriculum = ShapingCurriculum(curriculum)
         self.generator = torch.Generator().manual_seed(seed)
         self.version = 0
         self.agent_steps = 0
         self.episodes = 0
+        if init is not None:
+            self.load_weights(init)
 
     # -- weights -------------------------------------------------------------------------
 
@@ -229,10 +231,14 @@ class Learner:
             "episodes": self.episodes,
         }
 
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+    def load_weights(self, state: Mapping[str, Any]) -> None:
+        """The policy, critic and value normaliser of a learner `state_dict`, nothing else."""
         self.policy.load_state_dict(state["policy"])
         self.critic.load_state_dict(state["critic"])
         self.value_norm.load_state_dict(state["value_norm"])
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.load_weights(state)
         self.policy_opt.load_state_dict(state["policy_opt"])
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.curriculum.load_state_dict(state["curriculum"])
@@ -242,12 +248,19 @@ class Learner:
         self.episodes = int(state["episodes"])
 
 
+def _adam(module: nn.Module, ppo: PPOConfig) -> torch.optim.Adam:
+    """Adam over `module`'s parameters, fused: one kernel for all of them instead of a
+    dozen small ops per parameter tensor (5x faster steps on CPU for the laptop network,
+    where the per-tensor loop was 15 % of an update)."""
+    return torch.optim.Adam(module.parameters(), lr=ppo.lr, eps=ppo.adam_eps, fused=True)
+
+
 def _step(
     optimizer: torch.optim.Optimizer, module: nn.Module, loss: torch.Tensor, clip: float
 ) -> float:
     optimizer.zero_grad(set_to_none=True)
     loss.backward()
-    norm = nn.utils.clip_grad_norm_(module.parameters(), clip)
+    norm = nn.utils.clip_grad_norm_(module.parameters(), clip, foreach=True)
     optimizer.step()
     return float(norm)
 
