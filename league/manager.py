@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from league.checkpoint import check_keys
@@ -38,14 +39,17 @@ from league.snapshots import League
 _STATE_KEYS = ("scheme", "scheme_state", "games")
 
 
-def make_scheme(config: SchemeConfig, *, seed: int = 0) -> OpponentScheme:
-    """The scheme a config describes; `seed` seeds its RNG (the League's draws)."""
+def make_scheme(
+    config: SchemeConfig, *, seed: int = 0, snapshot_dir: str | Path | None = None
+) -> OpponentScheme:
+    """The scheme a config describes; `seed` seeds its RNG (the League's draws), and a
+    League writes its snapshots to `snapshot_dir` when given (`league.store`)."""
     if isinstance(config, SelfPlayConfig):
         return SelfPlay.from_config(config, seed=seed)
     if isinstance(config, PolyakConfig):
         return PolyakOpponent.from_config(config, seed=seed)
     if isinstance(config, LeagueConfig):
-        return League.from_config(config, seed=seed)
+        return League.from_config(config, seed=seed, snapshot_dir=snapshot_dir)
     if isinstance(config, FixedConfig):
         return FixedOpponent.from_config(config, seed=seed)
     raise TypeError(
@@ -75,8 +79,10 @@ class LeagueManager:
         self._games: Counter[str] = Counter()
 
     @classmethod
-    def from_config(cls, config: SchemeConfig, *, seed: int = 0) -> LeagueManager:
-        return cls(make_scheme(config, seed=seed))
+    def from_config(
+        cls, config: SchemeConfig, *, seed: int = 0, snapshot_dir: str | Path | None = None
+    ) -> LeagueManager:
+        return cls(make_scheme(config, seed=seed, snapshot_dir=snapshot_dir))
 
     @property
     def scheme(self) -> OpponentScheme:

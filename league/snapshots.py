@@ -6,13 +6,13 @@ import logging
 from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from league.checkpoint import (
     check_keys,
-    clone_weights,
     make_rng,
     new_window,
     rng_state,
@@ -34,6 +34,7 @@ from league.core import (
 )
 from league.formulas import sampling_probabilities, windowed_win_rate
 from league.single import is_new_iteration
+from league.store import SnapshotStore, WeightsRef
 
 logger = logging.getLogger(__name__)
 
@@ -44,7 +45,7 @@ _MEMBER_KEYS = ("choice", "weights", "outcomes")
 @dataclass
 class _Member:
     choice: OpponentChoice
-    weights: Weights | None  # WEIGHTS members only, CPU, never modified
+    weights: WeightsRef | None  # WEIGHTS members only: in memory or a file (`SnapshotStore`)
     outcomes: deque[float]  # the learner's last `window` outcomes against it, oldest first
 
 
@@ -75,7 +76,11 @@ class League:
         include_latest: bool = False,
         handcrafted: Sequence[str] = (),
         seed: int = 0,
+        snapshot_dir: str | Path | None = None,
     ) -> None:
+        """`snapshot_dir`: write each snapshot there once and read it back on demand
+        (`league.store`); None keeps them in memory and in the state dict."""
+        self._store = SnapshotStore(snapshot_dir)
         self.config = LeagueConfig(
             snapshot_every=snapshot_every,
             psi=psi,
@@ -97,7 +102,9 @@ class League:
             self._add(choice, weights=None, outcomes=())
 
     @classmethod
-    def from_config(cls, config: LeagueConfig, *, seed: int = 0) -> League:
+    def from_config(
+        cls, config: LeagueConfig, *, seed: int = 0, snapshot_dir: str | Path | None = None
+    ) -> League:
         return cls(
             snapshot_every=config.snapshot_every,
             psi=config.psi,
@@ -107,6 +114,7 @@ class League:
             include_latest=config.include_latest,
             handcrafted=config.handcrafted,
             seed=seed,
+            snapshot_dir=snapshot_dir,
         )
 
     @property
@@ -139,7 +147,8 @@ class League:
 
     def opponent_weights(self, opponent_id: str) -> Weights | None:
         self.describe(opponent_id)
-        return self._members[self._index[opponent_id]].weights
+        ref = self._members[self._index[opponent_id]].weights
+        return None if ref is None else self._store.get(ref)
 
     def record(self, results: Sequence[GameResult]) -> None:
         for result in results:
@@ -172,7 +181,7 @@ class League:
         choice = OpponentChoice(
             opponent_id=snapshot_id(iteration), kind=OpponentKind.WEIGHTS, version=iteration
         )
-        self._add(choice, weights=clone_weights(weights), outcomes=())
+        self._add(choice, weights=self._store.put(choice.opponent_id, weights), outcomes=())
         logger.info(
             "snapshot of iteration %d joins the league (%d members)", iteration, len(self._members)
         )
@@ -194,7 +203,9 @@ class League:
             "members": [
                 {
                     "choice": member.choice.to_state(),
-                    "weights": None if member.weights is None else dict(member.weights),
+                    "weights": None
+                    if member.weights is None
+                    else self._store.saved(member.weights),
                     "outcomes": list(member.outcomes),
                 }
                 for member in self._members
@@ -225,14 +236,21 @@ class League:
         self._last_snapshot_iteration = state["last_snapshot_iteration"]
         self._members, self._index, self._win_rates, self._p = [], {}, [], None
         for choice, member_state in zip(choices, state["members"], strict=True):
-            weights = member_state["weights"]
             self._add(
                 choice,
-                weights=None if weights is None else clone_weights(weights),
+                weights=self._restored(choice.opponent_id, member_state["weights"]),
                 outcomes=member_state["outcomes"],
             )
         self._evicted = set(state["evicted"])
         self._evict_to_max_size()
+
+    def _restored(self, opponent_id: str, saved: WeightsRef | None) -> WeightsRef | None:
+        """A saved member's weights: a file is checked and kept where it is; weights saved
+        in the state (memory leagues, older checkpoints) go into this league's store."""
+        if isinstance(saved, str):
+            self._store.check(saved)
+            return saved
+        return None if saved is None else self._store.put(opponent_id, saved)
 
     def _fixed_choices(self) -> list[OpponentChoice]:
         choices = [
@@ -246,7 +264,7 @@ class League:
         return choices
 
     def _add(
-        self, choice: OpponentChoice, *, weights: Weights | None, outcomes: Iterable[float]
+        self, choice: OpponentChoice, *, weights: WeightsRef | None, outcomes: Iterable[float]
     ) -> None:
         if choice.opponent_id in self._index:
             raise ValueError(f"{choice.opponent_id!r} is already in the league")

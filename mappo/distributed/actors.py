@@ -24,7 +24,10 @@ from typing import Any, cast
 import ray
 import torch
 from ray.actor import ActorHandle
-from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+from ray.util.scheduling_strategies import (
+    NodeAffinitySchedulingStrategy,
+    PlacementGroupSchedulingStrategy,
+)
 
 from football_env.params import EnvParams
 from league.core import OpponentChoice, OpponentKind, OpponentScheme, Weights
@@ -175,10 +178,11 @@ class LearnerHost:
         device: str,
         seed: int,
         num_threads: int,
+        init: Mapping[str, Any] | None = None,
     ) -> None:
         torch.set_num_threads(num_threads)
         self.learner = Learner(
-            network=network, ppo=ppo, curriculum=curriculum, device=device, seed=seed
+            network=network, ppo=ppo, curriculum=curriculum, device=device, seed=seed, init=init
         )
         self._published: Published | None = None
 
@@ -275,8 +279,14 @@ def start_learner(
 
 
 def start_league(scheme: OpponentScheme) -> ActorHandle:
-    """A `LeagueManager` actor over `scheme`; it only bookkeeps, so it holds no CPU."""
-    return cast(ActorHandle, _LeagueActor.options(num_cpus=0).remote(scheme))
+    """A `LeagueManager` actor over `scheme`; it only bookkeeps, so it holds no CPU. It runs
+    on the driver's node, where the run's folder (and a league's snapshot files) live."""
+    here = NodeAffinitySchedulingStrategy(
+        node_id=ray.get_runtime_context().get_node_id(), soft=False
+    )
+    return cast(
+        ActorHandle, _LeagueActor.options(num_cpus=0, scheduling_strategy=here).remote(scheme)
+    )
 
 
 def submit_evaluation(weights: ray.ObjectRef, **kwargs: Any) -> ray.ObjectRef:
