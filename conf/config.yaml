@@ -19,6 +19,8 @@ name: default  # names the output folder and the wandb run
 seed: 0
 iterations: 100  # learner updates; a resumed run continues up to this number
 resume: null  # a checkpoint file, a checkpoints/ folder or an earlier run's output folder
+init_from: null  # the same kinds of source: start the policy and critic from its weights
+                 # (optimisers, counters, league fresh), e.g. a 2v2 team trained on at 11v11
 out_dir: ${hydra:runtime.output_dir}  # checkpoints, eval tables, video, wandb run, log
 
 ppo:  # mappo.config.PPOConfig: clip and epochs from the paper, the rest MAPPO's defaults
@@ -39,8 +41,9 @@ ppo:  # mappo.config.PPOConfig: clip and epochs from the paper, the rest MAPPO's
 
 curriculum:  # reward shaping stays on until the team scores in > threshold of `window` games
   enabled: true
-  threshold: 0.75
+  threshold: 0.75  # 1.0: shaping stays on for the whole run
   window: 100
+  count: all  # which games fill the window: all, or `policies` (not the handcrafted teams)
 
 run:  # mappo.runner.RunConfig (the worker counts and lengths are in `system`)
   both_sides: false  # self-play: learn from both teams' experience
@@ -49,6 +52,8 @@ run:  # mappo.runner.RunConfig (the worker counts and lengths are in `system`)
   eval_opponents: [random, naive, teamwork]
   checkpoint_every: 10  # iterations; the final iteration is always checkpointed
   keep_checkpoints: 3
+  max_minutes: null  # a wall-clock budget: stop after this many minutes of training, then
+                     # checkpoint and evaluate as after the last iteration; null: no budget
 
 hydra:
   help:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,8 +20,9 @@ import numpy as np
 
 from football_env.params import EnvParams
 from league import LeagueManager, SchemeConfig, SelfPlayConfig
+from league.store import SnapshotError
 from mappo import metrics as M
-from mappo.checkpoint import load_checkpoint, save_checkpoint, with_config
+from mappo.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, with_config
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.evaluation import evaluate
@@ -49,6 +50,7 @@ class RunConfig:
     eval_opponents: tuple[str, ...] = ("random", "naive", "teamwork")
     checkpoint_every: int = 10  # iterations; 0 disables
     keep_checkpoints: int = 3
+    max_minutes: float | None = None  # wall-clock budget of `run` (this process); None: none
 
     def __post_init__(self) -> None:
         for name in ("num_workers", "games_per_worker", "fragment_length", "chunk_length"):
@@ -60,6 +62,27 @@ class RunConfig:
                 f"run.fragment_length ({self.fragment_length}) must be a multiple of "
                 f"run.chunk_length ({self.chunk_length})"
             )
+        if self.max_minutes is not None and not self.max_minutes > 0:
+            raise ValueError(f"run.max_minutes must be > 0 or null, got {self.max_minutes}")
+
+
+class Deadline:
+    """When a run's wall-clock budget (`RunConfig.max_minutes`) is spent.
+
+        deadline = Deadline(run.max_minutes)     # starts now; None never expires
+        while version < iterations and not deadline.expired():
+            iterate()
+
+    The check is between iterations: the iteration running when the budget ends finishes,
+    so a run overshoots by at most one iteration (and its evaluation and checkpoint).
+    """
+
+    def __init__(self, minutes: float | None, *, clock: Callable[[], float] = time.monotonic):
+        self.clock = clock
+        self.end = None if minutes is None else clock() + 60.0 * minutes
+
+    def expired(self) -> bool:
+        return self.end is not None and self.clock() >= self.end
 
 
 WORKERS_KEY = "workers"  # checkpoint key of the rollout workers' states, one per worker
@@ -111,6 +134,11 @@ class Checkpoints:
     def checkpoint_dir(self) -> Path | None:
         return self.out_dir / "checkpoints" if self.out_dir is not None else None
 
+    @property
+    def snapshot_dir(self) -> Path | None:
+        """Where a league writes its snapshots (checkpoints refer to the files)."""
+        return self.out_dir / "snapshots" if self.out_dir is not None else None
+
     def save(self) -> Path | None:
         """Write the runner's `state_dict` as the checkpoint of its learner's version."""
         if self.checkpoint_dir is None:
@@ -124,8 +152,12 @@ class Checkpoints:
 
     def resume(self, path: str | Path) -> None:
         """Continue from a checkpoint file or directory (the newest file in it); files of
-        either runner load in both."""
-        self.load_state_dict(load_checkpoint(path))
+        either runner load in both. A league snapshot file it refers to that is gone or
+        damaged is a `CheckpointError`."""
+        try:
+            self.load_state_dict(load_checkpoint(path))
+        except SnapshotError as error:
+            raise CheckpointError(f"{path}: {error}") from None
 
     def _version(self) -> int:
         raise NotImplementedError
@@ -152,7 +184,9 @@ class LocalRunner(Checkpoints):
         device: str | None = None,
         log_fn: LogFn | None = None,
         simulator: SimulatorConfig | None = None,
+        init: Mapping[str, Any] | None = None,
     ) -> None:
+        """`init`: a learner state dict to start the policy and critic from (`Learner`)."""
         self.env_params = env_params
         self.simulator = simulator
         self.run_config = run = run or RunConfig()
@@ -162,9 +196,16 @@ class LocalRunner(Checkpoints):
         self.log_fn = log_fn
         self.config: dict[str, Any] | None = None  # the resolved run config, saved in checkpoints
         self.learner = Learner(
-            network=self.network, ppo=ppo, curriculum=curriculum, device=device, seed=seed
+            network=self.network,
+            ppo=ppo,
+            curriculum=curriculum,
+            device=device,
+            seed=seed,
+            init=init,
         )
-        self.league = LeagueManager.from_config(opponent or SelfPlayConfig(), seed=seed)
+        self.league = LeagueManager.from_config(
+            opponent or SelfPlayConfig(), seed=seed, snapshot_dir=self.snapshot_dir
+        )
         self.league.on_learner_update(self.learner.weights(), self.learner.version)
         self.workers = [
             RolloutWorker(
@@ -229,10 +270,14 @@ class LocalRunner(Checkpoints):
         return metrics
 
     def run(self, iterations: int) -> list[dict[str, float]]:
-        """Iterate until the learner reaches `iterations` updates (resumed runs continue)."""
+        """Iterate until the learner reaches `iterations` updates (resumed runs continue) or
+        `run.max_minutes` have passed since this call, whichever comes first."""
         history = []
-        while self.learner.version < iterations:
+        deadline = Deadline(self.run_config.max_minutes)
+        while self.learner.version < iterations and not deadline.expired():
             history.append(self.iterate())
+        if deadline.expired():
+            log.info("wall-clock budget of %s minutes spent", self.run_config.max_minutes)
         return history
 
     def evaluate(self, games: int | None = None) -> dict[str, float]:

@@ -115,6 +115,7 @@ class TrainSettings:
     seed: int
     iterations: int  # train until the learner has made this many updates
     resume: Path | None  # a checkpoint file, a checkpoints folder or a run's output folder
+    init_from: Path | None  # the same kinds of source: a fresh run starts from its weights
     out_dir: Path
     env: EnvParams
     network: NetworkConfig
@@ -195,6 +196,7 @@ class TrainSchema:
     seed: int = 0
     iterations: int = 100
     resume: Optional[str] = None  # noqa: UP045 (OmegaConf needs Optional)
+    init_from: Optional[str] = None  # noqa: UP045 (OmegaConf needs Optional)
     out_dir: str = MISSING  # `${hydra:runtime.output_dir}`: everything the run writes
     env: Any = MISSING
     network: Any = MISSING
@@ -232,8 +234,10 @@ def build(cfg: DictConfig) -> TrainSettings:
     if not isinstance(values["iterations"], int) or values["iterations"] < 1:
         raise ConfigError(f"iterations must be a positive integer, got {values['iterations']!r}")
     resume = values["resume"]
-    if resume is not None and not Path(resume).exists():
-        raise ConfigError(f"resume: no checkpoint file or folder at {resume}")
+    for key in ("resume", "init_from"):
+        if values[key] is not None and not Path(values[key]).exists():
+            raise ConfigError(f"{key}: no checkpoint file or folder at {values[key]}")
+    init_from = values["init_from"]
     system_values = values["system"]
     run_values = {**values["run"], **{k: system_values[k] for k in SYSTEM_RUN_FIELDS}}
     run_paths = {k: f"system.{k}" for k in SYSTEM_RUN_FIELDS}
@@ -244,6 +248,7 @@ def build(cfg: DictConfig) -> TrainSettings:
         seed=values["seed"],
         iterations=values["iterations"],
         resume=None if resume is None else Path(resume),
+        init_from=None if init_from is None else Path(init_from),
         out_dir=Path(values["out_dir"]),
         env=make_config("env", EnvParams, values["env"]),
         network=make_config("network", NetworkConfig, values["network"]),

@@ -41,9 +41,11 @@ from omegaconf import DictConfig, OmegaConf
 from football_env.render import render_recording, write_video
 from football_env.viewer import write_viewer
 from mappo import schema
-from mappo.checkpoint import CheckpointError
+from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
+from mappo.config import NetworkConfig
 from mappo.evaluation import EvalResult, evaluate
 from mappo.history import METRICS_FILE, MetricsLog
+from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner, LogFn
 from mappo.schema import ConfigError, TrainSettings
@@ -96,7 +98,12 @@ class Runner(Protocol):
 @contextlib.contextmanager
 def build_runner(settings: TrainSettings, *, log_fn: LogFn) -> Iterator[Runner]:
     """The training system `settings.system.runner` names, writing under `out_dir`; closed
-    (Ray actors killed) when the `with` block ends."""
+    (Ray actors killed) when the `with` block ends. With `init_from` (and no `resume`, which
+    brings its own weights) the learner starts from that checkpoint's weights."""
+    init = None
+    if settings.init_from is not None and settings.resume is None:
+        init = initial_weights(settings.init_from, settings.network)
+        log.info("policy and critic start from %s", settings.init_from)
     parts: dict[str, Any] = {
         "env_params": settings.env,
         "network": settings.network,
@@ -109,6 +116,7 @@ def build_runner(settings: TrainSettings, *, log_fn: LogFn) -> Iterator[Runner]:
         "device": settings.system.device,
         "log_fn": log_fn,
         "simulator": settings.simulator,
+        "init": init,
     }
     if settings.ray is None:
         with LocalRunner(**parts) as local:
@@ -213,6 +221,25 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
                 VIDEO, out / VIDEO_FILE, iteration, caption=f"policy vs {VIDEO_OPPONENT}"
             )
     return TrainResult(iteration, results, checkpoint, logger.run_dir, videos)
+
+
+def initial_weights(source: Path, network: NetworkConfig) -> dict[str, Any]:
+    """The learner weights of the checkpoint at `source` (`init_from=`), checked against
+    `network`: the attention networks take any team size, but not other layer sizes."""
+    content = load_checkpoint(checkpoint_source(source))
+    learner = content.get("learner")
+    if not isinstance(learner, dict):
+        raise CheckpointError(f"init_from: {source} holds no learner weights")
+    try:
+        Learner(network=network, device="cpu", init=learner)
+    except (KeyError, RuntimeError) as error:
+        trained = content.get(CONFIG_KEY, {}).get("network")
+        first = str(error).strip().splitlines()[0]
+        raise CheckpointError(
+            f"init_from: the weights of {source} do not fit this run's network "
+            f"({network}; they were trained with {trained}): {first}"
+        ) from None
+    return learner
 
 
 def checkpoint_source(path: Path) -> Path:

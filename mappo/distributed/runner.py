@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,7 @@ from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 from mappo.runner import (
     WORKERS_KEY,
     Checkpoints,
+    Deadline,
     LogFn,
     RunConfig,
     load_worker_states,
@@ -92,7 +94,9 @@ class RayRunner(Checkpoints):
         device: str | None = None,
         log_fn: LogFn | None = None,
         simulator: SimulatorConfig | None = None,
+        init: Mapping[str, Any] | None = None,
     ) -> None:
+        """`init`: a learner state dict to start the policy and critic from (`Learner`)."""
         self.env_params = env_params
         self.simulator = simulator
         self.run_config = run or RunConfig()
@@ -124,7 +128,10 @@ class RayRunner(Checkpoints):
         self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
         try:  # anything that fails on the way leaves no actor, reservation or cluster behind
             self._reservation = group = reserve(plan.bundles, timeout_s=system.reserve_timeout_s)
-            self.league = start_league(make_scheme(opponent or SelfPlayConfig(), seed=seed))
+            scheme = make_scheme(
+                opponent or SelfPlayConfig(), seed=seed, snapshot_dir=self.snapshot_dir
+            )
+            self.league = start_league(scheme)
             self._services.append(self.league)
             self.learner_actor = start_learner(
                 num_cpus=plan.learner_cpus,
@@ -136,6 +143,7 @@ class RayRunner(Checkpoints):
                 device=device or ("cuda" if plan.learner_gpus else "cpu"),
                 seed=seed,
                 num_threads=max(1, int(plan.learner_cpus)),
+                init=init,
             )
             self._services.append(self.learner_actor)
             self._published: Published = ray.get(self.learner_actor.publish.remote())
@@ -292,12 +300,14 @@ class RayRunner(Checkpoints):
         return metrics
 
     def run(self, iterations: int) -> list[dict[str, float]]:
-        """Iterate until the learner reaches `iterations` updates (resumed runs continue).
+        """Iterate until the learner reaches `iterations` updates (resumed runs continue) or
+        `run.max_minutes` have passed since this call, whichever comes first.
 
         Evaluations still running at the end are waited for; their `eval/*` metrics join the
         last iteration's (and are logged with it once more)."""
         history = []
-        while self.version < iterations:
+        deadline = Deadline(self.run_config.max_minutes)
+        while self.version < iterations and not deadline.expired():
             history.append(self.iterate())
         final = self._finished_evaluation(wait=True)
         if final and history:

@@ -144,6 +144,25 @@ def test_state_dict_continues_exactly(batches) -> None:
     assert not torch.equal(reshuffled.policy.mean_head.weight, original.policy.mean_head.weight)
 
 
+def test_init_starts_from_the_weights_and_nothing_else(batches) -> None:
+    trained = make_learner(seed=0)
+    trained.update(batches[0])
+    fresh = make_learner(seed=1, init=roundtrip(trained.state_dict()))
+    for key, value in parameters(trained).items():
+        assert torch.equal(parameters(fresh)[key], value), key
+    assert torch.equal(fresh.value_norm.running_mean, trained.value_norm.running_mean)
+    # counters, optimiser moments and the curriculum start fresh
+    assert (fresh.version, fresh.agent_steps, fresh.episodes) == (0, 0, 0)
+    assert fresh.policy_opt.state_dict()["state"] == {}
+    assert fresh.curriculum.state_dict() == make_learner().curriculum.state_dict()
+
+
+def test_init_from_other_layer_sizes_fails() -> None:
+    wider = Learner(network=dataclasses.replace(NET, lstm_size=32), device="cpu")
+    with pytest.raises(RuntimeError, match="size mismatch"):
+        make_learner(init=wider.state_dict())
+
+
 def scored(goals_for: int) -> GameResult:
     return GameResult.from_goals(
         opponent_id="latest", goals_for=goals_for, goals_against=1, policy_version=0

@@ -14,7 +14,7 @@ from league.core import METRIC_GAMES_TOTAL, metric_games
 from mappo import metrics as M
 from mappo.checkpoint import checkpoint_name, list_checkpoints
 from mappo.config import NetworkConfig, PPOConfig
-from mappo.runner import LocalRunner, RunConfig
+from mappo.runner import Deadline, LocalRunner, RunConfig
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 BOT = handcrafted_id("random")
@@ -182,3 +182,26 @@ def test_a_resumed_run_is_the_run_that_never_stopped(tmp_path: Path) -> None:
         assert torch.equal(resumed.learner.critic.state_dict()[key], value), key
     assert resumed.learner.agent_steps == straight.learner.agent_steps
     assert resumed.league.state_dict() == straight.league.state_dict()
+
+
+def test_a_deadline_expires_after_its_minutes() -> None:
+    now = [100.0]
+    deadline = Deadline(1.5, clock=lambda: now[0])
+    now[0] += 89.9
+    assert not deadline.expired()
+    now[0] += 0.1  # 90 s = 1.5 minutes
+    assert deadline.expired()
+    assert not Deadline(None, clock=lambda: now[0] * 1e9).expired()
+
+
+def test_the_budget_stops_a_run_between_iterations() -> None:
+    runner = make_runner(None, max_minutes=1e-6, eval_every=0)
+    history = runner.run(iterations=50)  # the budget is spent within the first iteration
+    assert len(history) == 1
+    assert runner.learner.version == 1
+
+
+@pytest.mark.parametrize("minutes", [0.0, -1.0])
+def test_a_budget_must_be_positive(minutes: float) -> None:
+    with pytest.raises(ValueError, match="max_minutes"):
+        RunConfig(max_minutes=minutes)

@@ -288,3 +288,51 @@ def test_a_recorded_policy_game_is_that_game_of_an_evaluation():
         (final[:, 0] > final[:, 1]).sum(),
         (final[:, 0] < final[:, 1]).sum(),
     )
+
+
+def test_a_wall_clock_budget_ends_the_run_with_its_checkpoint_and_evaluation(tmp_path):
+    out = tmp_path / "run"
+    # 0.001 minutes is spent during the first iteration; 1,000 iterations are never reached
+    run_train(tmp_path / "cwd", "iterations=1000", "run.max_minutes=0.001", f"hydra.run.dir={out}")
+    check_outputs(out, iteration=1, seed=0)
+    assert "wall-clock budget of 0.001 minutes spent" in (out / "train.log").read_text()
+
+
+def test_init_from_starts_a_2v2_run_from_a_1v1_runs_weights(tiny_run, tmp_path):
+    _, first, _ = tiny_run
+    out = tmp_path / "run"
+    run_train(
+        tmp_path / "cwd",
+        "iterations=1",
+        "env.team_sizes=[2,2]",
+        f"init_from={first}",
+        f"hydra.run.dir={out}",
+        "logger=disabled",
+    )
+    assert f"policy and critic start from {first}" in (out / "train.log").read_text()
+    assert load_checkpoint(out / "checkpoints")["iteration"] == 1  # counters start at 0
+
+
+def test_init_from_weights_of_other_sizes_is_one_line(tiny_run, tmp_path):
+    _, first, _ = tiny_run
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mappo.train",
+            *TINY,
+            "iterations=1",
+            "network.lstm_size=16",
+            f"init_from={first}",
+            f"hydra.run.dir={tmp_path / 'run'}",
+            "logger=disabled",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 1
+    (line,) = done.stderr.strip().splitlines()
+    assert line.startswith("checkpoint error: init_from: the weights of ")
+    assert "do not fit this run's network" in line
