@@ -1,18 +1,26 @@
 # @package _global_
-# 2 vs 2 on a laptop's CPU (1,000 updates took 26 minutes on 2 cores): players spawn anywhere in
-# their half, so the policy also plays from 11v11 kick-off spots (transfer: evaluate it at
-# team_size=11). Opponents: `league_mixed` (its own snapshots, the latest policy, the random
-# and naive teams); a small attention network and the fast small-run PPO settings.
+# 2 vs 2 on a laptop's CPU for one hour of wall clock (run.max_minutes), evaluations
+# included. Players spawn anywhere in their half, so the policy also plays from 11v11
+# kick-off spots (transfer: evaluate it at team_size=11, or start laptop_11v11 from it).
 #   python -m mappo.train experiment=laptop_2v2
+# Why these settings (issue 13, measured on 2 cores):
+# - Shaping stays on for the whole run. With the paper's rule (off once the team scores in
+#   > 75 % of 100 games) the random team in the pool switched it off before update 50 and
+#   the run then learned from goals alone: 0.18 against naive after 1,000 updates, where the
+#   same run with shaping kept on scored 0.80 (and 0.73 against teamwork).
+# - The league: its own snapshots (the newest 20), the latest policy, and the three bots;
+#   p ∝ w^ψ draws whoever beats the team most often, so teamwork is trained against while it
+#   wins. The bots are thus not held out: these presets train to beat them.
+# - A small attention network, one process, one torch thread, 32 games x 100 steps per update.
 defaults:
   - override /env: 2v2  # spawn: random
   - override /network: attention
-  - override /opponent: league_mixed  # snapshots, the latest policy, random and naive
+  - override /opponent: league_laptop  # 20 snapshots, the latest policy, the three bots
   - override /system: local
   - override /logger: wandb_offline
 
 name: laptop_2v2
-iterations: 1000
+iterations: 100000  # the wall-clock budget ends the run
 
 network:
   hidden_size: 64
@@ -25,6 +33,9 @@ ppo:
   num_minibatches: 8
   entropy_coef: 0.0
 
+curriculum:
+  threshold: 1.0  # shaping stays on for the whole run (no window can score in > 100 %)
+
 system:
   num_workers: 1
   games_per_worker: 32
@@ -34,6 +45,7 @@ system:
   torch_threads: 1
 
 run:
+  max_minutes: 60
   eval_every: 50
   eval_games: 100
   checkpoint_every: 50

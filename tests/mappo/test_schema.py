@@ -63,7 +63,14 @@ def settings(*overrides: str) -> TrainSettings:
 def test_every_group_has_the_options_the_design_names():
     assert options("env") == ["11v11", "1v1", "2v2", "5v5", "rcss_11v11", "rcss_2v2"]
     assert options("network") == ["attention", "feedforward"]
-    assert options("opponent") == ["fixed", "league", "league_mixed", "polyak", "self_play"]
+    assert options("opponent") == [
+        "fixed",
+        "league",
+        "league_laptop",
+        "league_mixed",
+        "polyak",
+        "self_play",
+    ]
     assert options("system") == ["cluster", "local", "ray_local"]
     assert options("logger") == ["disabled", "wandb_offline", "wandb_online"]
     assert set(options("experiment")) >= {
@@ -180,7 +187,8 @@ def test_command_line_overrides_beat_the_preset(hydra_context):
 def test_every_preset_takes_every_opponent(hydra_context, preset):
     # presets set no opponent keys, so `opponent=<any>` composes (the other groups' options
     # share one schema each)
-    schemes = {"league_mixed": "league"}  # an option that is another scheme's settings
+    # options that are another scheme's settings
+    schemes = {"league_mixed": "league", "league_laptop": "league"}
     for option in options("opponent"):
         name = composed(f"experiment={preset}", f"opponent={option}").opponent.name
         assert name == schemes.get(option, option)

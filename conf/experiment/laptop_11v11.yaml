@@ -1,0 +1,46 @@
+# @package _global_
+# Full 11 vs 11 on a laptop's CPU for 3 hours of wall clock (run.max_minutes), best started
+# from a laptop_2v2 team (the attention networks take any number of players, so its weights
+# fit as they are; optimisers, counters and the league start fresh):
+#   python -m mappo.train experiment=laptop_11v11 init_from=outputs/laptop_2v2/<date>
+# The laptop_2v2 settings (see there for why) at 11 a side, with 16 games per fragment: an
+# update learns from 17,600 agent-steps. Not yet measured to its goal (issue 13: >= 0.95
+# against naive, >= 0.85 against teamwork and >= 0.65 against the best 2v2 team at 11v11).
+defaults:
+  - override /env: 11v11  # spawn: formation (the kick-off spots of FORMATION_11)
+  - override /network: attention
+  - override /opponent: league_laptop  # 20 snapshots, the latest policy, the three bots
+  - override /system: local
+  - override /logger: wandb_offline
+
+name: laptop_11v11
+iterations: 100000  # the wall-clock budget ends the run
+
+network:
+  hidden_size: 64
+  embed_size: 32
+  num_heads: 2
+  lstm_size: 64
+
+ppo:
+  lr: 1.0e-3
+  num_minibatches: 8
+  entropy_coef: 0.0
+
+curriculum:
+  threshold: 1.0  # shaping stays on for the whole run (see laptop_2v2)
+
+system:
+  num_workers: 1
+  games_per_worker: 16
+  fragment_length: 100
+  chunk_length: 25
+  device: cpu
+  torch_threads: 1
+
+run:
+  max_minutes: 180
+  eval_every: 25
+  eval_games: 100
+  checkpoint_every: 25
+  keep_checkpoints: 5
