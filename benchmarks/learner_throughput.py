@@ -1,0 +1,166 @@
+"""Where an update's time goes: the learner and the rollout worker measured apart, per team
+size and network, on this machine (no Ray).
+
+    python benchmarks/learner_throughput.py                          # 1v1, 2v2, 11v11 x both
+    python benchmarks/learner_throughput.py --team-sizes 2 --networks laptop --threads 2
+    python benchmarks/learner_throughput.py --device cuda            # the learner on a GPU
+
+Per row: one `RolloutWorker` plays `--games` games of self-play for `--fragment` steps
+(the laptop presets' 32 x 100), then `Learner.update` trains on that fragment (the PPO
+settings of the laptop presets: 5 epochs, 8 minibatches, 25-step chunks). After a warm-up
+fragment and update (numba and torch warm up), `--repeats` of each are timed:
+
+- collected: agent-steps per second of `collect` (the learning team's players, inference
+  for both teams and the env included);
+- learned: agent-steps per second of `update` (all epochs; fragment-to-tensor copy
+  included), the median and the fastest repeat;
+- learner share: learn / (collect + learn) of a sequential local runner's wall time.
+
+Times are wall clock (`time.perf_counter`) with the CPU time of this process beside it: on
+a shared machine the CPU-time figure is the steadier one. Only torch, numpy, numba and
+the project's env and learner are imported (a GPU box without Ray, Hydra or wandb runs it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import torch
+
+from football_env.params import EnvParams
+from mappo.config import NetworkConfig, PPOConfig
+from mappo.learner import Learner
+from mappo.rollout import RolloutWorker
+
+NETWORKS = {
+    "laptop": NetworkConfig(hidden_size=64, embed_size=32, num_heads=2, lstm_size=64),
+    "paper": NetworkConfig(),  # hidden 128, embed 64, 4 heads, LSTM 128
+}
+LAPTOP_PPO = PPOConfig(lr=1e-3, num_minibatches=8, entropy_coef=0.0)  # the laptop presets'
+
+
+@dataclass(frozen=True)
+class Row:
+    team_size: int
+    network: str
+    device: str
+    agent_steps: int  # per fragment and update
+    collect_s: float  # median wall seconds of one fragment
+    learn_s: float  # median wall seconds of one update
+    learn_best_s: float
+    learn_cpu_s: float  # median CPU seconds of this process per update
+
+    @property
+    def collected(self) -> float:
+        return self.agent_steps / self.collect_s
+
+    @property
+    def learned(self) -> float:
+        return self.agent_steps / self.learn_s
+
+    @property
+    def share(self) -> float:
+        return self.learn_s / (self.learn_s + self.collect_s)
+
+
+def timed(fn: Callable[[], object]) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of this process) of `fn()`, CUDA work included."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    fn()
+    if torch.cuda.is_available():
+        torch.cuda.synchronize()
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def measure(
+    team_size: int, network: str, *, games: int, fragment: int, repeats: int, device: str
+) -> Row:
+    config = NETWORKS[network]
+    worker = RolloutWorker(
+        env_params=EnvParams.for_team_size(team_size),
+        num_games=games,
+        network=config,
+        fragment_length=fragment,
+        chunk_length=25,
+        seed=0,
+    )
+    learner = Learner(network=config, ppo=LAPTOP_PPO, device=device, seed=0)
+    worker.set_weights(learner.weights(), learner.version)
+    fragment_, _ = worker.collect()  # warm-up: numba compiles, torch allocates
+    learner.update(fragment_)
+    collects, learns = [], []
+    for _ in range(repeats):
+        wall = time.perf_counter()
+        fragment_, _ = worker.collect()
+        collects.append(time.perf_counter() - wall)
+        learns.append(timed(lambda batch=fragment_: learner.update(batch)))
+        worker.set_weights(learner.weights(), learner.version)
+    return Row(
+        team_size=team_size,
+        network=network,
+        device=device,
+        agent_steps=fragment_[0].agent_steps,
+        collect_s=statistics.median(collects),
+        learn_s=statistics.median(w for w, _ in learns),
+        learn_best_s=min(w for w, _ in learns),
+        learn_cpu_s=statistics.median(c for _, c in learns),
+    )
+
+
+def table(rows: list[Row]) -> str:
+    lines = [
+        "| team | network | device | agent-steps | collected steps/s | learned steps/s "
+        "(median / best) | learn CPU s | learner share |",
+        "|---|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r.team_size}v{r.team_size} | {r.network} | {r.device} | {r.agent_steps:,} "
+            f"| {r.collected:,.0f} | {r.learned:,.0f} / {r.agent_steps / r.learn_best_s:,.0f} "
+            f"| {r.learn_cpu_s:.2f} | {100 * r.share:.0f}% |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--team-sizes", type=int, nargs="+", default=[1, 2, 11])
+    parser.add_argument(
+        "--networks", nargs="+", choices=sorted(NETWORKS), default=["laptop", "paper"]
+    )
+    parser.add_argument("--games", type=int, default=32, help="games per fragment")
+    parser.add_argument("--fragment", type=int, default=100, help="steps per fragment")
+    parser.add_argument("--repeats", type=int, default=5, help="timed fragments and updates")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads")
+    parser.add_argument("--device", default="cpu", help="the learner's device")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    rows = []
+    for team_size in args.team_sizes:
+        for network in args.networks:
+            rows.append(
+                measure(
+                    team_size,
+                    network,
+                    games=args.games,
+                    fragment=args.fragment,
+                    repeats=args.repeats,
+                    device=args.device,
+                )
+            )
+            print(table(rows[-1:]).splitlines()[-1], flush=True)
+    print(
+        f"\n{args.games} games x {args.fragment} steps per fragment, self-play, 5 epochs x 8 "
+        f"minibatches; torch {torch.__version__}, {args.threads} thread(s), "
+        f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}\n"
+    )
+    print(table(rows))
+
+
+if __name__ == "__main__":
+    main()
