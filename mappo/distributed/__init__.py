@@ -13,7 +13,7 @@ Data flow of one fragment:
     worker ── ray.get(weights_ref), only when the version changed
     worker ── record.remote(results) ──► league
     worker ──► (trajectories_ref, info_ref, state_ref)   three return objects
-    driver ── ray.wait(info refs) ── ray.get(info) ── resubmit collect at once
+    driver ── ray.wait(info refs) ── ray.get(info) ── resubmit collect (when there is room)
     driver ── keeps each worker's newest state_ref; a checkpoint resolves them
     driver ── learner.update.remote([trajectories_ref, ...]) ──► learner ── ray.get(refs)
     learner ── ray.put(new weights) ──► Published(version + 1) ──► driver (the registry)
@@ -24,7 +24,10 @@ workers: a dead worker then shows up as a `RayActorError` on exactly one referen
 waits for anyway, weights and the shaping flag travel with each call (no worker ever waits
 for the learner), and nothing needs a stop signal. The learner takes the freshest
 `batch_fragments` fragments that are ready, never a particular worker's; fragments more than
-`max_policy_lag` versions old are dropped and counted.
+`max_policy_lag` versions old are dropped and counted. The driver holds at most one update's
+worth of fragments: a worker whose fragment arrives while that buffer is full waits for the
+learner's next batch before it collects again (backpressure), so a slow learner bounds the
+object store instead of filling it with fragments that would age out.
 """
 
 from mappo.distributed.config import (

@@ -118,6 +118,7 @@ class RayRunner(Checkpoints):
         # per slot, the state after the worker's newest fragment that arrived (None: none yet)
         self._worker_states: list[ray.ObjectRef | None] = [None] * system.num_workers
         self._buffer: list[_Fragment] = []  # arrived, not yet used, of this generation
+        self._idle: list[int] = []  # slots that wait for room in the buffer (backpressure)
         self._generation = 0
         self._pending_eval: list[ray.ObjectRef] = []
         self._clock: float | None = None  # when the previous iteration ended
@@ -210,12 +211,39 @@ class RayRunner(Checkpoints):
         except RayActorError as error:
             self._replace(flight.slot, error)
             return
-        self._submit(flight.slot)
         self.collected_agent_steps += info.agent_steps
         self.arrived_fragments += 1
         if flight.generation == self._generation:
             self._buffer.append(_Fragment(info, flight.trajectories))
             self._worker_states[flight.slot] = flight.worker_state
+            if len(self._buffer) > self._capacity:  # the oldest arrival makes room
+                self._buffer.pop(0)
+                self.dropped_fragments += 1
+        if len(self._buffer) >= self._capacity:
+            self._idle.append(flight.slot)  # no fragment it collects now could be used
+        else:
+            self._submit(flight.slot)
+
+    @property
+    def _capacity(self) -> int:
+        """Fragments the driver holds for the next update: one update's worth.
+
+        Backpressure. A worker whose fragment arrives while the buffer is full waits until
+        the learner takes a batch, instead of collecting fragments that would only age out:
+        when the learner is the slow part (the paper's 11v11 network on CPU: 228 s per
+        update against seconds per fragment) the buffer otherwise grew by every fragment of
+        every worker until the lag bound dropped them, gigabytes of trajectories in Ray's
+        object store, spilled to disk. Now at most `num_workers` fragments are in flight and
+        `fragments_per_update` wait, and the fragments used are fresher.
+        """
+        return self.system.fragments_per_update
+
+    def _refill(self) -> None:
+        """Put the waiting workers back to work once the buffer has room."""
+        if len(self._buffer) < self._capacity:
+            idle, self._idle = self._idle, []
+            for slot in idle:
+                self._submit(slot)
 
     def _replace(self, slot: int, error: Exception) -> None:
         log.warning("rollout worker in slot %d died (%s); starting a new one", slot, error)
@@ -249,6 +277,7 @@ class RayRunner(Checkpoints):
             taken = set(chosen) | set(stale)
             batch = [self._buffer[i] for i in chosen]
             self._buffer = [f for i, f in enumerate(self._buffer) if i not in taken]
+            self._refill()
             if batch:
                 return batch
             self._wait()
@@ -390,6 +419,7 @@ class RayRunner(Checkpoints):
         self._published = ray.get(self.learner_actor.publish.remote())
         self._generation += 1
         self._buffer.clear()
+        self._refill()
         self._worker_states = [None] * len(self.workers)
 
     # -- shutdown ------------------------------------------------------------------------
@@ -410,6 +440,7 @@ class RayRunner(Checkpoints):
         self.workers = []
         self._inflight.clear()
         self._buffer.clear()
+        self._idle = []
         self._pending_eval = []
         if self._owns_ray:
             ray.shutdown()

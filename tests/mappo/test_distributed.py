@@ -25,7 +25,7 @@ from league import LeagueConfig
 from league.core import METRIC_GAMES_TOTAL, METRIC_SIZE
 from mappo import metrics as M
 from mappo.checkpoint import latest_checkpoint, load_checkpoint
-from mappo.config import NetworkConfig
+from mappo.config import NetworkConfig, PPOConfig
 from mappo.distributed import (
     DROPPED_FRAGMENTS,
     POLICY_LAG_MAX,
@@ -312,6 +312,25 @@ def test_ten_workers_share_four_cpus_under_a_strict_lag_bound(ray_cluster, caplo
         for metrics in history:
             assert metrics[M.POLICY_LAG] == 0
             assert metrics[POLICY_LAG_MAX] == 0
+    finally:
+        runner.close()
+
+
+def test_a_slow_learner_holds_back_the_workers(ray_cluster) -> None:
+    """Backpressure: with a learner far slower than its 3 workers (30 epochs on 1-fragment
+    batches), the driver never holds more than one update's fragments and each worker
+    delivers at most one fragment per update; without it every worker kept collecting
+    during the update, fragments that could only age out in the object store."""
+    system = RaySystemConfig(num_workers=3, batch_fragments=1, max_policy_lag=8)
+    runner = make_runner(system, ppo=PPOConfig(epochs=30, num_minibatches=4))
+    try:
+        for _ in range(3):
+            runner.iterate()
+            assert len(runner._buffer) <= 1
+            busy = sorted([f.slot for f in runner._inflight.values()] + runner._idle)
+            assert busy == [0, 1, 2]  # every worker is collecting or waiting for room
+        assert runner._idle  # the learner was the slow part: someone had to wait
+        assert runner.arrived_fragments <= 3 * (3 + 1)  # a round at start and per update
     finally:
         runner.close()
 
