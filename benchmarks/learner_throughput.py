@@ -35,6 +35,7 @@ import torch
 from football_env.params import EnvParams
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.learner import Learner
+from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker
 
 NETWORKS = {
@@ -68,6 +69,18 @@ class Row:
         return self.learn_s / (self.learn_s + self.collect_s)
 
 
+def self_play_worker(team_size: int, network: str, *, games: int, fragment: int) -> RolloutWorker:
+    """A self-play worker of `games` games and `fragment`-step fragments in 25-step chunks."""
+    return RolloutWorker(
+        env_params=EnvParams.for_team_size(team_size),
+        num_games=games,
+        network=NETWORKS[network],
+        fragment_length=fragment,
+        chunk_length=25,
+        seed=0,
+    )
+
+
 def timed(fn: Callable[[], object]) -> tuple[float, float]:
     """(wall seconds, CPU seconds of this process) of `fn()`, CUDA work included."""
     wall, cpu = time.perf_counter(), time.process_time()
@@ -80,16 +93,8 @@ def timed(fn: Callable[[], object]) -> tuple[float, float]:
 def measure(
     team_size: int, network: str, *, games: int, fragment: int, repeats: int, device: str
 ) -> Row:
-    config = NETWORKS[network]
-    worker = RolloutWorker(
-        env_params=EnvParams.for_team_size(team_size),
-        num_games=games,
-        network=config,
-        fragment_length=fragment,
-        chunk_length=25,
-        seed=0,
-    )
-    learner = Learner(network=config, ppo=LAPTOP_PPO, device=device, seed=0)
+    worker = self_play_worker(team_size, network, games=games, fragment=fragment)
+    learner = Learner(network=NETWORKS[network], ppo=LAPTOP_PPO, device=device, seed=0)
     worker.set_weights(learner.weights(), learner.version)
     fragment_, _ = worker.collect()  # warm-up: numba compiles, torch allocates
     learner.update(fragment_)
@@ -110,6 +115,16 @@ def measure(
         learn_best_s=min(w for w, _ in learns),
         learn_cpu_s=statistics.median(c for _, c in learns),
     )
+
+
+def collect_rate(team_size: int, network: str, *, games: int, fragment: int) -> float:
+    """Agent-steps/s of one `RolloutWorker` fragment of self-play after a warm-up one."""
+    worker = self_play_worker(team_size, network, games=games, fragment=fragment)
+    worker.set_weights(Policy(NETWORKS[network]).state_dict(), 0)
+    worker.collect()
+    begin = time.perf_counter()
+    trajectories, _ = worker.collect()
+    return trajectories[0].agent_steps / (time.perf_counter() - begin)
 
 
 def table(rows: list[Row]) -> str:
