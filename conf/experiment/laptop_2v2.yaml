@@ -12,6 +12,9 @@
 #   p ∝ w^ψ draws whoever beats the team most often, so teamwork is trained against while it
 #   wins. The bots are thus not held out: these presets train to beat them.
 # - A small attention network, one process, one torch thread, 32 games x 100 steps per update.
+# Measured (2 cores, 2 seeds side by side, 200-game tournaments at 2v2 after the hour): 0.73
+# and 0.52 against naive, 0.65 and 0.41 against teamwork; the goals of issue 13 (0.9, 0.8)
+# are not reached yet. README, Learning.
 defaults:
   - override /env: 2v2  # spawn: random
   - override /network: attention
