@@ -1,9 +1,12 @@
 # @package _global_
 # 1 vs 1 on a laptop's CPU in 20 minutes of wall clock (run.max_minutes), evaluations included.
 # The settings of laptop_2v2 (see there for why) at one player a side (at 1v1 `teamwork`
-# plays as `naive`). Measured on 2 cores, 2 seeds, with random and naive as the only bots
-# in the league: 0.39 and 0.19 against naive after 20 minutes (about 765 updates); the goal
-# of issue 13 (>= 0.85) is not reached yet.
+# plays as `naive`), but 128 games per update instead of 32. At 1v1 an update's cost is
+# mostly per-operation overhead, so four times the games cost about twice the time (learner
+# 3.9k -> 7.1k agent-steps/s, collection 10k -> 28k; benchmarks/learner_throughput.py), and
+# the larger batches learn faster per minute: with 32 games the two seeds scored 0.34 and
+# 0.20 against naive after 20 minutes (200-game tournaments), with 128 games
+# 0.985 and 0.915 (first 0.85 in training after 5.6 and 8.9 minutes). README, Learning.
 #   python -m mappo.train experiment=laptop_1v1
 defaults:
   - override /env: 1v1  # spawn: random
@@ -31,7 +34,7 @@ curriculum:
 
 system:
   num_workers: 1
-  games_per_worker: 32
+  games_per_worker: 128  # see above
   fragment_length: 100
   chunk_length: 25
   device: cpu
