@@ -5,7 +5,9 @@
 #   python -m mappo.train experiment=laptop_11v11 init_from=outputs/laptop_2v2/<date>
 # The laptop_2v2 settings (see there for why) at 11 a side, with 16 games per fragment: an
 # update learns from 17,600 agent-steps. Not yet measured to its goal (issue 13: >= 0.95
-# against naive, >= 0.85 against teamwork and >= 0.65 against the best 2v2 team at 11v11).
+# against naive, >= 0.85 against teamwork and >= 0.65 against the best 2v2 team at 11v11):
+# its first 20 minutes (250 updates) from the better laptop_2v2 team gave 0.89 against
+# naive, 0.70 against teamwork and 0.43 against that 2v2 team (200 games each).
 defaults:
   - override /env: 11v11  # spawn: formation (the kick-off spots of FORMATION_11)
   - override /network: attention
