@@ -250,8 +250,8 @@ class Learner:
 
 def _adam(module: nn.Module, ppo: PPOConfig) -> torch.optim.Adam:
     """Adam over `module`'s parameters, fused: one kernel for all of them instead of a
-    dozen small ops per parameter tensor (5x faster steps on CPU for the laptop network,
-    where the per-tensor loop was 15 % of an update)."""
+    dozen small ops per parameter tensor. A step of the laptop network is 5x faster alone
+    (1.8 to 0.34 ms on CPU); a whole update's rate moved within the machine's noise."""
     return torch.optim.Adam(module.parameters(), lr=ppo.lr, eps=ppo.adam_eps, fused=True)
 
 

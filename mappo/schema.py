@@ -233,11 +233,10 @@ def build(cfg: DictConfig) -> TrainSettings:
     values: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
     if not isinstance(values["iterations"], int) or values["iterations"] < 1:
         raise ConfigError(f"iterations must be a positive integer, got {values['iterations']!r}")
-    resume = values["resume"]
+    resume, init_from = values["resume"], values["init_from"]
     for key in ("resume", "init_from"):
         if values[key] is not None and not Path(values[key]).exists():
             raise ConfigError(f"{key}: no checkpoint file or folder at {values[key]}")
-    init_from = values["init_from"]
     system_values = values["system"]
     run_values = {**values["run"], **{k: system_values[k] for k in SYSTEM_RUN_FIELDS}}
     run_paths = {k: f"system.{k}" for k in SYSTEM_RUN_FIELDS}
