@@ -23,7 +23,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import ray
@@ -33,7 +33,7 @@ from league import SelfPlayConfig
 from mappo import metrics as M
 from mappo.config import NetworkConfig
 from mappo.distributed import POLICY_LAG_MAX, RayRunner, RaySystemConfig
-from mappo.runner import RunConfig
+from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 NETWORKS = {
     "paper": NetworkConfig(),  # the defaults: hidden 128, embed 64, 4 heads, LSTM 128
@@ -62,31 +62,31 @@ def measure(
     team_size: int,
     workers: int,
     network: NetworkConfig,
-    run: RunConfig,
+    rollout: RolloutConfig,
     batch_fragments: int,
     max_policy_lag: int,
     seconds: float,
 ) -> Row:
     load = os.getloadavg()[0]
-    system = RaySystemConfig(
-        num_workers=workers, batch_fragments=batch_fragments, max_policy_lag=max_policy_lag
-    )
-    runner = RayRunner(
-        env_params=EnvParams.for_team_size(team_size),
+    system = RaySystemConfig(batch_fragments=batch_fragments, max_policy_lag=max_policy_lag)
+    spec = ExperimentSpec(
+        env=EnvParams.for_team_size(team_size),
         network=network,
         opponent=SelfPlayConfig(),
-        run=run,
-        system=system,
-        device="cpu",
+        rollout=replace(rollout, num_workers=workers),
+        run=RunConfig(eval_every=0, checkpoint_every=0),
     )
+    runner = RayRunner(spec, system, device="cpu")
+    pool = runner.pool
+    assert pool is not None
     try:
         first = runner.iterate()  # warm-up: actors start, first fragments
         begin = time.perf_counter()
-        collected, learned = runner.collected_agent_steps, first[M.AGENT_STEPS]
+        collected, learned = pool.collected_agent_steps, first[M.AGENT_STEPS]
         busy, arrived, dropped = (
             runner.learner_seconds,
-            runner.arrived_fragments,
-            runner.dropped_fragments,
+            pool.arrived_fragments,
+            pool.dropped_fragments,
         )
         history = []
         while time.perf_counter() - begin < seconds:
@@ -98,13 +98,12 @@ def measure(
             worker_cpus=runner.worker_cpus,
             iterations=len(history),
             seconds=wall,
-            collected=(runner.collected_agent_steps - collected) / wall,
+            collected=(pool.collected_agent_steps - collected) / wall,
             learned=(history[-1][M.AGENT_STEPS] - learned) / wall,
             busy=(runner.learner_seconds - busy) / wall,
             lag_mean=float(np.mean([m[M.POLICY_LAG] for m in history])),
             lag_max=max(m[POLICY_LAG_MAX] for m in history),
-            dropped=(runner.dropped_fragments - dropped)
-            / max(1, runner.arrived_fragments - arrived),
+            dropped=(pool.dropped_fragments - dropped) / max(1, pool.arrived_fragments - arrived),
             load=load,
         )
     finally:
@@ -139,13 +138,7 @@ def main() -> None:
     parser.add_argument("--num-cpus", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
 
-    run = RunConfig(
-        games_per_worker=args.games,
-        fragment_length=args.fragment,
-        chunk_length=25,
-        eval_every=0,
-        checkpoint_every=0,
-    )
+    rollout = RolloutConfig(games_per_worker=args.games, fragment_length=args.fragment)
     ray.init(address="local", num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
     rows = []
     try:
@@ -156,7 +149,7 @@ def main() -> None:
                         team_size=team_size,
                         workers=workers,
                         network=NETWORKS[args.network],
-                        run=run,
+                        rollout=rollout,
                         batch_fragments=args.batch_fragments,
                         max_policy_lag=args.max_policy_lag,
                         seconds=args.seconds,

@@ -100,6 +100,11 @@ class LeagueManager:
             weights=self._scheme.opponent_weights(opponent_id),
         )
 
+    def opponent(self, choice: OpponentChoice) -> tuple[OpponentChoice, Weights | None]:
+        """A sampled `choice` as a worker plays it now: `fetch_weights` of its id."""
+        served = self.fetch_weights(choice.opponent_id)
+        return served.choice, served.weights
+
     def record(self, results: Sequence[GameResult]) -> None:
         """Takes a batch of finished games from a worker."""
         self._scheme.record(results)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, SupportsFloat
 
@@ -32,19 +32,30 @@ class HistoryError(ValueError):
 
 
 class MetricsLog:
-    """Appends one JSON object per call to a `.jsonl` file (created with its folder)."""
+    """Appends one JSON object per call to a `.jsonl` file (created with its folder).
 
-    def __init__(self, path: str | Path) -> None:
+    `SECONDS_KEY` is `clock()` when given (the run's clock, `mappo.runner.RunClock`, which
+    a resumed run sets from its checkpoint); otherwise seconds since this log was opened,
+    after the last row's of a file that exists.
+    """
+
+    def __init__(self, path: str | Path, *, clock: Callable[[], float] | None = None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        previous = _read_jsonl(self.path) if self.path.is_file() else []
-        self._offset = float(previous[-1].get(SECONDS_KEY, 0.0)) if previous else 0.0
-        self._begin = time.monotonic()
+        if clock is None:
+            previous = _read_jsonl(self.path) if self.path.is_file() else []
+            offset = float(previous[-1].get(SECONDS_KEY, 0.0)) if previous else 0.0
+            begin = time.monotonic()
+
+            def clock() -> float:
+                return offset + time.monotonic() - begin
+
+        self._clock = clock
 
     def append(self, metrics: Mapping[str, float], *, iteration: int) -> None:
         row = {
             ITERATION_KEY: iteration,
-            SECONDS_KEY: round(self._offset + time.monotonic() - self._begin, 3),
+            SECONDS_KEY: round(self._clock(), 3),
             **{k: _plain(v) for k, v in metrics.items()},
         }
         with self.path.open("a") as f:

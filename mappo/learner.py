@@ -16,7 +16,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -30,6 +30,9 @@ from mappo.curriculum import CurriculumConfig, ShapingCurriculum
 from mappo.networks.critic import Critic
 from mappo.networks.policy import Policy
 from mappo.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from mappo.spec import ExperimentSpec
 
 log = logging.getLogger(__name__)
 
@@ -78,6 +81,24 @@ class Learner:
         self.episodes = 0
         if init is not None:
             self.load_weights(init)
+
+    @classmethod
+    def from_spec(
+        cls,
+        spec: ExperimentSpec,
+        *,
+        device: str | torch.device | None = None,
+        init: Mapping[str, Any] | None = None,
+    ) -> Learner:
+        """The learner of a run: `spec`'s network, PPO settings, curriculum and seed."""
+        return cls(
+            network=spec.network,
+            ppo=spec.ppo,
+            curriculum=spec.curriculum,
+            device=device,
+            seed=spec.seed,
+            init=init,
+        )
 
     # -- weights -------------------------------------------------------------------------
 

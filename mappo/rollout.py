@@ -7,6 +7,11 @@
         trajectories, metrics = worker.collect()            # one fragment per learning side
         learner.update(trajectories)
 
+Runners build their workers with `RolloutWorker.from_spec(spec, index)` and collect with
+`collect_fragment(worker, league, shaping=...)`: the opponent the league picks, one fragment,
+the games' results back to the league. `LocalRunner` passes the league itself; a Ray worker
+a client of the league actor.
+
 The learning team plays home in every game (the canonical frames make the sides equivalent).
 All games start together and last the same number of steps, so episodes stay aligned: a new
 opponent set with `set_opponent` takes over at the next episode start, and LSTM states reset
@@ -16,9 +21,9 @@ for all games at once.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import torch
@@ -35,6 +40,9 @@ from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
 from mappo.players import BotPlayer, PolicyPlayer
 from mappo.simulator import SimulatorConfig, close_env, make_vector_env
 from mappo.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from mappo.spec import ExperimentSpec
 
 SELF_PLAY = OpponentChoice(LATEST_ID, OpponentKind.LATEST)
 
@@ -91,6 +99,22 @@ class RolloutWorker:
         self._pending: tuple[OpponentChoice, Weights | None] | None = None
         self.opponent = SELF_PLAY
         self._sides = (self._side(HOME, learning=True), self._side(AWAY, learning=both_sides))
+
+    @classmethod
+    def from_spec(cls, spec: ExperimentSpec, index: int) -> RolloutWorker:
+        """The run's `index`-th worker (its seed: `spec.worker_seed(index)`)."""
+        rollout = spec.rollout
+        return cls(
+            env_params=spec.env,
+            num_games=rollout.games_per_worker,
+            network=spec.network,
+            fragment_length=rollout.fragment_length,
+            chunk_length=rollout.chunk_length,
+            both_sides=rollout.both_sides,
+            seed=spec.worker_seed(index),
+            worker_id=index,
+            simulator=spec.simulator,
+        )
 
     # -- configuration -------------------------------------------------------------------
 
@@ -304,3 +328,28 @@ def _side_state(side: _Side) -> dict[str, Any]:
         h, c = side.player.lstm
         return {"lstm": [h.clone(), c.clone()]}
     return {"bot": to_tensors(side.player.team.state_dict())}
+
+
+class LeagueClient(Protocol):
+    """What a worker asks of the league: who to play, their weights, and how games went."""
+
+    def sample(self) -> OpponentChoice: ...
+
+    def opponent(self, choice: OpponentChoice) -> tuple[OpponentChoice, Weights | None]:
+        """`choice` as the worker plays it, with its weights when it is a policy."""
+        ...
+
+    def record(self, results: Sequence[GameResult]) -> None: ...
+
+
+def collect_fragment(
+    worker: RolloutWorker, league: LeagueClient, *, shaping: bool
+) -> tuple[list[Trajectory], dict[str, float]]:
+    """One fragment against an opponent the league picks (from the next episode start, see
+    `RolloutWorker.set_opponent`); the home side's results go back to the league. The worker
+    holds the learner's weights already (`set_weights`)."""
+    worker.set_opponent(*league.opponent(league.sample()))
+    worker.set_shaping(shaping)
+    trajectories, metrics = worker.collect()
+    league.record(trajectories[0].results)
+    return trajectories, metrics

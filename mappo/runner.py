@@ -1,10 +1,12 @@
 """`LocalRunner`: the whole training loop in one process, for tests, debugging and small runs.
 
-    runner = LocalRunner(env_params=EnvParams.for_team_size(1), opponent=FixedConfig("random"))
-    history = runner.run(iterations=50)      # collect -> update -> evaluate -> checkpoint
+    spec = ExperimentSpec(env=EnvParams.for_team_size(1), opponent=FixedConfig("random"))
+    history = LocalRunner(spec).run(iterations=50)  # collect -> update -> evaluate -> checkpoint
 
-It wires the same objects the Ray system wraps as actors: rollout workers (here called one
-after another), one learner, one league manager.
+It wires the same objects the Ray system wraps as actors (rollout workers, here called one
+after another, one learner, one league manager) and shares with `RayRunner` what is not
+about processes: `Checkpointer` (files and their keys), `RunClock` and `Deadline` (the
+wall-clock budget), `collect_fragment` (one worker's fragment against the league's pick).
 """
 
 from __future__ import annotations
@@ -12,80 +14,130 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
-from football_env.params import EnvParams
-from league import LeagueManager, SchemeConfig, SelfPlayConfig
+from league import LeagueManager
 from league.store import SnapshotError
 from mappo import metrics as M
 from mappo.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, with_config
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.curriculum import CurriculumConfig
 from mappo.evaluation import evaluate
 from mappo.learner import Learner
-from mappo.rollout import RolloutWorker
-from mappo.simulator import SimulatorConfig
+from mappo.rollout import RolloutWorker, collect_fragment
+from mappo.spec import ExperimentSpec, RunConfig
 from mappo.trajectory import Trajectory
 
 log = logging.getLogger(__name__)
 
 LogFn = Callable[[dict[str, float], int], None]
 
+# the keys of a runner's checkpoint (`state_dict`), the same for both runners
+LEARNER_KEY = "learner"  # `Learner.state_dict()`
+LEAGUE_KEY = "league"  # `LeagueManager.state_dict()` (snapshots as file references)
+WORKERS_KEY = "workers"  # the rollout workers' states, one per worker
+CLOCK_KEY = "seconds"  # the run's wall-clock seconds so far (`RunClock`)
 
-@dataclass(frozen=True)
-class RunConfig:
-    """How much to collect per update, and when to evaluate and checkpoint."""
 
-    num_workers: int = 1
-    games_per_worker: int = 16
-    fragment_length: int = 400
-    chunk_length: int = 25
-    both_sides: bool = False  # self-play: learn from both teams' experience
-    eval_every: int = 10  # iterations; 0 disables
-    eval_games: int = 50
-    eval_opponents: tuple[str, ...] = ("random", "naive", "teamwork")
-    checkpoint_every: int = 10  # iterations; 0 disables
-    keep_checkpoints: int = 3
-    max_minutes: float | None = None  # wall-clock budget of `run` (this process); None: none
+class RunClock:
+    """Wall-clock seconds of a run over all the processes that ran it: a resumed run goes
+    on from its checkpoint's count (`set`), so budgets and curves span the resumes.
 
-    def __post_init__(self) -> None:
-        for name in ("num_workers", "games_per_worker", "fragment_length", "chunk_length"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"run.{name} must be a positive int, got {value!r}")
-        if self.fragment_length % self.chunk_length:
-            raise ValueError(
-                f"run.fragment_length ({self.fragment_length}) must be a multiple of "
-                f"run.chunk_length ({self.chunk_length})"
-            )
-        if self.max_minutes is not None and not self.max_minutes > 0:
-            raise ValueError(f"run.max_minutes must be > 0 or null, got {self.max_minutes}")
+        clock = RunClock()          # 0 now
+        clock.seconds()             # seconds since, plus what was set
+    """
+
+    def __init__(self, *, now: Callable[[], float] = time.monotonic) -> None:
+        self._now = now
+        self._start = now()
+
+    def seconds(self) -> float:
+        return self._now() - self._start
+
+    def set(self, seconds: float) -> None:
+        """Continue from `seconds` (a checkpoint's count)."""
+        self._start = self._now() - float(seconds)
 
 
 class Deadline:
-    """When a run's wall-clock budget (`RunConfig.max_minutes`) is spent.
+    """When a run's wall-clock budget (`RunConfig.max_minutes`) is spent on its clock.
 
-        deadline = Deadline(run.max_minutes)     # starts now; None never expires
+        deadline = Deadline(run.max_minutes, clock.seconds)     # None never expires
         while version < iterations and not deadline.expired():
             iterate()
 
-    The check is between iterations: the iteration running when the budget ends finishes,
-    so a run overshoots by at most one iteration (and its evaluation and checkpoint).
+    The budget is the run's, resumes included: a run resumed after 50 of its 60 minutes
+    trains 10 more (raise `run.max_minutes` to go on). The check is between iterations: the
+    iteration running when the budget ends finishes, so a run overshoots by at most one
+    iteration (and its evaluation and checkpoint).
     """
 
-    def __init__(self, minutes: float | None, *, clock: Callable[[], float] = time.monotonic):
-        self.clock = clock
-        self.end = None if minutes is None else clock() + 60.0 * minutes
+    def __init__(self, minutes: float | None, seconds: Callable[[], float]) -> None:
+        self.minutes = minutes
+        self.seconds = seconds
 
     def expired(self) -> bool:
-        return self.end is not None and self.clock() >= self.end
+        return self.minutes is not None and self.seconds() >= 60.0 * self.minutes
+
+    def log_if_expired(self) -> None:
+        if self.expired():
+            log.info(
+                "wall-clock budget of %s minutes spent (%.1f minutes run)",
+                self.minutes,
+                self.seconds() / 60.0,
+            )
 
 
-WORKERS_KEY = "workers"  # checkpoint key of the rollout workers' states, one per worker
+class Checkpointed(Protocol):
+    """A runner as its `Checkpointer` sees it."""
+
+    @property
+    def version(self) -> int: ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+
+class Checkpointer:
+    """A runner's checkpoint files: `out_dir/checkpoints/checkpoint_<version>.pt` with the
+    resolved run config (`config`), the newest `keep` kept; league snapshots under
+    `out_dir/snapshots` (checkpoints refer to those files). Without `out_dir` nothing is
+    written."""
+
+    def __init__(
+        self, out_dir: str | Path | None, *, keep: int, config: dict[str, Any] | None = None
+    ) -> None:
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+        self.keep = keep
+        self.config = config  # the resolved run config, saved in every checkpoint
+
+    @property
+    def checkpoint_dir(self) -> Path | None:
+        return self.out_dir / "checkpoints" if self.out_dir is not None else None
+
+    @property
+    def snapshot_dir(self) -> Path | None:
+        """Where a league writes its snapshots."""
+        return self.out_dir / "snapshots" if self.out_dir is not None else None
+
+    def save(self, runner: Checkpointed) -> Path | None:
+        """Write `runner.state_dict()` as the checkpoint of its version."""
+        if self.checkpoint_dir is None:
+            return None
+        state = with_config(runner.state_dict(), self.config)
+        return save_checkpoint(self.checkpoint_dir, runner.version, state, keep=self.keep)
+
+    @staticmethod
+    def resume(runner: Checkpointed, path: str | Path) -> None:
+        """`runner` continues from a checkpoint file or directory (the newest file in it);
+        files of either runner load in both. A league snapshot file it refers to that is
+        gone or damaged is a `CheckpointError`."""
+        try:
+            runner.load_state_dict(load_checkpoint(path))
+        except SnapshotError as error:
+            raise CheckpointError(f"{path}: {error}") from None
 
 
 def load_worker_states(
@@ -109,10 +161,6 @@ def load_worker_states(
             load(worker, state)
 
 
-def _load_worker(worker: RolloutWorker, state: dict[str, Any]) -> None:
-    worker.load_state_dict(state)
-
-
 def merge_worker_metrics(per_worker: list[dict[str, float]]) -> dict[str, float]:
     """One value per metric over workers: games add up, the rest is averaged."""
     merged: dict[str, float] = {}
@@ -122,107 +170,42 @@ def merge_worker_metrics(per_worker: list[dict[str, float]]) -> dict[str, float]
     return merged
 
 
-class Checkpoints:
-    """Checkpoint files of a runner (`LocalRunner`, `RayRunner`): written under
-    `out_dir/checkpoints` with the run config, the last `run_config.keep_checkpoints` kept."""
+class LocalRunner:
+    """Workers, learner and league in this process; `spec` defines the run.
 
-    out_dir: Path | None
-    run_config: RunConfig
-    config: dict[str, Any] | None  # the resolved run config, saved in every checkpoint
+    `out_dir`: where checkpoints and league snapshots go (None: nowhere); `config`: the
+    resolved run config, saved with every checkpoint; `device`: the learner's; `init`: a
+    learner state dict to start the policy and critic from (`Learner`); `clock`: the run's
+    clock (a resumed run sets it from the checkpoint); `log_fn(metrics, iteration)` after
+    every iteration.
+    """
 
-    @property
-    def checkpoint_dir(self) -> Path | None:
-        return self.out_dir / "checkpoints" if self.out_dir is not None else None
-
-    @property
-    def snapshot_dir(self) -> Path | None:
-        """Where a league writes its snapshots (checkpoints refer to the files)."""
-        return self.out_dir / "snapshots" if self.out_dir is not None else None
-
-    def save(self) -> Path | None:
-        """Write the runner's `state_dict` as the checkpoint of its learner's version."""
-        if self.checkpoint_dir is None:
-            return None
-        return save_checkpoint(
-            self.checkpoint_dir,
-            self._version(),
-            with_config(self.state_dict(), self.config),
-            keep=self.run_config.keep_checkpoints,
-        )
-
-    def resume(self, path: str | Path) -> None:
-        """Continue from a checkpoint file or directory (the newest file in it); files of
-        either runner load in both. A league snapshot file it refers to that is gone or
-        damaged is a `CheckpointError`."""
-        try:
-            self.load_state_dict(load_checkpoint(path))
-        except SnapshotError as error:
-            raise CheckpointError(f"{path}: {error}") from None
-
-    def _version(self) -> int:
-        raise NotImplementedError
-
-    def state_dict(self) -> dict[str, Any]:
-        raise NotImplementedError
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        raise NotImplementedError
-
-
-class LocalRunner(Checkpoints):
     def __init__(
         self,
+        spec: ExperimentSpec,
         *,
-        env_params: EnvParams,
-        network: NetworkConfig | None = None,
-        ppo: PPOConfig | None = None,
-        curriculum: CurriculumConfig | None = None,
-        opponent: SchemeConfig | None = None,
-        run: RunConfig | None = None,
         out_dir: str | Path | None = None,
-        seed: int = 0,
+        config: dict[str, Any] | None = None,
         device: str | None = None,
-        log_fn: LogFn | None = None,
-        simulator: SimulatorConfig | None = None,
         init: Mapping[str, Any] | None = None,
+        clock: RunClock | None = None,
+        log_fn: LogFn | None = None,
     ) -> None:
-        """`init`: a learner state dict to start the policy and critic from (`Learner`)."""
-        self.env_params = env_params
-        self.simulator = simulator
-        self.run_config = run = run or RunConfig()
-        self.network = network or NetworkConfig()
-        self.out_dir = Path(out_dir) if out_dir is not None else None
-        self.seed = seed
+        self.spec = spec
+        self.run_config: RunConfig = spec.run
+        self.checkpoints = Checkpointer(out_dir, keep=spec.run.keep_checkpoints, config=config)
+        self.clock = clock or RunClock()
         self.log_fn = log_fn
-        self.config: dict[str, Any] | None = None  # the resolved run config, saved in checkpoints
-        self.learner = Learner(
-            network=self.network,
-            ppo=ppo,
-            curriculum=curriculum,
-            device=device,
-            seed=seed,
-            init=init,
-        )
+        self.learner = Learner.from_spec(spec, device=device, init=init)
         self.league = LeagueManager.from_config(
-            opponent or SelfPlayConfig(), seed=seed, snapshot_dir=self.snapshot_dir
+            spec.opponent, seed=spec.seed, snapshot_dir=self.checkpoints.snapshot_dir
         )
         self.league.on_learner_update(self.learner.weights(), self.learner.version)
-        self.workers = [
-            RolloutWorker(
-                env_params=env_params,
-                num_games=run.games_per_worker,
-                network=self.network,
-                fragment_length=run.fragment_length,
-                chunk_length=run.chunk_length,
-                both_sides=run.both_sides,
-                seed=seed * 1000 + i,
-                worker_id=i,
-                simulator=simulator,
-            )
-            for i in range(run.num_workers)
-        ]
+        self.workers = [RolloutWorker.from_spec(spec, i) for i in range(spec.rollout.num_workers)]
 
-    def _version(self) -> int:
+    @property
+    def version(self) -> int:
+        """The learner's version (updates done)."""
         return self.learner.version
 
     def collect(self) -> tuple[list[Trajectory], dict[str, float]]:
@@ -231,12 +214,10 @@ class LocalRunner(Checkpoints):
         trajectories: list[Trajectory] = []
         per_worker: list[dict[str, float]] = []
         for worker in self.workers:
-            served = self.league.fetch_weights(self.league.sample().opponent_id)
-            worker.set_opponent(served.choice, served.weights)
             worker.set_weights(weights, version)
-            worker.set_shaping(self.learner.shaping)
-            fragment, worker_metrics = worker.collect()
-            self.league.record(fragment[0].results)  # the home side's view of each game
+            fragment, worker_metrics = collect_fragment(
+                worker, self.league, shaping=self.learner.shaping
+            )
             trajectories.extend(fragment)
             per_worker.append(worker_metrics)
         return trajectories, merge_worker_metrics(per_worker)
@@ -271,13 +252,12 @@ class LocalRunner(Checkpoints):
 
     def run(self, iterations: int) -> list[dict[str, float]]:
         """Iterate until the learner reaches `iterations` updates (resumed runs continue) or
-        `run.max_minutes` have passed since this call, whichever comes first."""
+        the run's clock passes `run.max_minutes`, whichever comes first."""
         history = []
-        deadline = Deadline(self.run_config.max_minutes)
+        deadline = Deadline(self.run_config.max_minutes, self.clock.seconds)
         while self.learner.version < iterations and not deadline.expired():
             history.append(self.iterate())
-        if deadline.expired():
-            log.info("wall-clock budget of %s minutes spent", self.run_config.max_minutes)
+        deadline.log_if_expired()
         return history
 
     def evaluate(self, games: int | None = None) -> dict[str, float]:
@@ -290,28 +270,39 @@ class LocalRunner(Checkpoints):
                 eval_policy,
                 opponent,
                 games=games or self.run_config.eval_games,
-                params=self.env_params,
-                seed=self.seed + self.learner.version,
-                simulator=self.simulator,
+                params=self.spec.env,
+                seed=self.spec.seed + self.learner.version,
+                simulator=self.spec.simulator,
             )
             metrics.update(result.as_metrics(opponent))
         return metrics
 
     # -- checkpoints ---------------------------------------------------------------------
 
+    def save(self) -> Path | None:
+        """Write the checkpoint of the learner's version (None without `out_dir`)."""
+        return self.checkpoints.save(self)
+
+    def resume(self, path: str | Path) -> None:
+        """Continue from a checkpoint file or folder (`Checkpointer.resume`)."""
+        self.checkpoints.resume(self, path)
+
     def state_dict(self) -> dict[str, Any]:
-        """Learner, league and the workers' games in progress: resuming from it continues
-        the run exactly as if it had not stopped."""
+        """Learner, league, the workers' games in progress and the run's clock: resuming
+        from it continues the run exactly as if it had not stopped."""
         return {
-            "learner": self.learner.state_dict(),
-            "league": self.league.state_dict(),
+            LEARNER_KEY: self.learner.state_dict(),
+            LEAGUE_KEY: self.league.state_dict(),
             WORKERS_KEY: [worker.state_dict() for worker in self.workers],
+            CLOCK_KEY: self.clock.seconds(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.learner.load_state_dict(state["learner"])
-        self.league.load_state_dict(state["league"])
-        load_worker_states(self.workers, state.get(WORKERS_KEY), load=_load_worker)
+        self.learner.load_state_dict(state[LEARNER_KEY])
+        self.league.load_state_dict(state[LEAGUE_KEY])
+        load_worker_states(self.workers, state.get(WORKERS_KEY), load=RolloutWorker.load_state_dict)
+        if CLOCK_KEY in state:  # older checkpoints have none: the clock counts from now on
+            self.clock.set(state[CLOCK_KEY])
 
     def close(self) -> None:
         """Stop the workers' simulator processes (rcssservers); football_env has none."""

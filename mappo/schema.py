@@ -20,12 +20,13 @@ Groups and where their values go:
 | `env`        | `EnvParams`                     | `EnvParams`                                 |
 | `network`    | `NetworkConfig`                 | `NetworkConfig`                             |
 | `opponent`   | the league config of its `name` | `SelfPlayConfig`, `PolyakConfig`, ...       |
-| `system`     | `SystemConfig`                  | `SystemConfig`, part of `RunConfig`, and    |
-|              |                                 | `RaySystemConfig` when `runner` is "ray"    |
+| `system`     | `SystemConfig` and the worker   | `SystemConfig`, `RolloutConfig` (the worker |
+|              | fields of `RolloutConfig`       | fields) and `RaySystemConfig` when `runner` |
+|              |                                 | is "ray"                                    |
 | `logger`     | `WandbConfig`                   | `WandbConfig`                               |
 | `ppo`        | `PPOConfig`                     | `PPOConfig`                                 |
 | `curriculum` | `CurriculumConfig`              | `CurriculumConfig`                          |
-| `run`        | `RunConfig` less worker fields  | `RunConfig`                                 |
+| `run`        | `RunConfig`, `both_sides`       | `RunConfig`; `both_sides` `RolloutConfig`'s |
 | `simulator`  | `SimulatorConfig`               | `SimulatorConfig` (football_env or rcss)    |
 """
 
@@ -47,8 +48,8 @@ from football_env.params import EnvParams
 from league.config import CONFIG_TYPES, NAME_KEY, SchemeConfig
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
-from mappo.runner import RunConfig
-from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
+from mappo.simulator import SimulatorConfig
+from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.wandb_logger import WandbConfig
 
 if TYPE_CHECKING:
@@ -67,16 +68,14 @@ class SystemConfig:
     """The `system` config group: how many workers, where they and the learner run.
 
     `runner="local"` wires workers, learner and league in this process (`LocalRunner`);
-    `runner="ray"` runs them as Ray actors (`mappo.distributed.RayRunner`). The worker fields
-    go to `RunConfig`; the Ray fields (`address` .. `learner_gpu`) to
-    `mappo.distributed.RaySystemConfig`, which checks them, and the local runner ignores them.
+    `runner="ray"` runs them as Ray actors (`mappo.distributed.RayRunner`). The group also
+    holds the worker fields of `RolloutConfig` (`ROLLOUT_SYSTEM_FIELDS`: `num_workers`,
+    `games_per_worker`, `fragment_length`, `chunk_length`), declared there only; the Ray
+    fields (`address` .. `reserve_timeout_s`) go to `mappo.distributed.RaySystemConfig`, which
+    checks them, and the local runner ignores them.
     """
 
     runner: RunnerKind = "local"
-    num_workers: int = 1  # rollout workers
-    games_per_worker: int = 16  # games each worker plays at once
-    fragment_length: int = 400  # steps per trajectory fragment
-    chunk_length: int = 25  # steps per recurrent training chunk; divides fragment_length
     device: str | None = None  # the learner's torch device; None: cuda if present, else cpu
     torch_threads: int | None = None  # torch threads of this process; None: torch's default
     address: str | None = None  # Ray: None starts a cluster here, "auto" joins a running one
@@ -97,14 +96,15 @@ class SystemConfig:
 
 RAY_FIELDS = (
     "address",
-    "num_workers",
     "num_cpus",
     "batch_fragments",
     "max_policy_lag",
     "learner_gpu",
     "reserve_timeout_s",
 )
-SYSTEM_RUN_FIELDS = ("num_workers", "games_per_worker", "fragment_length", "chunk_length")
+# the `RolloutConfig` fields set in the `system` group, and the one set in `run`
+ROLLOUT_SYSTEM_FIELDS = ("num_workers", "games_per_worker", "fragment_length", "chunk_length")
+ROLLOUT_RUN_FIELDS = ("both_sides",)
 
 
 @dataclass(frozen=True)
@@ -112,21 +112,14 @@ class TrainSettings:
     """Everything a training run needs, as the validated dataclasses of each part."""
 
     name: str
-    seed: int
     iterations: int  # train until the learner has made this many updates
     resume: Path | None  # a checkpoint file, a checkpoints folder or a run's output folder
     init_from: Path | None  # the same kinds of source: a fresh run starts from its weights
     out_dir: Path
-    env: EnvParams
-    network: NetworkConfig
-    opponent: SchemeConfig
-    system: SystemConfig
+    spec: ExperimentSpec  # the experiment: env, network, PPO, opponents, rollout, run, seed
+    system: SystemConfig  # where it runs
     logger: WandbConfig
-    ppo: PPOConfig
-    curriculum: CurriculumConfig
-    run: RunConfig
     ray: RaySystemConfig | None  # set when system.runner is "ray"
-    simulator: SimulatorConfig = FOOTBALL_ENV  # where the games run
 
 
 class ConfigError(ValueError):
@@ -159,6 +152,12 @@ def mirror(
     return dataclasses.make_dataclass(f"{cls.__name__}Schema", fields)
 
 
+def defaults(cls: type, names: tuple[str, ...]) -> dict[str, Any]:
+    """The defaults of some fields of dataclass `cls`, for `mirror(..., first=...)`."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    return {name: fields[name].default for name in names}
+
+
 def _omegaconf_type(hint: Any) -> Any:
     """The nearest annotation OmegaConf validates: Literal -> its values' type, X | None ->
     Optional[X], tuple[X, ...] -> Tuple[X, ...]."""
@@ -181,8 +180,8 @@ EnvSchema = mirror(EnvParams)
 NetworkSchema = mirror(NetworkConfig)
 PPOSchema = mirror(PPOConfig)
 CurriculumSchema = mirror(CurriculumConfig)
-RunSchema = mirror(RunConfig, exclude=SYSTEM_RUN_FIELDS)
-SystemSchema = mirror(SystemConfig)
+RunSchema = mirror(RunConfig, first=defaults(RolloutConfig, ROLLOUT_RUN_FIELDS))
+SystemSchema = mirror(SystemConfig, first=defaults(RolloutConfig, ROLLOUT_SYSTEM_FIELDS))
 LoggerSchema = mirror(WandbConfig)
 SimulatorSchema = mirror(SimulatorConfig)
 OPPONENT_SCHEMAS = {name: mirror(cls, first={NAME_KEY: name}) for name, cls in CONFIG_TYPES.items()}
@@ -237,28 +236,47 @@ def build(cfg: DictConfig) -> TrainSettings:
     for key in ("resume", "init_from"):
         if values[key] is not None and not Path(values[key]).exists():
             raise ConfigError(f"{key}: no checkpoint file or folder at {values[key]}")
-    system_values = values["system"]
-    run_values = {**values["run"], **{k: system_values[k] for k in SYSTEM_RUN_FIELDS}}
-    run_paths = {k: f"system.{k}" for k in SYSTEM_RUN_FIELDS}
+    system_values, run_values = values["system"], values["run"]
+    rollout_values = {k: system_values.pop(k) for k in ROLLOUT_SYSTEM_FIELDS}
+    rollout_values.update({k: run_values.pop(k) for k in ROLLOUT_RUN_FIELDS})
+    rollout_paths = {
+        **{k: f"system.{k}" for k in ROLLOUT_SYSTEM_FIELDS},
+        **{k: f"run.{k}" for k in ROLLOUT_RUN_FIELDS},
+    }
     opponent_values = {k: v for k, v in values["opponent"].items() if k != NAME_KEY}
     system = make_config("system", SystemConfig, system_values)
+    env = make_config("env", EnvParams, values["env"])
+    network = make_config("network", NetworkConfig, values["network"])
+    ppo = make_config("ppo", PPOConfig, values["ppo"])
+    curriculum = make_config("curriculum", CurriculumConfig, values["curriculum"])
+    opponent = make_config("opponent", _opponent_type(values["opponent"]), opponent_values)
+    rollout = make_config("system", RolloutConfig, rollout_values, paths=rollout_paths)
+    run = make_config("run", RunConfig, run_values)
+    simulator = make_config("simulator", SimulatorConfig, values["simulator"])
+    try:
+        spec = ExperimentSpec(
+            env=env,
+            network=network,
+            ppo=ppo,
+            curriculum=curriculum,
+            opponent=opponent,
+            rollout=rollout,
+            run=run,
+            simulator=simulator,
+            seed=values["seed"],
+        )
+    except ValueError as error:  # parts that do not fit together: both_sides and the sizes
+        raise ConfigError(f"run.both_sides: {error}") from None
     return TrainSettings(
         name=values["name"],
-        seed=values["seed"],
         iterations=values["iterations"],
         resume=None if resume is None else Path(resume),
         init_from=None if init_from is None else Path(init_from),
         out_dir=Path(values["out_dir"]),
-        env=make_config("env", EnvParams, values["env"]),
-        network=make_config("network", NetworkConfig, values["network"]),
-        opponent=make_config("opponent", _opponent_type(values["opponent"]), opponent_values),
+        spec=spec,
         system=system,
         logger=make_config("logger", WandbConfig, values["logger"]),
-        ppo=make_config("ppo", PPOConfig, values["ppo"]),
-        curriculum=make_config("curriculum", CurriculumConfig, values["curriculum"]),
-        run=make_config("run", RunConfig, run_values, paths=run_paths),
         ray=_ray_config(system) if system.runner == "ray" else None,
-        simulator=make_config("simulator", SimulatorConfig, values["simulator"]),
     )
 
 

@@ -292,7 +292,7 @@ def _play_on_ray(
     from mappo.distributed.config import RaySystemConfig
     from mappo.distributed.session import connect
 
-    started = connect(RaySystemConfig(address=address, num_workers=workers))
+    started = connect(RaySystemConfig(address=address))
     try:
         # Ray's stubs type keyword-only tasks loosely
         task: Any = ray.remote(num_cpus=1)(play_chunk)  # type: ignore[arg-type]

@@ -47,7 +47,7 @@ from mappo.evaluation import EvalResult, evaluate
 from mappo.history import METRICS_FILE, MetricsLog
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
-from mappo.runner import LocalRunner, LogFn
+from mappo.runner import LocalRunner, LogFn, RunClock
 from mappo.schema import ConfigError, TrainSettings
 from mappo.video import record_policy_game, record_policy_match
 from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
@@ -83,8 +83,6 @@ class LearnerHandle(Protocol):
 class Runner(Protocol):
     """What the entry point needs from a training system (`LocalRunner`, the Ray runner)."""
 
-    config: dict[str, Any] | None  # the resolved run config, saved in every checkpoint
-
     @property
     def learner(self) -> LearnerHandle: ...
 
@@ -96,35 +94,36 @@ class Runner(Protocol):
 
 
 @contextlib.contextmanager
-def build_runner(settings: TrainSettings, *, log_fn: LogFn) -> Iterator[Runner]:
-    """The training system `settings.system.runner` names, writing under `out_dir`; closed
-    (Ray actors killed) when the `with` block ends. With `init_from` (and no `resume`, which
-    brings its own weights) the learner starts from that checkpoint's weights."""
+def build_runner(
+    settings: TrainSettings,
+    *,
+    log_fn: LogFn,
+    clock: RunClock | None = None,
+    config: dict[str, Any] | None = None,
+) -> Iterator[Runner]:
+    """The training system `settings.system.runner` names, writing under `out_dir` (with
+    `config`, the resolved run config, in every checkpoint); closed (Ray actors killed) when
+    the `with` block ends. With `init_from` (and no `resume`, which brings its own weights)
+    the learner starts from that checkpoint's weights."""
     init = None
     if settings.init_from is not None and settings.resume is None:
-        init = initial_weights(settings.init_from, settings.network)
+        init = initial_weights(settings.init_from, settings.spec.network)
         log.info("policy and critic start from %s", settings.init_from)
-    parts: dict[str, Any] = {
-        "env_params": settings.env,
-        "network": settings.network,
-        "ppo": settings.ppo,
-        "curriculum": settings.curriculum,
-        "opponent": settings.opponent,
-        "run": settings.run,
+    options: dict[str, Any] = {
         "out_dir": settings.out_dir,
-        "seed": settings.seed,
+        "config": config,
         "device": settings.system.device,
-        "log_fn": log_fn,
-        "simulator": settings.simulator,
         "init": init,
+        "clock": clock,
+        "log_fn": log_fn,
     }
     if settings.ray is None:
-        with LocalRunner(**parts) as local:
+        with LocalRunner(settings.spec, **options) as local:
             yield local
         return
     from mappo.distributed import RayRunner
 
-    with RayRunner(**parts, system=settings.ray) as runner:
+    with RayRunner(settings.spec, settings.ray, **options) as runner:
         yield runner
 
 
@@ -139,31 +138,30 @@ class TrainResult:
 
 def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     """One training run; `config` (the resolved config) is recorded with the wandb run."""
-    out = settings.out_dir
-    torch.manual_seed(settings.seed)  # every part also seeds its own generators from it
+    out, spec = settings.out_dir, settings.spec
+    torch.manual_seed(spec.seed)  # every part also seeds its own generators from it
     if settings.system.torch_threads is not None:
         torch.set_num_threads(settings.system.torch_threads)
 
-    n_home, n_away = settings.env.team_sizes
+    n_home, n_away = spec.env.team_sizes
     log.info(
         "%s: %dv%d against %s, %d iterations, %s runner; writing to %s",
         settings.name,
         n_home,
         n_away,
-        settings.opponent.NAME,
+        spec.opponent.NAME,
         settings.iterations,
         settings.system.runner,
         out,
     )
     logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
-    history = MetricsLog(out / METRICS_FILE)  # always written, whatever logger.mode is
+    clock = RunClock()  # the run's wall clock; a resumed run goes on from its checkpoint's
+    history = MetricsLog(out / METRICS_FILE, clock=clock.seconds)  # whatever logger.mode is
     trained: list[Runner] = []  # the runner, once built, for the periodic videos
     # videos and replays are drawn from football_env games; a server run has none
-    videos = settings.simulator.name == "football_env"
+    videos = spec.simulator.name == "football_env"
     if not videos:
-        log.info(
-            "games run on %s: no match videos (watch with rcssmonitor)", settings.simulator.name
-        )
+        log.info("games run on %s: no match videos (watch with rcssmonitor)", spec.simulator.name)
 
     def record(metrics: Mapping[str, float], iteration: int) -> None:
         logger.log(metrics, iteration)
@@ -173,17 +171,17 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
         record(metrics, iteration)
         every = settings.logger.video_every
         if videos and every and iteration % every == 0 and trained:
-            policy = Policy(settings.network)
+            policy = Policy(spec.network)
             policy.load_state_dict(trained[0].learner.weights())
             path = out / "videos" / f"match_{iteration:08d}.mp4"
-            record_policy_match(
-                policy, VIDEO_OPPONENT, params=settings.env, path=path, seed=settings.seed
-            )
+            record_policy_match(policy, VIDEO_OPPONENT, params=spec.env, path=path, seed=spec.seed)
             logger.log_video(VIDEO, path, iteration, caption=f"policy vs {VIDEO_OPPONENT}")
 
-    with logger, build_runner(settings, log_fn=log_iteration) as runner:
+    with (
+        logger,
+        build_runner(settings, log_fn=log_iteration, clock=clock, config=dict(config)) as runner,
+    ):
         trained.append(runner)
-        runner.config = dict(config)
         if settings.resume is not None:
             runner.resume(checkpoint_source(settings.resume))
             log.info("resumed from %s at iteration %d", settings.resume, runner.learner.version)
@@ -193,27 +191,25 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
         iteration = runner.learner.version
         checkpoint = runner.save()
 
-        policy = Policy(settings.network)
+        policy = Policy(spec.network)
         policy.load_state_dict(runner.learner.weights())
         results = {
             opponent: evaluate(
                 policy,
                 opponent,
-                games=settings.run.eval_games,
-                params=settings.env,
-                seed=settings.seed + iteration,
-                simulator=settings.simulator,
+                games=spec.run.eval_games,
+                params=spec.env,
+                seed=spec.seed + iteration,
+                simulator=spec.simulator,
             )
-            for opponent in settings.run.eval_opponents
+            for opponent in spec.run.eval_opponents
         }
         write_eval_tables(results, out)
         record(eval_metrics(results), iteration)
         logger.log_table(EVAL_TABLE, EVAL_COLUMNS, eval_rows(results), iteration)
 
         if videos:
-            match = record_policy_game(
-                policy, VIDEO_OPPONENT, params=settings.env, seed=settings.seed
-            )
+            match = record_policy_game(policy, VIDEO_OPPONENT, params=spec.env, seed=spec.seed)
             write_video(render_recording(match), out / VIDEO_FILE)
             match.save(out / RECORDING_FILE)
             write_viewer(match, out / VIEWER_FILE)
@@ -301,7 +297,7 @@ def write_eval_tables(results: Mapping[str, EvalResult], out_dir: Path) -> None:
 def report(settings: TrainSettings, result: TrainResult, seconds: float) -> str:
     """What a run prints at the end: the evaluation table and where every file went."""
     out = settings.out_dir.resolve()
-    n_home, n_away = settings.env.team_sizes
+    n_home, n_away = settings.spec.env.team_sizes
 
     def inside(path: Path | None) -> str:
         return "-" if path is None else os.path.relpath(path.resolve(), out)

@@ -1,7 +1,7 @@
 """Weights & Biases logging of a training run: config, metrics, tables, videos.
 
     logger = WandbLogger(WandbConfig(mode="offline"), name="smoke", config=resolved, out_dir=out)
-    runner = LocalRunner(..., log_fn=logger.log)       # metrics per iteration, step=iteration
+    runner = LocalRunner(spec, log_fn=logger.log)      # metrics per iteration, step=iteration
     logger.log_table(EVAL_TABLE, columns, rows, iteration)
     logger.log_video(VIDEO, out / "match.mp4", iteration)
     logger.finish()                                    # or use it as a context manager

@@ -3,7 +3,7 @@
 This package is the only place that wraps the plain classes with `ray.remote` (`actors`);
 `RayRunner` (`runner`) drives them with the surface of `mappo.runner.LocalRunner`.
 
-    with RayRunner(env_params=EnvParams.for_team_size(2), system=RaySystemConfig()) as runner:
+    with RayRunner(ExperimentSpec(env=EnvParams.for_team_size(2)), RaySystemConfig()) as runner:
         runner.run(iterations=100)
 
 Data flow of one fragment:

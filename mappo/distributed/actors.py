@@ -2,9 +2,9 @@
 with `ray.remote` here and nowhere else.
 
     league = start_league(make_scheme(config, seed=0))
-    learner = start_learner(num_cpus=1, num_gpus=0, network=..., ...)
+    learner = start_learner(num_cpus=1, num_gpus=0, spec=spec, device="cpu", num_threads=1)
     published = ray.get(learner.publish.remote())            # Published(version 0)
-    worker = start_rollout_worker(num_cpus=1, league=league, ...)
+    worker = start_rollout_worker(num_cpus=1, league=league, spec=spec, index=0)
     trajectories, info, state = worker.collect.remote(published)    # three ObjectRefs
     result = ray.get(learner.update.remote([trajectories]))  # refs in a list: not resolved here
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from collections import OrderedDict
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -30,15 +30,15 @@ from ray.util.scheduling_strategies import (
 )
 
 from football_env.params import EnvParams
-from league.core import OpponentChoice, OpponentKind, OpponentScheme, Weights
+from league.core import GameResult, OpponentChoice, OpponentKind, OpponentScheme, Weights
 from league.manager import LeagueManager, OpponentWeights
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.curriculum import CurriculumConfig
+from mappo.config import NetworkConfig
 from mappo.evaluation import evaluate
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
-from mappo.rollout import RolloutWorker
+from mappo.rollout import RolloutWorker, collect_fragment
 from mappo.simulator import SimulatorConfig
+from mappo.spec import ExperimentSpec
 from mappo.trajectory import Trajectory
 
 OPPONENT_CACHE_SIZE = 8  # opponent weight sets a worker keeps (a league samples few at once)
@@ -79,40 +79,48 @@ class UpdateResult:
     trajectories: int
 
 
-class RolloutHost:
-    """A `RolloutWorker` that picks up weights and opponents itself and reports to the league."""
+class RemoteLeague:
+    """The league actor as a worker's `LeagueClient`: results are sent without waiting, and
+    opponent weights are cached by `(opponent id, version)`."""
 
-    def __init__(
-        self,
-        *,
-        league: ActorHandle,
-        env_params: EnvParams,
-        network: NetworkConfig,
-        num_games: int,
-        fragment_length: int,
-        chunk_length: int,
-        both_sides: bool,
-        seed: int,
-        worker_index: int,
-        simulator: SimulatorConfig | None = None,
-    ) -> None:
-        torch.set_num_threads(1)
-        self.worker = RolloutWorker(
-            env_params=env_params,
-            num_games=num_games,
-            network=network,
-            fragment_length=fragment_length,
-            chunk_length=chunk_length,
-            both_sides=both_sides,
-            seed=seed,
-            worker_id=worker_index,
-            simulator=simulator,
-        )
-        self.worker_index = worker_index
-        self.node_id = ray.get_runtime_context().get_node_id()
+    def __init__(self, league: ActorHandle) -> None:
         self._league = league
-        self._weights_id: bytes | None = None  # the ObjectRef id of the weights now loaded
         self._cache: OrderedDict[tuple[str, int], Weights] = OrderedDict()
+
+    def sample(self) -> OpponentChoice:
+        return cast(OpponentChoice, ray.get(self._league.sample.remote()))
+
+    def opponent(self, choice: OpponentChoice) -> tuple[OpponentChoice, Weights | None]:
+        if choice.kind is not OpponentKind.WEIGHTS:
+            return choice, None
+        assert choice.version is not None
+        key = (choice.opponent_id, choice.version)
+        if key not in self._cache:
+            served: OpponentWeights = ray.get(self._league.fetch_weights.remote(key[0]))
+            assert served.weights is not None
+            assert served.choice.version is not None
+            choice, key = served.choice, (served.choice.opponent_id, served.choice.version)
+            self._cache[key] = served.weights
+        self._cache.move_to_end(key)
+        while len(self._cache) > OPPONENT_CACHE_SIZE:
+            self._cache.popitem(last=False)
+        return choice, self._cache[key]
+
+    def record(self, results: Sequence[GameResult]) -> None:
+        self._league.record.remote(list(results))
+
+
+class RolloutHost:
+    """The run's `index`-th `RolloutWorker`, which picks up weights itself and plays the
+    opponents the league actor picks (`collect_fragment`)."""
+
+    def __init__(self, *, league: ActorHandle, spec: ExperimentSpec, index: int) -> None:
+        torch.set_num_threads(1)
+        self.worker = RolloutWorker.from_spec(spec, index)
+        self.worker_index = index
+        self.node_id = ray.get_runtime_context().get_node_id()
+        self._league = RemoteLeague(league)
+        self._weights_id: bytes | None = None  # the ObjectRef id of the weights now loaded
 
     def close(self) -> None:
         """Stop the worker's simulator processes (its rcssservers) before the actor goes."""
@@ -130,11 +138,9 @@ class RolloutHost:
         if published.weights.binary() != self._weights_id:
             self.worker.set_weights(ray.get(published.weights), published.version)
             self._weights_id = published.weights.binary()
-        self.worker.set_shaping(published.shaping)
-        choice = ray.get(self._league.sample.remote())
-        self.worker.set_opponent(*self._opponent(choice))
-        trajectories, metrics = self.worker.collect()
-        self._league.record.remote(list(trajectories[0].results))  # the home side's games
+        trajectories, metrics = collect_fragment(
+            self.worker, self._league, shaping=published.shaping
+        )
         info = FragmentInfo(
             worker_index=self.worker_index,
             policy_version=published.version,
@@ -149,22 +155,6 @@ class RolloutHost:
         self.worker.load_state_dict(state)
         self._weights_id = None
 
-    def _opponent(self, choice: OpponentChoice) -> tuple[OpponentChoice, Weights | None]:
-        if choice.kind is not OpponentKind.WEIGHTS:
-            return choice, None
-        assert choice.version is not None
-        key = (choice.opponent_id, choice.version)
-        if key not in self._cache:
-            served: OpponentWeights = ray.get(self._league.fetch_weights.remote(key[0]))
-            assert served.weights is not None
-            assert served.choice.version is not None
-            choice, key = served.choice, (served.choice.opponent_id, served.choice.version)
-            self._cache[key] = served.weights
-        self._cache.move_to_end(key)
-        while len(self._cache) > OPPONENT_CACHE_SIZE:
-            self._cache.popitem(last=False)
-        return choice, self._cache[key]
-
 
 class LearnerHost:
     """A `Learner` that resolves trajectory references itself and publishes its weights."""
@@ -172,18 +162,13 @@ class LearnerHost:
     def __init__(
         self,
         *,
-        network: NetworkConfig,
-        ppo: PPOConfig | None,
-        curriculum: CurriculumConfig | None,
+        spec: ExperimentSpec,
         device: str,
-        seed: int,
         num_threads: int,
         init: Mapping[str, Any] | None = None,
     ) -> None:
         torch.set_num_threads(num_threads)
-        self.learner = Learner(
-            network=network, ppo=ppo, curriculum=curriculum, device=device, seed=seed, init=init
-        )
+        self.learner = Learner.from_spec(spec, device=device, init=init)
         self._published: Published | None = None
 
     def device(self) -> str:

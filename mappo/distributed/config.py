@@ -24,11 +24,10 @@ class RaySystemConfig:
     - `address`: None starts an embedded local cluster (`ray.init(address="local")`); "auto" or a
       "host:port" joins a running one. A Ray instance already initialised in this process (a
       Hydra Ray launcher job, a test fixture) is used as it is, whatever this says.
-    - `num_workers`: rollout worker actors.
     - `num_cpus`: CPUs of the embedded cluster (None: all of this machine); only with
       `address=None`, a joined cluster has its own.
-    - `batch_fragments`: fragments per learner update (None: `num_workers`, one per worker, as
-      `LocalRunner` does).
+    - `batch_fragments`: fragments per learner update (None: one per rollout worker, as
+      `LocalRunner` does; the number of workers is the experiment's, `RolloutConfig`).
     - `max_policy_lag`: fragments collected by a policy more than this many versions behind
       the learner are dropped (0: strictly on-policy).
     - `learner_gpu`: "auto" gives the learner one GPU when the cluster has one, "always"
@@ -39,7 +38,6 @@ class RaySystemConfig:
     """
 
     address: str | None = None
-    num_workers: int = 10
     num_cpus: int | None = None
     batch_fragments: int | None = None
     max_policy_lag: int = 4
@@ -51,7 +49,6 @@ class RaySystemConfig:
             raise ValueError(
                 f"system.address must be None, 'auto' or 'host:port', got {self.address!r}"
             )
-        _check_int("num_workers", self.num_workers, low=1)
         if self.num_cpus is not None:
             _check_int("num_cpus", self.num_cpus, low=1)
             if self.address is not None:
@@ -72,9 +69,9 @@ class RaySystemConfig:
                 f"system.reserve_timeout_s must be a number > 0 or null, got {timeout!r}"
             )
 
-    @property
-    def fragments_per_update(self) -> int:
-        return self.batch_fragments if self.batch_fragments is not None else self.num_workers
+    def fragments_per_update(self, num_workers: int) -> int:
+        """Fragments the learner takes per update when `num_workers` workers collect."""
+        return self.batch_fragments if self.batch_fragments is not None else num_workers
 
 
 def _check_int(key: str, value: object, *, low: int) -> None:

@@ -52,26 +52,27 @@ class ResourcePlan:
 
 
 def plan_resources(
-    system: RaySystemConfig, *, cluster_resources: Mapping[str, float]
+    system: RaySystemConfig, *, num_workers: int, cluster_resources: Mapping[str, float]
 ) -> ResourcePlan:
     """The learner's GPU (`learner_num_gpus`) and CPUs fitted into the cluster's total
-    (`split_cpus`, with a warning when workers get less than a CPU each)."""
+    beside `num_workers` rollout workers (`split_cpus`, with a warning when workers get less
+    than a CPU each)."""
     total = cluster_resources.get("CPU", 0.0)
     gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=cluster_resources)
-    learner_cpus, worker_cpus = split_cpus(total=total, num_workers=system.num_workers)
+    learner_cpus, worker_cpus = split_cpus(total=total, num_workers=num_workers)
     if worker_cpus < 1:
         log.warning(
             "the cluster has %g CPUs for the learner and %d rollout workers: each worker "
             "asks for %g CPUs instead of 1 (they share cores)",
             total,
-            system.num_workers,
+            num_workers,
             worker_cpus,
         )
     bundles = system_bundles(
         learner_cpus=learner_cpus,
         learner_gpus=gpus,
         worker_cpus=worker_cpus,
-        num_workers=system.num_workers,
+        num_workers=num_workers,
     )
     return ResourcePlan(learner_cpus, gpus, worker_cpus, bundles)
 

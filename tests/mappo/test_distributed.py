@@ -11,7 +11,7 @@ import json
 import logging
 import subprocess
 import sys
-from dataclasses import fields, is_dataclass
+from dataclasses import fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -38,29 +38,44 @@ from mappo.distributed import (
     split_cpus,
 )
 from mappo.distributed.actors import UpdateResult
+from mappo.distributed.pool import WorkerPool
 from mappo.rollout import RolloutWorker
-from mappo.runner import WORKERS_KEY, LocalRunner, RunConfig
+from mappo.runner import WORKERS_KEY, LocalRunner
+from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.trajectory import Trajectory
 
 TINY = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 # 50-step episodes: every 50-step fragment finishes its 4 games, so the league gets results
 PARAMS = EnvParams.for_team_size(2).replace(episode_length=50)
-RUN = RunConfig(
-    games_per_worker=4,
-    fragment_length=50,
-    chunk_length=25,
-    eval_every=0,
-    checkpoint_every=2,
-)
+ROLLOUT = RolloutConfig(num_workers=2, games_per_worker=4, fragment_length=50, chunk_length=25)
+RUN = RunConfig(eval_every=0, checkpoint_every=2)
 FRAGMENT_STEPS = 50 * 4 * 2  # T x (B games x N_team learning players)
 OPPONENT = LeagueConfig(snapshot_every=1, include_latest=True, min_games=0)
 
 
-def make_runner(system: RaySystemConfig, **kwargs: Any) -> RayRunner:
-    kwargs.setdefault("run", RUN)
-    return RayRunner(
-        env_params=PARAMS, network=TINY, opponent=OPPONENT, system=system, seed=3, **kwargs
+def make_spec(
+    num_workers: int = 2,
+    *,
+    rollout: RolloutConfig = ROLLOUT,
+    run: RunConfig = RUN,
+    ppo: PPOConfig | None = None,
+) -> ExperimentSpec:
+    """2v2 league games of `ROLLOUT`'s shape with `num_workers` workers, seed 3."""
+    return ExperimentSpec(
+        env=PARAMS,
+        network=TINY,
+        ppo=ppo or PPOConfig(),
+        opponent=OPPONENT,
+        rollout=replace(rollout, num_workers=num_workers),
+        run=run,
+        seed=3,
     )
+
+
+def make_runner(
+    system: RaySystemConfig, num_workers: int = 2, *, spec: Any = None, **kwargs: Any
+) -> RayRunner:
+    return RayRunner(spec or make_spec(num_workers), system, **kwargs)
 
 
 # -- pure decisions --------------------------------------------------------------------------
@@ -69,8 +84,6 @@ def make_runner(system: RaySystemConfig, **kwargs: Any) -> RayRunner:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"num_workers": 0}, "num_workers must be an integer >= 1"),
-        ({"num_workers": True}, "num_workers must be an integer >= 1"),
         ({"num_cpus": 0}, "num_cpus must be an integer >= 1"),
         ({"address": "auto", "num_cpus": 4}, "num_cpus sizes the embedded cluster"),
         ({"address": ""}, "address must be None"),
@@ -86,8 +99,8 @@ def test_config_rejects_bad_values(kwargs: dict[str, Any], message: str) -> None
 
 
 def test_batch_fragments_default_to_one_per_worker() -> None:
-    assert RaySystemConfig(num_workers=6).fragments_per_update == 6
-    assert RaySystemConfig(num_workers=6, batch_fragments=2).fragments_per_update == 2
+    assert RaySystemConfig().fragments_per_update(6) == 6
+    assert RaySystemConfig(batch_fragments=2).fragments_per_update(6) == 2
 
 
 def test_learner_asks_for_a_gpu_only_when_the_cluster_has_one() -> None:
@@ -180,17 +193,17 @@ def trained(ray_cluster, tmp_path_factory):
     out_dir = tmp_path_factory.mktemp("ray_run")
     spy = GetSpy(ray.get)
     batch: list[Any] = []  # the driver-side handles of the trajectories of every update
-    gather = RayRunner._gather
+    gather = WorkerPool.gather
 
-    def recording_gather(self: RayRunner) -> list[Any]:
-        fragments = gather(self)
+    def recording_gather(self: WorkerPool, **kwargs: int) -> list[Any]:
+        fragments = gather(self, **kwargs)
         batch.extend(f.trajectories for f in fragments)
         return fragments
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(ray, "get", spy)
-        patch.setattr(RayRunner, "_gather", recording_gather)
-        runner = make_runner(RaySystemConfig(num_workers=2), out_dir=out_dir)
+        patch.setattr(WorkerPool, "gather", recording_gather)
+        runner = make_runner(RaySystemConfig(), out_dir=out_dir)
         try:
             history = runner.run(iterations=3)
             nodes = [spy.real(w.node.remote()) for w in runner.workers]
@@ -251,7 +264,7 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
         worker = RolloutWorker(env_params=PARAMS, num_games=4, network=TINY, fragment_length=50)
         worker.load_state_dict(saved)
         assert worker.env.state.t.tolist() == saved["env"]["state"]["t"].tolist()
-    runner = make_runner(RaySystemConfig(num_workers=2), out_dir=tmp_path)
+    runner = make_runner(RaySystemConfig(), out_dir=tmp_path)
     try:
         runner.resume(checkpoints)
         assert runner.version == runner.learner.version == 2
@@ -267,9 +280,7 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
     finally:
         runner.close()
     # the checkpoint layout is LocalRunner's: it loads there too
-    local = LocalRunner(
-        env_params=PARAMS, network=TINY, opponent=OPPONENT, run=RUN, device="cpu", seed=3
-    )
+    local = LocalRunner(make_spec(num_workers=1), device="cpu")
     local.resume(checkpoints)
     assert local.learner.version == 2
     assert local.league.state_dict()["games"] == saved_games
@@ -283,8 +294,8 @@ def test_killed_worker_is_replaced_and_training_continues(ray_cluster) -> None:
             killed.append(runner.workers[0])
             ray.kill(runner.workers[0])
 
-    run = RunConfig(games_per_worker=4, fragment_length=50, chunk_length=25, eval_every=0)
-    runner = make_runner(RaySystemConfig(num_workers=2), run=run, log_fn=kill_first_worker)
+    spec = make_spec(run=RunConfig(eval_every=0))
+    runner = make_runner(RaySystemConfig(), spec=spec, log_fn=kill_first_worker)
     try:
         history = runner.run(iterations=4)
         assert runner.version == 4
@@ -299,10 +310,11 @@ def test_killed_worker_is_replaced_and_training_continues(ray_cluster) -> None:
 
 
 def test_ten_workers_share_four_cpus_under_a_strict_lag_bound(ray_cluster, caplog) -> None:
-    system = RaySystemConfig(num_workers=10, batch_fragments=2, max_policy_lag=0)
-    run = RunConfig(games_per_worker=2, fragment_length=25, chunk_length=25, eval_every=0)
-    with caplog.at_level(logging.WARNING, logger="mappo.distributed.runner"):
-        runner = make_runner(system, run=run)
+    system = RaySystemConfig(batch_fragments=2, max_policy_lag=0)
+    rollout = RolloutConfig(games_per_worker=2, fragment_length=25, chunk_length=25)
+    spec = make_spec(10, rollout=rollout, run=RunConfig(eval_every=0))
+    with caplog.at_level(logging.WARNING, logger="mappo.distributed.reservation"):
+        runner = make_runner(system, spec=spec)
     try:
         assert runner.worker_cpus == pytest.approx(0.3)  # (4 - 1 for the learner) / 10
         assert any("asks for 0.3 CPUs" in record.getMessage() for record in caplog.records)
@@ -321,16 +333,19 @@ def test_a_slow_learner_holds_back_the_workers(ray_cluster) -> None:
     batches), the driver never holds more than one update's fragments and each worker
     delivers at most one fragment per update; without it every worker kept collecting
     during the update, fragments that could only age out in the object store."""
-    system = RaySystemConfig(num_workers=3, batch_fragments=1, max_policy_lag=8)
-    runner = make_runner(system, ppo=PPOConfig(epochs=30, num_minibatches=4))
+    system = RaySystemConfig(batch_fragments=1, max_policy_lag=8)
+    spec = make_spec(3, ppo=PPOConfig(epochs=30, num_minibatches=4))
+    runner = make_runner(system, spec=spec)
     try:
+        pool = runner.pool
+        assert pool is not None
         for _ in range(3):
             runner.iterate()
-            assert len(runner._buffer) <= 1
-            busy = sorted([f.slot for f in runner._inflight.values()] + runner._idle)
+            assert len(pool.buffer) <= 1
+            busy = sorted([f.slot for f in pool.inflight.values()] + pool.idle)
             assert busy == [0, 1, 2]  # every worker is collecting or waiting for room
-        assert runner._idle  # the learner was the slow part: someone had to wait
-        assert runner.arrived_fragments <= 3 * (3 + 1)  # a round at start and per update
+        assert pool.idle  # the learner was the slow part: someone had to wait
+        assert pool.arrived_fragments <= 3 * (3 + 1)  # a round at start and per update
     finally:
         runner.close()
 
@@ -368,7 +383,7 @@ def multinode_main() -> None:
     cluster.add_node(num_cpus=2, object_store_memory=store)
     cluster.wait_for_nodes()
     try:
-        runner = make_runner(RaySystemConfig(address=cluster.address, num_workers=2))
+        runner = make_runner(RaySystemConfig(address=cluster.address))
         try:
             cluster_nodes = sorted(n["NodeID"] for n in ray.nodes() if n["Alive"])
             worker_nodes = ray.get([w.node.remote() for w in runner.workers])

@@ -60,15 +60,16 @@ def fake_gpu_main() -> None:
     from mappo import metrics as M
     from mappo.config import NetworkConfig
     from mappo.distributed import RayRunner, RaySystemConfig
-    from mappo.runner import RunConfig
+    from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
     torch.set_num_threads(1)
     ray.init(address="local", num_cpus=2, num_gpus=1, include_dashboard=False)
-    kwargs = {
-        "env_params": EnvParams.for_team_size(1).replace(episode_length=25),
-        "network": NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8),
-        "run": RunConfig(games_per_worker=2, fragment_length=25, chunk_length=25, eval_every=0),
-    }
+    spec = ExperimentSpec(
+        env=EnvParams.for_team_size(1).replace(episode_length=25),
+        network=NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8),
+        rollout=RolloutConfig(games_per_worker=2, fragment_length=25, chunk_length=25),
+        run=RunConfig(eval_every=0),
+    )
 
     def learner_bundles() -> list[dict[str, float]]:
         return [
@@ -97,13 +98,13 @@ def fake_gpu_main() -> None:
 
     sys.modules["mappo.distributed.runner"].reserve = spying_reserve
     try:
-        RayRunner(system=RaySystemConfig(num_workers=1, learner_gpu="auto"), **kwargs)
+        RayRunner(spec, RaySystemConfig(learner_gpu="auto"))
     except Exception as error:  # the learner actor's constructor error, wrapped by Ray
         report["auto"]["error"] = str(error)
     report["auto"]["learner_bundle"] = seen[-1]
     report["auto"]["left_reserved"] = learner_bundles()
     report["auto"]["alive_actors"] = alive_actors()
-    runner = RayRunner(system=RaySystemConfig(num_workers=1, learner_gpu="never"), **kwargs)
+    runner = RayRunner(spec, RaySystemConfig(learner_gpu="never"))
     try:
         report["never"]["learner_bundle"] = seen[-1]
         report["never"]["device"] = ray.get(runner.learner_actor.device.remote())

@@ -15,7 +15,8 @@ from football_env import EnvParams
 from league import FixedConfig
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.evaluation import evaluate
-from mappo.runner import LocalRunner, RunConfig
+from mappo.runner import LocalRunner
+from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 SMALL = NetworkConfig(hidden_size=64, embed_size=32, num_heads=2, lstm_size=64)
 FAST = PPOConfig(lr=1e-3, num_minibatches=8, entropy_coef=0.0)
@@ -23,15 +24,16 @@ FAST = PPOConfig(lr=1e-3, num_minibatches=8, entropy_coef=0.0)
 
 def test_one_v_one_learns_to_beat_random():
     torch.set_num_threads(1)
-    runner = LocalRunner(
-        env_params=EnvParams.for_team_size(1),
+    spec = ExperimentSpec(
+        env=EnvParams.for_team_size(1),
         opponent=FixedConfig(team="random"),
         network=SMALL,
         ppo=FAST,
-        run=RunConfig(games_per_worker=32, fragment_length=100, eval_every=0, checkpoint_every=0),
+        rollout=RolloutConfig(games_per_worker=32, fragment_length=100),
+        run=RunConfig(eval_every=0, checkpoint_every=0),
         seed=0,
-        device="cpu",
     )
+    runner = LocalRunner(spec, device="cpu")
     policy = runner.workers[0].policy
     before = evaluate(policy, "random", games=200, team_size=1, seed=123)
     runner.run(iterations=30)

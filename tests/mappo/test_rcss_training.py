@@ -13,30 +13,36 @@ from pathlib import Path
 import pytest
 
 from football_env.params import EnvParams
-from league import FixedConfig
+from league import FixedConfig, SchemeConfig, SelfPlayConfig
 from mappo import metrics as M
 from mappo.checkpoint import load_checkpoint
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.distributed import RayRunner, RaySystemConfig
-from mappo.runner import LocalRunner, RunConfig
+from mappo.runner import LocalRunner
 from mappo.simulator import SimulatorConfig
+from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 pytestmark = pytest.mark.skipif(
     shutil.which("rcssserver") is None, reason="rcssserver is not on PATH"
 )
 
 RCSS = SimulatorConfig(name="rcss")
+RANDOM = FixedConfig(team="random")
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
 PARAMS = EnvParams.for_team_size(1).replace(episode_length=30)  # 30 server cycles
-RUN = RunConfig(
-    games_per_worker=1,
-    fragment_length=30,
-    chunk_length=15,
-    eval_every=2,
-    eval_games=1,
-    eval_opponents=("random",),
-    checkpoint_every=0,
-)
+
+
+def spec(opponent: SchemeConfig = RANDOM, **rollout) -> ExperimentSpec:
+    """1v1 server games of 30 cycles, one game per worker."""
+    return ExperimentSpec(
+        env=PARAMS,
+        network=NET,
+        ppo=PPOConfig(epochs=1),
+        opponent=opponent,
+        rollout=RolloutConfig(games_per_worker=1, fragment_length=30, chunk_length=15, **rollout),
+        run=RunConfig(eval_every=2, eval_games=1, eval_opponents=("random",), checkpoint_every=0),
+        simulator=RCSS,
+    )
 
 
 def servers() -> int:
@@ -65,15 +71,7 @@ def servers() -> int:
 
 def test_a_local_run_learns_from_server_games_and_stops_its_servers() -> None:
     before = servers()
-    with LocalRunner(
-        env_params=PARAMS,
-        network=NET,
-        ppo=PPOConfig(epochs=1),
-        opponent=FixedConfig(team="random"),
-        run=RUN,
-        simulator=RCSS,
-        device="cpu",
-    ) as runner:
+    with LocalRunner(spec(), device="cpu") as runner:
         history = runner.run(iterations=2)
         assert servers() == before + 1  # the worker's one game (the evaluation's has stopped)
     assert [m[M.ITERATION] for m in history] == [1.0, 2.0]
@@ -84,15 +82,7 @@ def test_a_local_run_learns_from_server_games_and_stops_its_servers() -> None:
 
 def test_ray_workers_each_own_a_server(ray_cluster) -> None:
     before = servers()
-    runner = RayRunner(
-        env_params=PARAMS,
-        network=NET,
-        ppo=PPOConfig(epochs=1),
-        run=RUN,
-        system=RaySystemConfig(num_workers=2),
-        simulator=RCSS,
-        device="cpu",
-    )
+    runner = RayRunner(spec(SelfPlayConfig(), num_workers=2), RaySystemConfig(), device="cpu")
     try:
         history = runner.run(iterations=1)
         assert history[-1][M.ITERATION] == 1.0

@@ -22,10 +22,14 @@ from mappo.distributed.reservation import (
     reserve,
     system_bundles,
 )
-from mappo.runner import RunConfig
+from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
-TINY = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
-RUN = RunConfig(games_per_worker=2, fragment_length=25, chunk_length=25, eval_every=0)
+SPEC = ExperimentSpec(  # 1v1, two workers of 2 games x 25 steps
+    env=EnvParams.for_team_size(1),
+    network=NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8),
+    rollout=RolloutConfig(num_workers=2, games_per_worker=2, fragment_length=25, chunk_length=25),
+    run=RunConfig(eval_every=0),
+)
 
 
 def state(group) -> str:
@@ -74,19 +78,14 @@ def test_a_waiting_reservation_starts_when_the_other_job_ends(all_cpus_held) -> 
 
 
 def test_a_runner_on_a_busy_cluster_fails_with_the_reason(all_cpus_held) -> None:
-    system = RaySystemConfig(num_workers=2, reserve_timeout_s=1)
+    system = RaySystemConfig(reserve_timeout_s=1)
     with pytest.raises(ReservationTimeout, match="Other jobs hold them"):
-        RayRunner(env_params=EnvParams.for_team_size(1), network=TINY, run=RUN, system=system)
+        RayRunner(SPEC, system)
     assert ray.is_initialized()  # the session's instance, not this runner's, stays up
 
 
 def test_the_runners_actors_live_in_its_reservation_until_close(ray_cluster) -> None:
-    runner = RayRunner(
-        env_params=EnvParams.for_team_size(1),
-        network=TINY,
-        run=RUN,
-        system=RaySystemConfig(num_workers=2),
-    )
+    runner = RayRunner(SPEC, RaySystemConfig())
     group = runner._reservation
     try:
         assert state(group) == "CREATED"

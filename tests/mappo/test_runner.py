@@ -14,35 +14,41 @@ from league.core import METRIC_GAMES_TOTAL, metric_games
 from mappo import metrics as M
 from mappo.checkpoint import checkpoint_name, list_checkpoints
 from mappo.config import NetworkConfig, PPOConfig
-from mappo.runner import Deadline, LocalRunner, RunConfig
+from mappo.runner import CLOCK_KEY, Deadline, LocalRunner, RunClock
+from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 BOT = handcrafted_id("random")
 
 
-def make_runner(out_dir: Path | None, device: str = "cpu", **run_overrides) -> LocalRunner:
-    """1v1 against `random`, 2 games of 50 steps per iteration, evaluation every 2nd."""
+def make_spec(**overrides) -> ExperimentSpec:
+    """1v1 against `random`, 2 games of 50 steps per iteration, evaluation every 2nd;
+    `overrides` are fields of `RolloutConfig` or `RunConfig`."""
+    rollout = {"games_per_worker": 2, "fragment_length": 50, "chunk_length": 25}
     run = {
-        "games_per_worker": 2,
-        "fragment_length": 50,
-        "chunk_length": 25,
         "eval_every": 2,
         "eval_games": 2,
         "eval_opponents": ("random",),
         "checkpoint_every": 1,
         "keep_checkpoints": 2,
-        **run_overrides,
     }
-    return LocalRunner(
-        env_params=EnvParams.for_team_size(1).replace(episode_length=50),
+    for key, value in overrides.items():
+        (rollout if key in RolloutConfig.__dataclass_fields__ else run)[key] = value
+    return ExperimentSpec(
+        env=EnvParams.for_team_size(1).replace(episode_length=50),
         network=NET,
         ppo=PPOConfig(epochs=2),
         opponent=FixedConfig(team="random"),
+        rollout=RolloutConfig(**rollout),
         run=RunConfig(**run),
-        out_dir=out_dir,
         seed=0,
-        device=device,
     )
+
+
+def make_runner(
+    out_dir: Path | None, device: str = "cpu", clock: RunClock | None = None, **overrides
+) -> LocalRunner:
+    return LocalRunner(make_spec(**overrides), out_dir=out_dir, device=device, clock=clock)
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +63,7 @@ def test_two_iterations_write_checkpoints(trained) -> None:
     runner, history, out = trained
     assert len(history) == 2
     assert runner.learner.version == 2
-    assert runner.checkpoint_dir == out / "checkpoints"
+    assert runner.checkpoints.checkpoint_dir == out / "checkpoints"
     assert list_checkpoints(out / "checkpoints") == [
         out / "checkpoints" / checkpoint_name(1),
         out / "checkpoints" / checkpoint_name(2),
@@ -124,19 +130,18 @@ def test_resume_from_a_file(trained, tmp_path: Path) -> None:
 
 def test_log_fn_gets_every_iteration_and_no_out_dir_writes_nothing(tmp_path: Path) -> None:
     logged: list[tuple[dict[str, float], int]] = []
-    runner = LocalRunner(
-        env_params=EnvParams.for_team_size(1).replace(episode_length=25),
+    spec = ExperimentSpec(
+        env=EnvParams.for_team_size(1).replace(episode_length=25),
         network=NET,
         ppo=PPOConfig(epochs=1),
         opponent=SelfPlayConfig(),
-        run=RunConfig(
-            games_per_worker=2,
-            fragment_length=25,
-            chunk_length=25,
-            both_sides=True,
-            eval_every=0,
-            checkpoint_every=1,
+        rollout=RolloutConfig(
+            games_per_worker=2, fragment_length=25, chunk_length=25, both_sides=True
         ),
+        run=RunConfig(eval_every=0, checkpoint_every=1),
+    )
+    runner = LocalRunner(
+        spec,
         out_dir=None,
         device="cpu",
         log_fn=lambda metrics, step: logged.append((metrics, step)),
@@ -151,11 +156,32 @@ def test_log_fn_gets_every_iteration_and_no_out_dir_writes_nothing(tmp_path: Pat
     assert list(tmp_path.iterdir()) == []
 
 
-def test_run_config_validation() -> None:
+def test_rollout_config_validation() -> None:
     with pytest.raises(ValueError, match="multiple of"):
-        RunConfig(fragment_length=50, chunk_length=20)
+        RolloutConfig(fragment_length=50, chunk_length=20)
     with pytest.raises(ValueError, match="games_per_worker"):
-        RunConfig(games_per_worker=0)
+        RolloutConfig(games_per_worker=0)
+    with pytest.raises(ValueError, match="num_workers"):
+        RolloutConfig(num_workers=True)
+
+
+def test_a_spec_learns_from_both_sides_only_with_equal_teams() -> None:
+    with pytest.raises(ValueError, match="both_sides needs equal team sizes, got 2v1"):
+        ExperimentSpec(env=EnvParams(team_sizes=(2, 1)), rollout=RolloutConfig(both_sides=True))
+
+
+def test_worker_seeds_come_from_the_run_seed() -> None:
+    spec = ExperimentSpec(env=EnvParams.for_team_size(1), seed=3)
+    assert [spec.worker_seed(i) for i in range(3)] == [3000, 3001, 3002]
+    runner = LocalRunner(
+        ExperimentSpec(
+            env=EnvParams.for_team_size(1),
+            network=NET,
+            rollout=RolloutConfig(num_workers=2, games_per_worker=1, fragment_length=25),
+            seed=3,
+        )
+    )
+    assert [(w.worker_id, w.seed) for w in runner.workers] == [(0, 3000), (1, 3001)]
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
@@ -184,19 +210,52 @@ def test_a_resumed_run_is_the_run_that_never_stopped(tmp_path: Path) -> None:
     assert resumed.league.state_dict() == straight.league.state_dict()
 
 
-def test_a_deadline_expires_after_its_minutes() -> None:
+def test_a_deadline_expires_when_the_run_clock_passes_its_minutes() -> None:
     now = [100.0]
-    deadline = Deadline(1.5, clock=lambda: now[0])
+    clock = RunClock(now=lambda: now[0])
+    deadline = Deadline(1.5, clock.seconds)
     now[0] += 89.9
     assert not deadline.expired()
     now[0] += 0.1  # 90 s = 1.5 minutes
     assert deadline.expired()
-    assert not Deadline(None, clock=lambda: now[0] * 1e9).expired()
+    assert not Deadline(None, lambda: 1e9).expired()
+
+
+def test_a_run_clock_goes_on_from_a_saved_count() -> None:
+    now = [5.0]
+    clock = RunClock(now=lambda: now[0])
+    now[0] += 2.0
+    assert clock.seconds() == 2.0
+    clock.set(600.0)  # a resumed run: 10 minutes ran before
+    now[0] += 1.5
+    assert clock.seconds() == 601.5
+
+
+def test_a_resumed_run_spends_only_what_is_left_of_its_budget(tmp_path: Path) -> None:
+    """The checkpoint holds the run's clock: resumed with a budget it has spent already,
+    the run makes no update; with a larger budget it goes on."""
+    now = [0.0]
+    first = make_runner(tmp_path, clock=RunClock(now=lambda: now[0]), eval_every=0)
+    first.run(iterations=1)
+    now[0] += 120.0  # the iteration "took" two minutes: the checkpoint was written after it
+    first.save()
+    assert torch.load(  # weights_only: a plain float
+        sorted((tmp_path / "checkpoints").iterdir())[-1], weights_only=True
+    )[CLOCK_KEY] == pytest.approx(120.0)
+    spent = make_runner(None, max_minutes=2.0, eval_every=0)
+    spent.resume(tmp_path / "checkpoints")
+    assert spent.clock.seconds() >= 120.0
+    assert spent.run(iterations=5) == []
+    more = make_runner(None, max_minutes=60.0, eval_every=0)
+    more.resume(tmp_path / "checkpoints")
+    assert len(more.run(iterations=2)) == 1
 
 
 def test_the_budget_stops_a_run_between_iterations() -> None:
-    runner = make_runner(None, max_minutes=1e-6, eval_every=0)
-    history = runner.run(iterations=50)  # the budget is spent within the first iteration
+    ticks = iter(range(0, 10_000, 40))  # every look at the clock: 40 s later
+    clock = RunClock(now=lambda: float(next(ticks)))
+    runner = make_runner(None, clock=clock, max_minutes=1.0, eval_every=0)
+    history = runner.run(iterations=50)  # 40 s before the first iteration, 80 s after it
     assert len(history) == 1
     assert runner.learner.version == 1
 

@@ -22,8 +22,8 @@ from league import FixedConfig, LeagueConfig, PolyakConfig, SelfPlayConfig
 from mappo import schema
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
-from mappo.runner import RunConfig
 from mappo.schema import ConfigError, SystemConfig, TrainSettings
+from mappo.spec import RolloutConfig, RunConfig
 from mappo.train import CONFIG_DIR
 from mappo.wandb_logger import WandbConfig
 
@@ -92,7 +92,7 @@ def test_every_group_option_composes_and_builds(hydra_context, override):
             settings(override)
         return
     built = settings(override)
-    assert isinstance(built.env, EnvParams)
+    assert isinstance(built.spec.env, EnvParams)
     assert built.out_dir == Path("/nonexistent/out")
 
 
@@ -106,33 +106,34 @@ def test_every_preset_composes_and_builds(hydra_context, preset):
         return
     built = schema.build(cfg)
     assert built.iterations >= 10
-    assert built.run.eval_opponents == ("random", "naive", "teamwork")
+    assert built.spec.run.eval_opponents == ("random", "naive", "teamwork")
 
 
 def test_the_defaults_are_the_code_defaults_and_the_papers(hydra_context):
     built = settings()
-    assert built.ppo == PPOConfig()  # clip 0.1, 5 epochs from the paper
-    assert built.ppo.clip == 0.1
-    assert built.ppo.epochs == 5
-    assert built.curriculum == CurriculumConfig()
-    assert built.network == NetworkConfig()
-    assert built.opponent == SelfPlayConfig()
-    assert built.env == EnvParams.for_team_size(1, spawn="random")
+    assert built.spec.ppo == PPOConfig()  # clip 0.1, 5 epochs from the paper
+    assert built.spec.ppo.clip == 0.1
+    assert built.spec.ppo.epochs == 5
+    assert built.spec.curriculum == CurriculumConfig()
+    assert built.spec.network == NetworkConfig()
+    assert built.spec.opponent == SelfPlayConfig()
+    assert built.spec.env == EnvParams.for_team_size(1, spawn="random")
     assert built.system == SystemConfig()
     assert built.logger == WandbConfig()
     assert built.resume is None
     assert built.ray is None
-    assert settings("opponent=polyak").opponent == PolyakConfig(alpha=0.01, freeze_threshold=0.55)
-    assert settings("opponent=league").opponent == LeagueConfig(snapshot_every=10, psi=2.0)
-    assert settings("opponent=fixed").opponent == FixedConfig(team="random")
+    polyak = PolyakConfig(alpha=0.01, freeze_threshold=0.55)
+    assert settings("opponent=polyak").spec.opponent == polyak
+    assert settings("opponent=league").spec.opponent == LeagueConfig(snapshot_every=10, psi=2.0)
+    assert settings("opponent=fixed").spec.opponent == FixedConfig(team="random")
 
 
 def test_groups_set_what_they_promise(hydra_context):
-    assert settings("env=11v11").env.team_sizes == (11, 11)
-    assert settings("env=11v11").env.spawn == "formation"
-    assert settings("env=2v2").env.spawn == "random"
-    assert settings("env=5v5").env.team_sizes == (5, 5)
-    assert settings("network=feedforward").network.encoder == "feedforward"
+    assert settings("env=11v11").spec.env.team_sizes == (11, 11)
+    assert settings("env=11v11").spec.env.spawn == "formation"
+    assert settings("env=2v2").spec.env.spawn == "random"
+    assert settings("env=5v5").spec.env.team_sizes == (5, 5)
+    assert settings("network=feedforward").spec.network.encoder == "feedforward"
     assert settings("logger=disabled").logger.mode == "disabled"
     assert settings("logger=wandb_online").logger.mode == "online"
     local = settings("system=local")
@@ -143,24 +144,26 @@ def test_groups_set_what_they_promise(hydra_context):
     assert cfg.system.learner_gpu == "auto"
 
 
-def test_system_worker_fields_reach_run_config(hydra_context):
+def test_system_worker_fields_reach_the_rollout_config(hydra_context):
     built = settings(
         "system.num_workers=3",
         "system.games_per_worker=8",
         "system.fragment_length=100",
         "system.chunk_length=20",
+        "run.both_sides=true",
         "run.eval_games=7",
     )
-    assert built.run == RunConfig(
-        num_workers=3, games_per_worker=8, fragment_length=100, chunk_length=20, eval_games=7
+    assert built.spec.rollout == RolloutConfig(
+        num_workers=3, games_per_worker=8, fragment_length=100, chunk_length=20, both_sides=True
     )
+    assert built.spec.run == RunConfig(eval_games=7)
 
 
 def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context):
     smoke = settings("experiment=smoke")
-    assert smoke.env.team_sizes in ((1, 1), (2, 2))
+    assert smoke.spec.env.team_sizes in ((1, 1), (2, 2))
     assert 10 <= smoke.iterations <= 30  # a few minutes on 2 cores
-    assert smoke.network.hidden_size <= 64
+    assert smoke.spec.network.hidden_size <= 64
     assert smoke.system.runner == "ray"
     for preset in ("paper_polyak", "paper_league", "ablation_self_play", "ablation_feedforward"):
         cfg = composed(f"experiment={preset}")
@@ -179,8 +182,8 @@ def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context
 def test_command_line_overrides_beat_the_preset(hydra_context):
     built = settings("experiment=smoke", "iterations=3", "env=2v2", "opponent=league")
     assert built.iterations == 3
-    assert built.env.team_sizes == (2, 2)
-    assert isinstance(built.opponent, LeagueConfig)
+    assert built.spec.env.team_sizes == (2, 2)
+    assert isinstance(built.spec.opponent, LeagueConfig)
 
 
 @pytest.mark.parametrize("preset", options("experiment"))
@@ -198,27 +201,37 @@ def test_every_preset_takes_every_opponent(hydra_context, preset):
 
 
 @pytest.mark.parametrize(
-    ("real", "schema_type", "left_out"),
+    ("real", "schema_type", "also"),
     [
         (EnvParams, schema.EnvSchema, ()),
         (NetworkConfig, schema.NetworkSchema, ()),
         (PPOConfig, schema.PPOSchema, ()),
         (CurriculumConfig, schema.CurriculumSchema, ()),
-        (SystemConfig, schema.SystemSchema, ()),
+        (SystemConfig, schema.SystemSchema, schema.ROLLOUT_SYSTEM_FIELDS),
         (WandbConfig, schema.LoggerSchema, ()),
-        (RunConfig, schema.RunSchema, schema.SYSTEM_RUN_FIELDS),
+        (RunConfig, schema.RunSchema, schema.ROLLOUT_RUN_FIELDS),
         (LeagueConfig, schema.OPPONENT_SCHEMAS["league"], ()),
         (PolyakConfig, schema.OPPONENT_SCHEMAS["polyak"], ()),
     ],
 )
-def test_schema_has_every_field_and_default_of_its_dataclass(real, schema_type, left_out):
-    expected = {
-        f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
-        for f in dataclasses.fields(real)
-        if f.name not in left_out
-    }
+def test_schema_has_every_field_and_default_of_its_dataclass(real, schema_type, also):
+    """Every field of `real`, and the `RolloutConfig` fields its group also holds."""
+
+    def defaults(cls: type, names: tuple[str, ...] | None = None) -> dict:
+        return {
+            f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            for f in dataclasses.fields(cls)
+            if names is None or f.name in names
+        }
+
+    expected = {**defaults(real), **defaults(RolloutConfig, also)}
     got = {f.name: f.default for f in dataclasses.fields(schema_type) if f.name != "name"}
     assert got == expected
+
+
+def test_every_rollout_field_has_one_group():
+    fields = schema.ROLLOUT_SYSTEM_FIELDS + schema.ROLLOUT_RUN_FIELDS
+    assert sorted(fields) == sorted(f.name for f in dataclasses.fields(RolloutConfig))
 
 
 def test_omegaconf_types_of_the_annotations():
@@ -244,8 +257,7 @@ def test_ray_fields_default_like_the_ray_system_config():
     system = SystemConfig()
     ray = RaySystemConfig()
     for key in schema.RAY_FIELDS:
-        if key != "num_workers":  # local default 1, Ray default 10 (the cluster option's)
-            assert getattr(system, key) == getattr(ray, key), key
+        assert getattr(system, key) == getattr(ray, key), key
 
 
 # -- errors ------------------------------------------------------------------------------
@@ -337,10 +349,10 @@ def test_the_command_line_prints_a_config_error_in_one_line(tmp_path):
 def test_rcss_env_options_put_the_games_on_the_server(hydra_context):
     for option, size in (("rcss_2v2", 2), ("rcss_11v11", 11)):
         built = settings(f"env={option}")
-        assert built.env.team_sizes == (size, size)
-        assert built.simulator.name == "rcss"
-        assert built.simulator.set_pieces == "auto"
-    assert settings().simulator.name == "football_env"
+        assert built.spec.env.team_sizes == (size, size)
+        assert built.spec.simulator.name == "rcss"
+        assert built.spec.simulator.set_pieces == "auto"
+    assert settings().spec.simulator.name == "football_env"
     with pytest.raises(ConfigError, match=r"simulator\.name: .*got 'mujoco'"):
         settings("simulator.name=mujoco")
     with pytest.raises(ConfigError, match=r"simulator.*set_pieces"):

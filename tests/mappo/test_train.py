@@ -194,9 +194,9 @@ def tiny_settings(tmp_path_factory: pytest.TempPathFactory) -> TrainSettings:
 def test_build_runner_wires_the_local_runner(tiny_settings):
     with build_runner(tiny_settings, log_fn=lambda metrics, iteration: None) as runner:
         assert isinstance(runner, LocalRunner)
-        assert runner.checkpoint_dir == tiny_settings.out_dir / "checkpoints"
-        assert runner.env_params.episode_length == EPISODE
-        assert runner.learner.network == tiny_settings.network
+        assert runner.checkpoints.checkpoint_dir == tiny_settings.out_dir / "checkpoints"
+        assert runner.spec.env.episode_length == EPISODE
+        assert runner.learner.network == tiny_settings.spec.network
 
 
 def test_a_file_that_is_no_checkpoint_stops_resume(tiny_settings, tmp_path):
