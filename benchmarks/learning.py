@@ -15,10 +15,9 @@ wall clock (`metrics.jsonl`).
 Printed per seed and as the mean over seeds: when the in-training evaluation (`run.eval_games`
 games per bot) first scored above 0.5 against each bot ("beaten") and first reached the
 preset's target (`TARGETS`, the goals of issue 13), and the final evaluation (`eval.csv`).
-The figure and its CSV are `mappo.curves` over hours: mean ± s.e. over the seeds, lined up
-by update. Tournament numbers for the README come from `python -m mappo.evaluate` (200+
-games per pairing), not from these training-time evaluations.
-"""
+The figure and its CSV are `mappo.evaluation.curves` over hours: mean ± s.e. over the seeds,
+lined up by update. Tournament numbers for the README come from `python -m mappo.evaluate`
+(200+ games per pairing), not from these training-time evaluations."""
 
 from __future__ import annotations
 
@@ -35,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from mappo import metrics as M
-from mappo.curves import curve, plot_curves, write_csv
+from mappo.evaluation.curves import curve, plot_curves, write_csv
 from mappo.history import ITERATION_KEY, SECONDS_KEY, read_history
 
 TARGETS: dict[str, dict[str, float]] = {  # preset -> bot -> score to reach (issue 13)

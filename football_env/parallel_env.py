@@ -210,7 +210,7 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
             return None
         if self.game_state is None:
             raise RuntimeError("render() called before reset()")
-        from football_env.render import render_frame
+        from football_env.replay.render import render_frame
 
         return render_frame(self.game_state, self.params, game=0)
 

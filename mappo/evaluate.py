@@ -3,8 +3,9 @@
 Hydra composes `conf/evaluate.yaml` (and a `logger` option); its schema (`EvaluateSchema`)
 rejects unknown keys and wrong types while composing, and `build` checks the values, parses
 the teams and names the key of any mistake. Then, top to bottom: load every team (bots,
-checkpoints), play the round robin (`mappo.tournament`), write the tables and figures
-(`mappo.analysis.report`), log them to wandb when `logger` enables it, print the matrix.
+checkpoints), play the round robin (`mappo.evaluation.tournament`), write the tables and
+figures (`mappo.evaluation.analysis.report`), log them to wandb when `logger` enables it,
+print the matrix.
 
     python -m mappo.evaluate teams=[random,naive,teamwork] games=500 team_size=11 out=DIR
     python -m mappo.evaluate 'teams=[naive,teamwork,"league=outputs/run/checkpoints"]'
@@ -14,16 +15,16 @@ checkpoints), play the round robin (`mappo.tournament`), write the tables and fi
         teams=[rcss_naive,mine:outputs/run] out=DIR
 
 A team is `[label=]source[@nearestK]` (`label:source` works unquoted on the command line;
-see `mappo.tournament`). `simulator` (`mappo.simulator.SimulatorConfig`) says where the games
-run: football_env, or `rcss`, the RoboCup server through `rcss_bridge`, where `rcss_naive`
-(the rcss naive team) may play too, every game of a batch on its own rcssserver (so `batch`
-is the number of servers at once) and the team metrics and heatmaps come from the trainer's
-true state. Everything lands in `out` (default `outputs/evaluate/<date_time>`,
-Hydra's run folder; `<out>/<job number>` in a `-m` sweep): the files of
-`mappo.analysis.report`, `.hydra/` and `evaluate.log`. A bad key, value, team or checkpoint
-stops the run before any game with one `config error: ...` or `checkpoint error: ...` line
-and exit status 1; the result files are written only once every game is played.
-"""
+see `mappo.evaluation.tournament`). `simulator` (`mappo.simulator.SimulatorConfig`) says
+where the games run: football_env, or `rcss`, the RoboCup server through `rcss_bridge`,
+where `rcss_naive` (the rcss naive team) may play too, every game of a batch on its own
+rcssserver (so `batch` is the number of servers at once) and the team metrics and heatmaps
+come from the trainer's true state. Everything lands in `out` (default
+`outputs/evaluate/<date_time>`, Hydra's run folder; `<out>/<job number>` in a `-m` sweep):
+the files of `mappo.evaluation.analysis.report`, `.hydra/` and `evaluate.log`. A bad key,
+value, team or checkpoint stops the run before any game with one `config error: ...` or
+`checkpoint error: ...` line and exit status 1; the result files are written only once every
+game is played."""
 
 from __future__ import annotations
 
@@ -46,9 +47,9 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from football_env.params import EnvParams
 from football_env.teams import TEAM_REGISTRY
 from mappo import schema
-from mappo.analysis import report, tables
 from mappo.checkpoint import CheckpointError
-from mappo.contestants import (
+from mappo.evaluation.analysis import report, tables
+from mappo.evaluation.contestants import (
     TeamError,
     TeamSpec,
     check_labels,
@@ -57,6 +58,7 @@ from mappo.contestants import (
     load_contestant,
     parse_team,
 )
+from mappo.evaluation.tournament import Dispatch, TournamentResult, run_tournament
 from mappo.schema import (
     SCHEMA_GROUP,
     ConfigError,
@@ -66,7 +68,6 @@ from mappo.schema import (
     mirror,
 )
 from mappo.simulator import SimulatorConfig
-from mappo.tournament import TournamentResult, run_tournament
 from mappo.wandb_logger import WandbConfig, WandbLogger
 
 log = logging.getLogger(__name__)
@@ -214,8 +215,7 @@ def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> Tourna
         batch=settings.batch,
         seed=settings.seed,
         deterministic=settings.deterministic,
-        workers=settings.workers,
-        address=settings.address,
+        dispatch=ray_dispatch(settings.workers, settings.address),
         progress=settings.progress,
         simulator=settings.simulator,
     )
@@ -226,6 +226,15 @@ def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> Tourna
         ) as logger:
             log_to_wandb(logger, result, files, reference=settings.reference)
     return result
+
+
+def ray_dispatch(workers: int, address: str | None) -> Dispatch | None:
+    """`workers > 0`: the tournament's chunks run as Ray tasks (`RayChunks`); 0: here."""
+    if workers == 0:
+        return None
+    from mappo.distributed.tournament import RayChunks
+
+    return RayChunks(workers=workers, address=address)
 
 
 def log_to_wandb(

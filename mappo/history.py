@@ -5,9 +5,9 @@
     rows = read_history(out_dir)     # metrics.jsonl, else the run's offline wandb log
 
 The trainer always writes `metrics.jsonl`, whatever `logger.mode` is, so curves can be drawn
-from runs that never talked to wandb (`python -m mappo.curves`). Each row holds the metrics
-logged at one iteration plus `ITERATION_KEY` and `SECONDS_KEY` (wall-clock seconds since the
-log was opened, continued across resumes from the last row).
+from runs that never talked to wandb (`python -m mappo.evaluation.curves`). Each row holds
+the metrics logged at one iteration plus `ITERATION_KEY` and `SECONDS_KEY` (the run's
+wall-clock seconds: the trainer passes the run's clock, which resumes continue).
 """
 
 from __future__ import annotations
@@ -42,6 +42,8 @@ class MetricsLog:
     def __init__(self, path: str | Path, *, clock: Callable[[], float] | None = None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.is_file():
+            _drop_torn_tail(self.path)
         if clock is None:
             previous = _read_jsonl(self.path) if self.path.is_file() else []
             offset = float(previous[-1].get(SECONDS_KEY, 0.0)) if previous else 0.0
@@ -79,6 +81,15 @@ def read_history(run: str | Path) -> list[dict[str, Any]]:
         {ITERATION_KEY: row.get(WANDB_STEP), SECONDS_KEY: row.get(WANDB_RUNTIME), **row}
         for row in rows
     ]
+
+
+def _drop_torn_tail(path: Path) -> None:
+    """Cut a last line that a killed run left without its newline, so that rows appended
+    now start on a line of their own."""
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with path.open("r+b") as f:
+            f.truncate(data.rfind(b"\n") + 1)
 
 
 def _read_jsonl(path: Path) -> list[dict[str, Any]]:

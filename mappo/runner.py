@@ -23,7 +23,7 @@ from league import LeagueManager
 from league.store import SnapshotError
 from mappo import metrics as M
 from mappo.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, with_config
-from mappo.evaluation import evaluate
+from mappo.evaluation.games import evaluate
 from mappo.learner import Learner
 from mappo.rollout import RolloutWorker, collect_fragment
 from mappo.spec import ExperimentSpec, RunConfig

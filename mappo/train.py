@@ -38,18 +38,18 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from football_env.render import render_recording, write_video
-from football_env.viewer import write_viewer
+from football_env.replay.render import render_recording, write_video
+from football_env.replay.viewer import write_viewer
 from mappo import schema
 from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
 from mappo.config import NetworkConfig
-from mappo.evaluation import EvalResult, evaluate
+from mappo.evaluation.games import EvalResult, evaluate
+from mappo.evaluation.video import record_policy_game, record_policy_match
 from mappo.history import METRICS_FILE, MetricsLog
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner, LogFn, RunClock
 from mappo.schema import ConfigError, TrainSettings
-from mappo.video import record_policy_game, record_policy_match
 from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
 
 log = logging.getLogger(__name__)

@@ -33,7 +33,7 @@ from football_env.params import EnvParams
 from league.core import GameResult, OpponentChoice, OpponentKind, OpponentScheme, Weights
 from league.manager import LeagueManager, OpponentWeights
 from mappo.config import NetworkConfig
-from mappo.evaluation import evaluate
+from mappo.evaluation.games import evaluate
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker, collect_fragment

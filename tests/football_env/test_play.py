@@ -14,9 +14,9 @@ import pytest
 from football_env import core
 from football_env.observation import Observation, observe
 from football_env.params import AWAY, HOME, EnvParams
-from football_env.play import format_table, main, play_games, summarise
-from football_env.recording import MatchRecording
-from football_env.render import frame_size
+from football_env.replay.play import format_table, main, play_games, summarise
+from football_env.replay.recording import MatchRecording
+from football_env.replay.render import frame_size
 from football_env.teams import make_team
 
 
@@ -170,7 +170,7 @@ def test_cli_rejects_bad_arguments(argv: list[str], message: str, capsys) -> Non
 def test_module_entry_point_runs() -> None:
     argv = ["--team-size", "1", "--games", "2", "--steps", "3"]
     result = subprocess.run(
-        [sys.executable, "-m", "football_env.play", *argv],
+        [sys.executable, "-m", "football_env.replay.play", *argv],
         capture_output=True,
         text=True,
         check=True,

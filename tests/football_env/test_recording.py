@@ -11,7 +11,7 @@ import pytest
 from football_env import core
 from football_env.observation import observe
 from football_env.params import AWAY, HOME, EnvParams
-from football_env.recording import (
+from football_env.replay.recording import (
     FORMAT,
     VERSION,
     Goal,

@@ -10,15 +10,15 @@ from football_env import core
 from football_env.observation import Observation
 from football_env.parallel_env import FootballParallelEnv
 from football_env.params import EnvParams
-from football_env.recording import record_match as record_game
-from football_env.render import (
+from football_env.replay.recording import record_match
+from football_env.replay.render import (
     AWAY_COLOUR,
     BALL_COLOUR,
     FACING_COLOUR,
     HOME_COLOUR,
     draw_frame,
     frame_size,
-    record_match,
+    match_frames,
     render_frame,
     render_recording,
     world_to_pixel,
@@ -158,9 +158,9 @@ class ForwardTeam:
         return np.broadcast_to(np.array([self.move, 0.0]), (b, n, 2)).copy()
 
 
-def test_record_match_renders_the_stepped_game() -> None:
+def test_match_frames_renders_the_stepped_game() -> None:
     params = EnvParams.for_team_size(2, episode_length=30)
-    frames = list(record_match(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=6))
+    frames = list(match_frames(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=6))
     assert len(frames) == 7  # kick-off + 6 steps
     # Replay by hand: same seed, home players move 1, away players 0.5, no rotation.
     state = core.reset(params, num_games=1, seed=3)
@@ -172,17 +172,17 @@ def test_record_match_renders_the_stepped_game() -> None:
     np.testing.assert_array_equal(frames[-1], render_frame(state, params))
 
 
-def test_record_match_plays_at_most_one_episode() -> None:
+def test_match_frames_plays_at_most_one_episode() -> None:
     params = EnvParams.for_team_size(1, episode_length=10)
-    assert len(list(record_match(params, ForwardTeam(1.0), ForwardTeam(1.0), seed=0))) == 11
+    assert len(list(match_frames(params, ForwardTeam(1.0), ForwardTeam(1.0), seed=0))) == 11
     with pytest.raises(ValueError, match=r"steps must be in 1\.\.10"):
-        next(record_match(params, ForwardTeam(1.0), ForwardTeam(1.0), seed=0, steps=11))
+        next(match_frames(params, ForwardTeam(1.0), ForwardTeam(1.0), seed=0, steps=11))
 
 
 def test_a_recording_renders_like_the_live_game(tmp_path) -> None:
     params = EnvParams.for_team_size(2, episode_length=30)
-    live = list(record_match(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=8))
-    recording = record_game(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=8)
+    live = list(match_frames(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=8))
+    recording = record_match(params, ForwardTeam(1.0), ForwardTeam(0.5), seed=3, steps=8)
     frames = list(render_recording(recording, team_names=("a", "b")))
     assert len(frames) == recording.num_steps + 1 == 9
     # Positions are kept as float32 (1e-5 units at |x| = 50): at most a few edge pixels move.
@@ -212,7 +212,7 @@ def test_a_recording_renders_like_the_live_game(tmp_path) -> None:
 def short_clip(count: int = 5, scale: float = 2.0) -> list[np.ndarray]:
     params = EnvParams.for_team_size(1, episode_length=count)
     return list(
-        record_match(
+        match_frames(
             params, ForwardTeam(1.0), ForwardTeam(1.0), seed=0, steps=count - 1, scale=scale
         )
     )

@@ -16,10 +16,15 @@ import pytest
 from PIL import Image
 
 from football_env.params import AWAY, HOME, EnvParams
-from football_env.recording import MatchRecording, record_match
-from football_env.render import AWAY_COLOUR, BALL_COLOUR, GRASS_COLOUR, HOME_COLOUR, STRIPE_COLOUR
-from football_env.teams import make_team
-from football_env.viewer import (
+from football_env.replay.recording import MatchRecording, record_match
+from football_env.replay.render import (
+    AWAY_COLOUR,
+    BALL_COLOUR,
+    GRASS_COLOUR,
+    HOME_COLOUR,
+    STRIPE_COLOUR,
+)
+from football_env.replay.viewer import (
     CANVAS_ID,
     DATA_ID,
     HEADING_SCALE,
@@ -33,6 +38,7 @@ from football_env.viewer import (
     viewer_html,
     write_viewer,
 )
+from football_env.teams import make_team
 
 PARAMS = EnvParams(team_sizes=(1, 1), episode_length=10)
 SCALE = 8  # the pages are opened with #scale=8: the canvas is render's 880 x 672 frame
@@ -139,7 +145,13 @@ def test_cli_writes_the_page_of_a_saved_recording(tmp_path, capsys) -> None:
 def test_module_entry_point_runs(tmp_path) -> None:
     saved = three_frames().save(tmp_path / "m.npz")
     subprocess.run(
-        [sys.executable, "-m", "football_env.viewer", str(saved), str(tmp_path / "out" / "m.html")],
+        [
+            sys.executable,
+            "-m",
+            "football_env.replay.viewer",
+            str(saved),
+            str(tmp_path / "out" / "m.html"),
+        ],
         check=True,
         capture_output=True,
         timeout=120,

@@ -13,9 +13,9 @@ import pytest
 from PIL import Image
 
 from football_env.params import FORMATION_11, EnvParams
-from mappo.analysis import plots, report, tables
-from mappo.analysis import team_metrics as T
-from mappo.analysis.heatmaps import (
+from mappo.evaluation.analysis import plots, report, tables
+from mappo.evaluation.analysis import team_metrics as T
+from mappo.evaluation.analysis.heatmaps import (
     PositionCounts,
     figure_pixels,
     grid_shape,
@@ -23,7 +23,7 @@ from mappo.analysis.heatmaps import (
     position_counts,
     spawn_positions,
 )
-from mappo.tournament import SideRecord, TournamentResult
+from mappo.evaluation.tournament import SideRecord, TournamentResult
 
 # -- team metrics ----------------------------------------------------------------------
 

@@ -13,7 +13,7 @@ import pytest
 import wandb
 from PIL import Image
 
-from mappo.curves import curve, main, series
+from mappo.evaluation.curves import curve, main, series
 from mappo.history import METRICS_FILE, HistoryError, MetricsLog, read_history
 
 SCORE = "eval/naive/score"
@@ -92,8 +92,14 @@ def test_metrics_log_appends_and_a_torn_last_line_is_dropped(tmp_path: Path) -> 
     rows = read_history(tmp_path / "out")
     assert [(r["iteration"], r[SCORE]) for r in rows] == [(1, 0.5), (2, 0.75)]
     assert rows[0]["seconds"] <= rows[1]["seconds"]
-    resumed = MetricsLog(tmp_path / "out" / METRICS_FILE)  # a resumed run's clock goes on
-    assert resumed._offset == rows[1]["seconds"]
+    resumed = MetricsLog(tmp_path / "out" / METRICS_FILE)  # without a clock: after the last row
+    resumed.append({SCORE: 1.0}, iteration=3)  # the torn line is gone, the new row is whole
+    again = read_history(tmp_path / "out")
+    assert [(r["iteration"], r[SCORE]) for r in again] == [(1, 0.5), (2, 0.75), (3, 1.0)]
+    assert again[-1]["seconds"] >= rows[1]["seconds"]
+    clocked = MetricsLog(tmp_path / "out" / METRICS_FILE, clock=lambda: 600.0)  # the run's
+    clocked.append({SCORE: 1.0}, iteration=4)
+    assert read_history(tmp_path / "out")[-1]["seconds"] == 600.0
 
 
 def test_without_metrics_jsonl_the_offline_wandb_run_is_read(tmp_path: Path) -> None:

@@ -22,11 +22,11 @@ from omegaconf import DictConfig, OmegaConf
 from PIL import Image
 
 from mappo import evaluate as E
-from mappo.analysis import plots, report
-from mappo.analysis.heatmaps import figure_pixels
 from mappo.checkpoint import save_checkpoint, with_config
 from mappo.config import NetworkConfig
-from mappo.contestants import TeamSpec
+from mappo.evaluation.analysis import plots, report
+from mappo.evaluation.analysis.heatmaps import figure_pixels
+from mappo.evaluation.contestants import TeamSpec
 from mappo.learner import Learner
 from mappo.schema import ConfigError
 from mappo.simulator import SimulatorConfig

@@ -14,7 +14,7 @@ import torch
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
 from mappo.config import NetworkConfig
-from mappo.evaluation import EvalResult, evaluate, play_match, summarise
+from mappo.evaluation.games import EvalResult, evaluate, play_match, summarise
 from mappo.networks import Policy
 from mappo.players import ScriptedPlayer, make_player
 from mappo.simulator import SimulatorConfig

@@ -14,7 +14,7 @@ import torch
 from football_env import EnvParams
 from league import FixedConfig
 from mappo.config import NetworkConfig, PPOConfig
-from mappo.evaluation import evaluate
+from mappo.evaluation.games import evaluate
 from mappo.runner import LocalRunner
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 

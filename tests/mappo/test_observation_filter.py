@@ -20,13 +20,13 @@ from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import make_state
 from football_env.teams import Team, make_team
 from football_env.vector_env import VectorFootballEnv
-from mappo.evaluation import play_episode
-from mappo.observation_filter import (
+from mappo.evaluation.filters import (
     keep_nearest_to_ball,
     nearest_to_ball,
     others_index,
     positions_from_global,
 )
+from mappo.evaluation.games import play_episode
 from mappo.players import BotPlayer
 
 

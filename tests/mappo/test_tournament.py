@@ -17,11 +17,11 @@ import torch
 
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
-from mappo.analysis import tables
-from mappo.analysis import team_metrics as T
 from mappo.checkpoint import CheckpointError, save_checkpoint, with_config
 from mappo.config import NetworkConfig
-from mappo.contestants import (
+from mappo.evaluation.analysis import tables
+from mappo.evaluation.analysis import team_metrics as T
+from mappo.evaluation.contestants import (
     Contestant,
     TeamError,
     TeamSpec,
@@ -30,11 +30,11 @@ from mappo.contestants import (
     load_contestant,
     parse_team,
 )
-from mappo.evaluation import play_match
+from mappo.evaluation.games import play_match
+from mappo.evaluation.tournament import Chunk, play_chunk, run_tournament, schedule, to_canonical
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.simulator import SimulatorConfig
-from mappo.tournament import Chunk, play_chunk, run_tournament, schedule, to_canonical
 
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
 SHORT_1V1 = EnvParams(team_sizes=(1, 1), episode_length=40)
@@ -245,9 +245,12 @@ def test_a_checkpoint_trained_at_2v2_plays_3v3_with_the_nearest_filter(tmp_path:
 
 
 def test_ray_tasks_give_the_local_result(ray_cluster) -> None:
+    from mappo.distributed.tournament import RayChunks
+
     teams = bots("random", "naive", "teamwork")
     local = run_tournament(teams, params=SHORT_1V1, games=3, batch=2, seed=2)
-    remote = run_tournament(teams, params=SHORT_1V1, games=3, batch=2, seed=2, workers=2)
+    dispatch = RayChunks(workers=2)
+    remote = run_tournament(teams, params=SHORT_1V1, games=3, batch=2, seed=2, dispatch=dispatch)
     assert remote.labels == local.labels
     for key, record in local.records.items():
         np.testing.assert_array_equal(remote.records[key].goals, record.goals)

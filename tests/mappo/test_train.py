@@ -17,11 +17,12 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from football_env.params import EnvParams
-from football_env.recording import MatchRecording
+from football_env.replay.recording import MatchRecording
 from mappo import schema
 from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
 from mappo.config import NetworkConfig
-from mappo.evaluation import EvalResult, evaluate
+from mappo.evaluation.games import EvalResult, evaluate
+from mappo.evaluation.video import record_policy_game, record_policy_match
 from mappo.history import read_history
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner
@@ -35,7 +36,6 @@ from mappo.train import (
     train,
     write_eval_tables,
 )
-from mappo.video import record_policy_game, record_policy_match
 from mappo.wandb_reader import read_run
 
 EPISODE = 50  # steps per episode of the tiny runs

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from wandb.proto.wandb_internal_pb2 import Record  # type: ignore[attr-defined]
 
-from football_env.render import write_video
+from football_env.replay.render import write_video
 from mappo import wandb_reader as R
 from mappo.wandb_logger import (
     LEAGUE_COLUMNS,

@@ -25,7 +25,7 @@ from football_env.observation import (
     obs_shapes,
 )
 from football_env.params import AWAY, HOME, EnvParams
-from mappo.evaluation import play_episode
+from mappo.evaluation.games import play_episode
 from mappo.networks.policy import Policy
 from mappo.players import make_players
 from rcss_bridge import commands

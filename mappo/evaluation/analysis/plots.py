@@ -13,8 +13,8 @@ from typing import Final
 import numpy as np
 from matplotlib.figure import Figure
 
-from mappo.analysis.tables import outcome_matrix, wdl_rows
-from mappo.tournament import TournamentResult
+from mappo.evaluation.analysis.tables import outcome_matrix, wdl_rows
+from mappo.evaluation.tournament import TournamentResult
 
 DPI: Final = 100
 CELL_INCHES: Final = 1.1  # one cell of the outcome matrix

@@ -3,8 +3,8 @@
     recording = record_match(params, home_team, away_team, seed=0)    # play and record
     recording.save("outputs/match.npz")                                 # ~97 kB for 11v11
     recording = MatchRecording.load("outputs/match.npz")
-    frames = render_recording(recording)          # football_env.render: MP4/GIF frames
-    write_viewer(recording, "outputs/match.html")  # football_env.viewer: an HTML replay
+    frames = render_recording(recording)          # football_env.replay.render: MP4/GIF frames
+    write_viewer(recording, "outputs/match.html")  # football_env.replay.viewer: an HTML replay
 
 `record_match` plays game `game` of `core.reset(params, num_games, seed)` with the teams
 deciding for the whole batch, so it replays exactly that game of a batched evaluation. A

@@ -18,7 +18,7 @@ from typing import Any, Final
 import numpy as np
 
 from football_env.results import summarise
-from mappo.analysis.team_metrics import (
+from mappo.evaluation.analysis.team_metrics import (
     ABS_ROTATE,
     GAME_METRICS,
     GOALS_AGAINST,
@@ -31,7 +31,7 @@ from mappo.analysis.team_metrics import (
     Estimate,
     estimate,
 )
-from mappo.tournament import SideRecord, TournamentResult
+from mappo.evaluation.tournament import SideRecord, TournamentResult
 
 METRICS: Final = (*GAME_METRICS, *STEP_METRICS)  # the columns of the metric tables
 WDL_COLUMNS: Final = ("team", "opponent", "games", "wins", "draws", "losses")

@@ -1,8 +1,9 @@
-"""The HTML, CSS and JavaScript of the replay viewer page (`football_env.viewer` fills it in).
+"""The HTML, CSS and JavaScript of the replay viewer page (`football_env.replay.viewer` fills
+it in).
 
 A Python string rather than a package data file, so that it ships with the package as it is.
 `__TITLE__` is replaced by the escaped page title and `__MATCH_JSON__` by the match data
-(`viewer.viewer_data`, with every `<` escaped). The drawing follows `football_env.render`:
+(`viewer.viewer_data`, with every `<` escaped). The drawing follows `football_env.replay.render`:
 `toCanvas` is `render.world_to_pixel`, and every colour and size comes from the data.
 
 DOM contract (the tests and `viewer.py` name these ids): `#pitch` the canvas, with
@@ -96,7 +97,7 @@ kbd { font: inherit; border: 1px solid #55555d; border-radius: 3px; padding: 0 3
   let scale = 8, fixedScale = null, dpr = 1;
   let frame = 0, playing = false, timer = null, speed = 1, clock = 0, carry = 0;
 
-  // World (x right, y up) to canvas CSS pixels: football_env.render.world_to_pixel.
+  // World (x right, y up) to canvas CSS pixels: football_env.replay.render.world_to_pixel.
   function toCanvas(x, y) {
     return [(x + HL + D.margin) * scale, (D.header_units + D.margin + HW - y) * scale];
   }

@@ -8,7 +8,7 @@
 `mappo.players.RCSS_TEAMS`) or a checkpoint file or folder (a training run's output folder
 means its `checkpoints/`); the label names the team in every table (default: the whole text);
 `@nearestK` shows the team only the K other players nearest the ball
-(`mappo.observation_filter`). On the Hydra command line `=` inside a list needs quotes, so
+(`mappo.evaluation.filters`). On the Hydra command line `=` inside a list needs quotes, so
 `label:source` means the same. A checkpoint plays at the tournament's team size whatever size
 it was trained at (the attention networks take any number of players).
 

@@ -1,9 +1,9 @@
 """A replay viewer: one self-contained HTML page per recorded match (no network needed).
 
     write_viewer(recording, "outputs/match.html")         # from a `MatchRecording`
-    python -m football_env.viewer match.npz match.html     # from a saved recording
+    python -m football_env.replay.viewer match.npz match.html     # from a saved recording
 
-The page draws the match like `football_env.render` (the paper's Fig. 1: striped pitch,
+The page draws the match like `football_env.replay.render` (the paper's Fig. 1: striped pitch,
 players as discs in team colours with their legs, a yellow facing line and a shirt number,
 the white ball, a header with the score and the step) on a canvas, from the match data
 embedded in the page as JSON, with play / pause, a speed choice (0.25x to 4x; 1x is `fps`
@@ -32,10 +32,10 @@ from typing import Any, Final
 
 import numpy as np
 
-from football_env import render
 from football_env.params import AWAY, HOME, EnvParams
-from football_env.recording import SUFFIX, MatchRecording, RecordingError
-from football_env.viewer_assets import TEMPLATE
+from football_env.replay import render
+from football_env.replay.recording import SUFFIX, MatchRecording, RecordingError
+from football_env.replay.viewer_assets import TEMPLATE
 
 HTML_SUFFIX: Final = ".html"
 DEFAULT_FPS: Final = 20  # frames per second at 1x, like `render.write_video`
@@ -43,7 +43,7 @@ POSITION_SCALE: Final = 100  # positions in the page: integer hundredths of a pi
 HEADING_SCALE: Final = 1000  # headings in the page: integer milliradians
 NUMBER_COLOUR: render.RGB = (255, 255, 255)  # shirt numbers
 
-# Element ids of the page (see `football_env.viewer_assets`).
+# Element ids of the page (see `football_env.replay.viewer_assets`).
 DATA_ID: Final = "match-data"
 CANVAS_ID: Final = "pitch"
 SCORE_ID: Final = "score"
@@ -71,7 +71,7 @@ def _fixed(values: np.ndarray, scale: int) -> list[int]:
 
 def viewer_data(recording: MatchRecording, *, fps: float = DEFAULT_FPS) -> dict[str, Any]:
     """The match data embedded in the page (JSON-ready): drawing constants from
-    `football_env.render`, and the frames as flat integer arrays (frame-major):
+    `football_env.replay.render`, and the frames as flat integer arrays (frame-major):
     `pos` [(T+1) * P * 2], `heading` [(T+1) * P], `ball` [(T+1) * 2], `score` [(T+1) * 2]."""
     if fps <= 0:
         raise ValueError(f"fps must be positive, got {fps}")
@@ -152,7 +152,7 @@ def write_viewer(recording: MatchRecording, path: str | Path, *, fps: float = DE
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="python -m football_env.viewer",
+        prog="python -m football_env.replay.viewer",
         description="Write the HTML replay viewer of a saved match recording.",
     )
     parser.add_argument("recording", type=Path, help=f"a recording ({SUFFIX}) to replay")

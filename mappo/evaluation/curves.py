@@ -3,7 +3,7 @@ runs (seeds) with a band of one standard error.
 
     python -m mappo.train -m experiment=paper_polyak,ablation_self_play,ablation_feedforward \\
         seed=0,1,2 hydra.sweep.dir=multirun/fig6
-    python -m mappo.curves full=multirun/fig6/0,multirun/fig6/1,multirun/fig6/2 \\
+    python -m mappo.evaluation.curves full=multirun/fig6/0,multirun/fig6/1,multirun/fig6/2 \\
         self_play=multirun/fig6/3,multirun/fig6/4,multirun/fig6/5 \\
         feedforward=multirun/fig6/6,multirun/fig6/7,multirun/fig6/8 \\
         --metric eval/naive/score eval/teamwork/score --x agent_steps --out fig6.png
@@ -134,7 +134,7 @@ def parse_group(text: str) -> tuple[str, list[Path]]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m mappo.curves", description=__doc__.split("\n\n")[0]
+        prog="python -m mappo.evaluation.curves", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("groups", nargs="+", type=parse_group, help="label=run[,run...]")
     parser.add_argument(

@@ -1,4 +1,4 @@
-"""Drawing games: `render_frame` (one RGB frame), `record_match` (a game's frames), `write_video`.
+"""Drawing games: `render_frame` (a frame), `match_frames` (a game's frames), `write_video`.
 
 A frame looks like the paper's Fig. 1: a striped green pitch with white touch lines, end lines,
 halfway line and centre circle; the goal mouths (|y| <= goal_width / 2) drawn as goals beyond
@@ -7,7 +7,7 @@ its legs (a bar through the centre perpendicular to the heading, `leg_length` to
 short yellow facing line along the heading; the ball a white circle of radius 1; above the pitch
 a header strip with the score and the step counter.
 
-    frames = record_match(params, home_team, away_team, seed=0)   # a generator of frames
+    frames = match_frames(params, home_team, away_team, seed=0)   # a generator of frames
     write_video(frames, "outputs/match.mp4", fps=20)               # or .gif
     write_video(render_recording(recording), "outputs/match.gif")  # a `MatchRecording`
 
@@ -30,7 +30,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
-from football_env.recording import MatchRecording, TeamPolicy, play_states
+from football_env.replay.recording import MatchRecording, TeamPolicy, play_states
 from football_env.state import EnvState
 
 RGB = tuple[int, int, int]
@@ -162,7 +162,7 @@ def render_recording(
         )
 
 
-def record_match(
+def match_frames(
     params: EnvParams,
     home: TeamPolicy,
     away: TeamPolicy,
@@ -388,7 +388,7 @@ __all__ = [
     "TeamPolicy",
     "draw_frame",
     "frame_size",
-    "record_match",
+    "match_frames",
     "render_frame",
     "render_recording",
     "world_to_pixel",

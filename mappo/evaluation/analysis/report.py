@@ -22,9 +22,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Final
 
-from mappo.analysis import plots, tables
-from mappo.analysis.heatmaps import plot_positions, spawn_positions
-from mappo.tournament import TournamentResult
+from mappo.evaluation.analysis import plots, tables
+from mappo.evaluation.analysis.heatmaps import plot_positions, spawn_positions
+from mappo.evaluation.tournament import TournamentResult
 
 OUTCOMES_CSV: Final = "outcomes.csv"
 OUTCOMES_STDERR_CSV: Final = "outcomes_stderr.csv"

@@ -4,10 +4,10 @@
     record_policy_match(policy, "naive", params=params, path=out / "match.mp4", seed=0)
 
 The policy plays every home player with batched inference (`PolicyPlayer`), sampling its
-actions like in evaluation, with the players seeded as `mappo.evaluation.evaluate` seeds them:
+actions like in evaluation, with the players seeded as `mappo.evaluation.games.evaluate` seeds them:
 game `game` of a batch of `num_games` from `seed` is that game of an evaluation with the same
-arguments. A video is the game's `football_env.recording.MatchRecording` drawn by
-`football_env.render` (kick-off frame plus one frame per step).
+arguments. A video is the game's `football_env.replay.recording.MatchRecording` drawn by
+`football_env.replay.render` (kick-off frame plus one frame per step).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import numpy as np
 
 from football_env.observation import Observation
 from football_env.params import EnvParams
-from football_env.recording import MatchRecording, record_match
-from football_env.render import render_recording, write_video
+from football_env.replay.recording import MatchRecording, record_match
+from football_env.replay.render import render_recording, write_video
 from mappo.networks.policy import Policy
 from mappo.players import Player, make_players
 
@@ -27,7 +27,7 @@ POLICY_NAME = "policy"  # a policy's name in the video's header
 
 
 class _Episode:
-    """A `Player` as `football_env.recording.play_states` calls it: one episode of a batch,
+    """A `Player` as `football_env.replay.recording.play_states` calls it: one episode of a batch,
     the first call starts it."""
 
     def __init__(self, player: Player, num_games: int) -> None:

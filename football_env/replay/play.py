@@ -1,16 +1,16 @@
 """Play handcrafted teams against each other: a batch of games, a result table, a video, a replay.
 
-    python -m football_env.play --home naive --away teamwork --team-size 11 --games 20 \\
+    python -m football_env.replay.play --home naive --away teamwork --team-size 11 --games 20 \\
         --seed 0 --video outputs/match.mp4 --html outputs/match.html --record outputs/match.npz
 
 All `--games` games run at once in one `VectorFootballEnv` for one episode. The table gives the
 home team's wins, draws and losses, its average outcome (win 1, draw 0.5, loss 0) with the
 standard error of that mean, the goals per game of each side and the simulation speed in
 game-steps per second (teams' decisions included). With `--video`, `--html` or `--record`,
-the batch is played again and its game 0 recorded (`football_env.recording`): the same game
+the batch is played again and its game 0 recorded (`football_env.replay.recording`): the same game
 as game 0 of the table. `--video` draws it as MP4 or GIF (by extension), `--html` writes the
-replay viewer (`football_env.viewer`: one self-contained page), `--record` the recording
-itself (`.npz`; `python -m football_env.viewer match.npz match.html` makes its page later).
+replay viewer (`football_env.replay.viewer`: one self-contained page), `--record` the recording
+itself (`.npz`; `python -m football_env.replay.viewer match.npz match.html` makes its page later).
 """
 
 from __future__ import annotations
@@ -23,13 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from football_env.params import AWAY, HOME, MAX_TEAM_SIZE, EnvParams
-from football_env.recording import SUFFIX as RECORDING_SUFFIX
-from football_env.recording import MatchRecording, TeamPolicy, record_match
-from football_env.render import VIDEO_FORMATS, render_recording, write_video
+from football_env.replay.recording import SUFFIX as RECORDING_SUFFIX
+from football_env.replay.recording import MatchRecording, TeamPolicy, record_match
+from football_env.replay.render import VIDEO_FORMATS, render_recording, write_video
+from football_env.replay.viewer import HTML_SUFFIX, write_viewer
 from football_env.results import MatchSummary, summarise
 from football_env.teams import TEAM_REGISTRY, make_team
 from football_env.vector_env import VectorFootballEnv
-from football_env.viewer import HTML_SUFFIX, write_viewer
 
 _KEY_WIDTH = 15  # width of the key column of the result table
 

@@ -6,15 +6,14 @@
     result.record("league", "naive").outcomes      # [500] win 1 / draw 0.5 / loss 0
 
 Teams are written `[label=]source[@nearestK]`: a handcrafted team or a checkpoint, parsed,
-checked and loaded by `mappo.contestants` (its docstring has the details).
+checked and loaded by `mappo.evaluation.contestants` (its docstring has the details).
 
 Every pair of teams plays `games` games (teams never play themselves), each team home in half
 of them (with an odd number, the label that sorts first is home once more). Each side's games
 run in chunks of at most `batch` games, one batch of `play_match` each; a chunk's env and
 players are seeded from (seed, home label, away label, chunk number), so a pairing's games do
-not depend on the other teams, the team order or `workers`. With `workers > 0` the chunks run
-as Ray tasks (one CPU each, at most `workers` at a time) on the cluster that
-`mappo.distributed.connect` joins or starts; with 0 they run here.
+not depend on the other teams, the team order or where they run: here, or wherever a
+`dispatch` sends them (`mappo.distributed.tournament.RayChunks`: Ray tasks).
 
 While a chunk plays, each side's `team_metrics.step_metrics` and `heatmaps.position_counts`
 are reduced every step in its canonical frame (it attacks +x): what comes back per game is a
@@ -30,7 +29,7 @@ from __future__ import annotations
 import zlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from tqdm import tqdm
@@ -38,14 +37,30 @@ from tqdm import tqdm
 from football_env import core
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
-from mappo.analysis.heatmaps import PositionCounts
-from mappo.analysis.team_metrics import MetricSums, step_metrics
-from mappo.contestants import Contestant, TeamSpec, check_labels, check_simulator
-from mappo.evaluation import play_match
-from mappo.observation_filter import ObservationFilter, nearest_to_ball
+from mappo.evaluation.analysis.heatmaps import PositionCounts
+from mappo.evaluation.analysis.team_metrics import MetricSums, step_metrics
+from mappo.evaluation.contestants import Contestant, TeamSpec, check_labels, check_simulator
+from mappo.evaluation.filters import ObservationFilter, nearest_to_ball
+from mappo.evaluation.games import play_match
 from mappo.simulator import SimulatorConfig
 
 # -- the schedule --------------------------------------------------------------------------
+
+
+class Dispatch(Protocol):
+    """Runs `play(first, second, chunk, **kwargs)` for every chunk somewhere else and yields
+    (chunk, result) as they finish (`mappo.distributed.tournament.RayChunks`)."""
+
+    def __call__(
+        self,
+        play: Callable[..., Any],
+        chunks: Sequence[Chunk],
+        contestants: Sequence[Contestant],
+        *,
+        pair: Callable[[Chunk], tuple[int, int]],
+        done: Callable[[Chunk], object],
+        **kwargs: Any,
+    ) -> Iterator[tuple[Chunk, Any]]: ...
 
 
 @dataclass(frozen=True)
@@ -215,16 +230,15 @@ def run_tournament(
     batch: int,
     seed: int = 0,
     deterministic: bool = False,
-    workers: int = 0,
-    address: str | None = None,
+    dispatch: Dispatch | None = None,
     progress: bool = False,
     simulator: SimulatorConfig | None = None,
 ) -> TournamentResult:
     """Every pair of `contestants` plays `games` games (see the module docstring) on
     `simulator` (None: football_env).
 
-    `workers > 0` runs the chunks as Ray tasks (`address`: None starts an embedded cluster,
-    "auto" joins a running one); `progress` shows a bar with an ETA on stderr.
+    `dispatch` runs the chunks elsewhere (None: one after another here); `progress` shows a
+    bar with an ETA on stderr.
     """
     labels = tuple(c.label for c in contestants)
     check_labels(labels)
@@ -239,16 +253,16 @@ def run_tournament(
     total = games * len(labels) * (len(labels) - 1) // 2
     bar_format = "{l_bar}{bar}| {n:.0f}/{total:.0f} games [{elapsed}<{remaining}]"
     with tqdm(total=total, disable=not progress, bar_format=bar_format, leave=False) as bar:
-        if workers > 0:
+        if dispatch is not None:
             played = dict(
-                _play_on_ray(
+                dispatch(
+                    play_chunk,
                     chunks,
                     contestants,
+                    pair=lambda chunk: chunk.pair,
+                    done=lambda chunk: bar.update(chunk.games),
                     params=params,
                     deterministic=deterministic,
-                    workers=workers,
-                    address=address,
-                    done=bar.update,
                     simulator=simulator,
                 )
             )
@@ -272,50 +286,3 @@ def run_tournament(
         records[labels[first], labels[second]] = SideRecord.join([p[0] for p in parts])
         records[labels[second], labels[first]] = SideRecord.join([p[1] for p in parts])
     return TournamentResult(labels=labels, params=params, records=records)
-
-
-def _play_on_ray(
-    chunks: Sequence[Chunk],
-    contestants: Sequence[Contestant],
-    *,
-    params: EnvParams,
-    deterministic: bool,
-    workers: int,
-    address: str | None,
-    done: Callable[[float], object],
-    simulator: SimulatorConfig | None = None,
-) -> Iterator[tuple[Chunk, tuple[SideRecord, SideRecord]]]:
-    """(chunk, records) as Ray tasks finish, at most `workers` in flight; each contestant is
-    put in the object store once."""
-    import ray
-
-    from mappo.distributed.config import RaySystemConfig
-    from mappo.distributed.session import connect
-
-    started = connect(RaySystemConfig(address=address))
-    try:
-        # Ray's stubs type keyword-only tasks loosely
-        task: Any = ray.remote(num_cpus=1)(play_chunk)  # type: ignore[arg-type]
-        teams = [ray.put(c) for c in contestants]
-        waiting, running = list(chunks), dict[Any, Chunk]()
-        while waiting or running:
-            while waiting and len(running) < workers:
-                chunk = waiting.pop(0)
-                first, second = (teams[i] for i in chunk.pair)
-                ref = task.remote(
-                    first,
-                    second,
-                    chunk,
-                    params=params,
-                    deterministic=deterministic,
-                    simulator=simulator,
-                )
-                running[ref] = chunk
-            finished, _ = ray.wait(list(running), num_returns=1)
-            for ref in finished:
-                chunk = running.pop(ref)
-                yield chunk, ray.get(ref)
-                done(chunk.games)
-    finally:
-        if started:
-            ray.shutdown()

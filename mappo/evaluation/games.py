@@ -4,8 +4,8 @@
     result.score, result.wins, result.score_stderr, result.as_metrics("naive")
 
 Every game is played to the end of its episode; all games of a call run in one batch.
-`play_match` is the loop underneath (also the tournament's, `mappo.tournament`): it returns
-the final scores and can filter what each side sees and watch every step:
+`play_match` is the loop underneath (also the tournament's, `mappo.evaluation.tournament`):
+it returns the final scores and can filter what each side sees and watch every step:
 
     final = play_match("naive", policy, params=params, games=64, seed=0,
                        filters=(None, nearest_to_ball(3)), on_step=stats.update)
@@ -31,8 +31,8 @@ from football_env.results import summarise as summarise_scores
 from football_env.state import EnvState
 from football_env.vector_env import VectorFootballEnv
 from mappo import metrics as M
+from mappo.evaluation.filters import ObservationFilter
 from mappo.networks.policy import Policy
-from mappo.observation_filter import ObservationFilter
 from mappo.players import Player, make_players, rcss_script
 from mappo.simulator import SimulatorConfig, VectorEnv, close_env, make_vector_env
 
