@@ -41,10 +41,11 @@ import torch
 
 from football_env import AWAY, HOME, EnvParams
 from football_env.observation import Observation
+from football_env.vector_env import VectorEnv
 from mappo.config import NetworkConfig
 from mappo.networks.policy import Policy
 from mappo.players import PolicyPlayer
-from mappo.simulator import SimulatorConfig, VectorEnv, close_env, make_vector_env
+from mappo.simulator import SimulatorConfig, make_vector_env
 
 ACTORS = ("random", "policy")
 SIZES = (1, 2, 11)
@@ -122,7 +123,7 @@ def measure(
     try:
         rate = steps_per_second(env, actors, steps=steps, warmup=warmup, min_seconds=min_seconds)
     finally:
-        close_env(env)
+        env.close()
     failures = getattr(env, "failures", 0)
     if failures:
         print(f"  ({failures} server episodes broke off at {team_size}v{team_size} {actor})")

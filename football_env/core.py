@@ -22,7 +22,7 @@ from football_env import kernels
 from football_env.kernels import packed_params
 from football_env.observation import GLOBAL_KEYS, OBS_KEYS, GlobalState, Observation
 from football_env.params import FORMATION_11, TEAM_NAMES, EnvParams
-from football_env.state import EnvState
+from football_env.state import EnvState, game_keys
 
 
 @dataclass(frozen=True)
@@ -45,12 +45,6 @@ def outcome(score: np.ndarray) -> np.ndarray:
     diff = np.sign(score[..., 0] - score[..., 1]).astype(np.float64)
     home = 0.5 + 0.5 * diff
     return np.stack([home, 1.0 - home], axis=-1)
-
-
-def game_keys(seed: int, num_games: int, first_game: int = 0) -> np.ndarray:
-    """Per-game random keys [num_games] for games first_game, first_game + 1, ... of `seed`."""
-    keys = kernels.game_keys_kernel(np.uint64(seed % 2**64), first_game + num_games)
-    return np.ascontiguousarray(keys[first_game:])
 
 
 def reset(params: EnvParams, num_games: int, seed: int = 0, first_game: int = 0) -> EnvState:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from football_env import kernels
 from football_env.params import HOME, EnvParams
 
 
@@ -94,6 +95,12 @@ def mirror(state: EnvState, params: EnvParams) -> tuple[EnvState, EnvParams]:
     return mirrored, params.replace(team_sizes=(away, home))
 
 
+def game_keys(seed: int, num_games: int, first_game: int = 0) -> np.ndarray:
+    """Per-game random keys [num_games] for games first_game, first_game + 1, ... of `seed`."""
+    keys = kernels.game_keys_kernel(np.uint64(seed % 2**64), first_game + num_games)
+    return np.ascontiguousarray(keys[first_game:])
+
+
 def make_state(
     params: EnvParams,
     *,
@@ -125,8 +132,6 @@ def make_state(
             return np.zeros((b, *shape), dtype=dtype)
         arr: np.ndarray = np.asarray(value, dtype=dtype)
         return np.broadcast_to(arr, (b, *shape)).copy()
-
-    from football_env.core import game_keys
 
     state = EnvState(
         pos=pos.copy(),

@@ -13,6 +13,11 @@ ready for one batched forward pass of that team's policy.
 
 Finished games restart inside `step`; where `out.done` is set, `out.obs` already shows the new
 episode and `out.final_score` / `out.outcome` describe the one that ended.
+
+`VectorEnv` is the contract: what rollout workers, evaluations and tournaments use of a
+batched env. `VectorFootballEnv` implements it, and so does `rcss_bridge`'s `RCSSVectorEnv`
+(the same games on the RoboCup server), so everything above the env runs on either without
+knowing which.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from gymnasium import spaces
@@ -46,7 +51,8 @@ class VecStep:
     obs: tuple[Observation, Observation]  # each key [B, N_team, ...]
     global_state: tuple[GlobalState, GlobalState]  # each key [B, ...]
     reward: tuple[np.ndarray, np.ndarray]  # [B, N_team] float32
-    done: np.ndarray  # [B] bool
+    done: np.ndarray  # [B] bool: the episode ended with this step (the game restarted)
+    truncated: np.ndarray  # [B] bool: done, but cut short (a server fault), not a real end
     goals: np.ndarray  # [B, 2] int64, goals of (home, away) in this step
     score: np.ndarray  # [B, 2] int64, score of the episode now running
     final_score: np.ndarray  # [B, 2] int64, score after this step, before any restart
@@ -55,6 +61,50 @@ class VecStep:
     def outcome(self) -> np.ndarray:
         """[B, 2] win 1 / draw 0.5 / loss 0 from `final_score`; meaningful where `done`."""
         return core.outcome(self.final_score)
+
+
+class VectorEnv(Protocol):
+    """A batch of `num_games` games stepped together (`VectorFootballEnv`, `RCSSVectorEnv`).
+
+    Actions are `[B, N_team, 2]` `[move, rotate]` per team; observations and global states
+    `football_env.observation`'s, per team. Where `done`, the game has restarted: the step's
+    `obs` shows the new episode. `snapshot()` and `played` are what per-step statistics read:
+    the true state before a step, and what every player did in it.
+    """
+
+    params: EnvParams
+    num_games: int
+
+    @property
+    def team_sizes(self) -> tuple[int, int]: ...
+
+    def observation_space(self, team: int) -> spaces.Dict: ...
+
+    @property
+    def action_space(self) -> spaces.Box: ...
+
+    def reset(self, seed: int | None = None) -> VecStep: ...
+
+    def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep: ...
+
+    def set_shaping(self, enabled: bool) -> None: ...
+
+    def snapshot(self) -> EnvState:
+        """A copy of every game's true state now, in football_env's world frame and pitch."""
+        ...
+
+    @property
+    def played(self) -> tuple[np.ndarray, np.ndarray]:
+        """What every player did in the last step as `[move, rotate]`, (home, away)."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, saved: Mapping[str, Any]) -> VecStep: ...
+
+    def close(self) -> None:
+        """Stop what the env runs (processes, servers)."""
+        ...
 
 
 class VectorFootballEnv:
@@ -105,6 +155,19 @@ class VectorFootballEnv:
     def set_shaping(self, enabled: bool) -> None:
         """Switch the shaped reward terms on or off (the trainer's curriculum)."""
         self.params = self.params.replace(shaping=bool(enabled))
+
+    def snapshot(self) -> EnvState:
+        """A copy of the games' state now (`state` is the live one that `step` advances)."""
+        return self.state.copy()
+
+    @property
+    def played(self) -> tuple[np.ndarray, np.ndarray]:
+        """The actions of the last step (home [B, N_home, 2], away [B, N_away, 2]), copies."""
+        n_home = self.team_sizes[HOME]
+        return self._actions[:, :n_home].copy(), self._actions[:, n_home:].copy()
+
+    def close(self) -> None:
+        """Nothing to stop: the games live in this process."""
 
     def reset(self, seed: int | None = None) -> VecStep:
         """Start fresh episodes in every game (from `seed`, else the next seed in line)."""
@@ -178,6 +241,7 @@ class VectorFootballEnv:
             global_state=(views[0][1], views[1][1]),
             reward=(rewards[0], rewards[1]),
             done=done,
+            truncated=np.zeros_like(done),  # football_env's games always run to their end
             goals=goals,
             score=self.state.score.copy(),
             final_score=final_score,

@@ -26,6 +26,7 @@ class Batch:
     log_probs: torch.Tensor  # [T, M]
     rewards: torch.Tensor  # [T, M]
     dones: torch.Tensor  # [T, M] float, per player
+    truncated: torch.Tensor  # [T, M] float, per player: ended, but cut short
     starts: torch.Tensor  # [T, M] float, per player
     lstm_states: torch.Tensor  # [K, 2, layers, M, S]
     chunk_length: int
@@ -70,6 +71,7 @@ def stack(trajectories: Sequence[Trajectory], device: torch.device) -> Batch:
         log_probs=cat([t.log_probs for t in trajectories], 1),
         rewards=cat([t.rewards for t in trajectories], 1),
         dones=cat([np.repeat(t.dones, t.team_size, 1) for t in trajectories], 1).float(),
+        truncated=cat([np.repeat(t.truncated, t.team_size, 1) for t in trajectories], 1).float(),
         starts=cat([t.player_starts() for t in trajectories], 1).float(),
         lstm_states=cat([t.lstm_states for t in trajectories], 3),
         chunk_length=first.chunk_length,

@@ -22,11 +22,30 @@ import numpy as np
 import torch
 from torch import nn
 
-from mappo import batch as B
 from mappo import losses
-from mappo import metrics as M
+from mappo.batch import Batch, chunk_minibatches, game_minibatches, gather_chunks, stack
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig, ShapingCurriculum
+from mappo.metrics import (
+    ACTION_STD,
+    AGENT_STEPS,
+    APPROX_KL,
+    CLIP_FRACTION,
+    ENTROPY,
+    ENV_RETURN,
+    ENV_SCORING_RATE,
+    ENV_SHAPING,
+    EPISODES,
+    EXPLAINED_VARIANCE,
+    GRAD_NORM_CRITIC,
+    GRAD_NORM_POLICY,
+    ITERATION,
+    LEARN_AGENT_STEPS_PER_S,
+    POLICY_LAG,
+    POLICY_LOSS,
+    UPDATE_SECONDS,
+    VALUE_LOSS,
+)
 from mappo.networks.critic import Critic
 from mappo.networks.policy import Policy
 from mappo.trajectory import Trajectory
@@ -115,13 +134,13 @@ class Learner:
     def update(self, trajectories: Sequence[Trajectory]) -> dict[str, float]:
         """One PPO update (epochs × minibatches) on `trajectories`; returns metrics."""
         begin = time.perf_counter()
-        batch = B.stack(trajectories, self.device)
+        batch = stack(trajectories, self.device)
         advantages, returns, values, raw_values = self._advantages(batch)
         stats: dict[str, list[float]] = {}
         for _ in range(self.ppo.epochs):
-            for ks, ms in B.chunk_minibatches(batch, self.ppo.num_minibatches, self.generator):
+            for ks, ms in chunk_minibatches(batch, self.ppo.num_minibatches, self.generator):
                 _extend(stats, self._policy_step(batch, advantages, ks, ms))
-            for ts, bs in B.game_minibatches(
+            for ts, bs in game_minibatches(
                 batch.length, batch.num_games, self.ppo.num_minibatches, self.generator
             ):
                 _extend(stats, self._critic_step(batch, returns, values, ts, bs))
@@ -138,17 +157,17 @@ class Learner:
         metrics = {key: float(np.mean(values_)) for key, values_ in stats.items()}
         metrics.update(
             {
-                M.ITERATION: float(self.version),
-                M.AGENT_STEPS: float(self.agent_steps),
-                M.EPISODES: float(self.episodes),
-                M.POLICY_LAG: float(np.mean(lag)),
-                M.UPDATE_SECONDS: elapsed,
-                M.LEARN_AGENT_STEPS_PER_S: steps / elapsed,
-                M.ENV_SHAPING: float(self.curriculum.shaping),
-                M.ENV_SCORING_RATE: self.curriculum.scoring_fraction,
-                M.ENV_RETURN: float(batch.rewards.mean()),
-                M.ACTION_STD: float(self.policy.action_log_std().detach().exp().mean()),
-                M.EXPLAINED_VARIANCE: losses.explained_variance(
+                ITERATION: float(self.version),
+                AGENT_STEPS: float(self.agent_steps),
+                EPISODES: float(self.episodes),
+                POLICY_LAG: float(np.mean(lag)),
+                UPDATE_SECONDS: elapsed,
+                LEARN_AGENT_STEPS_PER_S: steps / elapsed,
+                ENV_SHAPING: float(self.curriculum.shaping),
+                ENV_SCORING_RATE: self.curriculum.scoring_fraction,
+                ENV_RETURN: float(batch.rewards.mean()),
+                ACTION_STD: float(self.policy.action_log_std().detach().exp().mean()),
+                EXPLAINED_VARIANCE: losses.explained_variance(
                     y_pred=raw_values[:-1], y_true=returns
                 ),
             }
@@ -157,7 +176,7 @@ class Learner:
 
     @torch.no_grad()
     def _advantages(
-        self, batch: B.Batch
+        self, batch: Batch
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """GAE advantages and returns `[T, M]`, and the critic's values `[T + 1, M]` as it
         predicts them (normalised with value norm) and in return units (before this batch
@@ -168,6 +187,7 @@ class Learner:
             rewards=batch.rewards,
             values=raw[:-1],
             dones=batch.dones,
+            truncated=batch.truncated,
             last_value=raw[-1],
             gamma=self.ppo.gamma,
             lam=self.ppo.gae_lambda,
@@ -177,40 +197,40 @@ class Learner:
         return advantages, returns, values, raw
 
     def _policy_step(
-        self, batch: B.Batch, advantages: torch.Tensor, ks: torch.Tensor, ms: torch.Tensor
+        self, batch: Batch, advantages: torch.Tensor, ks: torch.Tensor, ms: torch.Tensor
     ) -> dict[str, float]:
         L = batch.chunk_length
-        obs = {key: B.gather_chunks(value, ks, ms, L) for key, value in batch.obs.items()}
+        obs = {key: gather_chunks(value, ks, ms, L) for key, value in batch.obs.items()}
         state = batch.lstm_states[ks.to(self.device), :, :, ms.to(self.device)]  # [C, 2, l, S]
         h, c = state[:, 0].transpose(0, 1).contiguous(), state[:, 1].transpose(0, 1).contiguous()
         log_probs, entropy = self.policy.evaluate(
             obs,
-            B.gather_chunks(batch.actions, ks, ms, L),
+            gather_chunks(batch.actions, ks, ms, L),
             (h, c),
-            B.gather_chunks(batch.starts, ks, ms, L),
+            gather_chunks(batch.starts, ks, ms, L),
         )
-        adv = B.gather_chunks(advantages, ks, ms, L)
+        adv = gather_chunks(advantages, ks, ms, L)
         if self.ppo.normalize_advantages:
             adv = losses.normalize_advantages(advantages=adv)
         loss, info = losses.ppo_clip_loss(
             log_probs=log_probs,
-            old_log_probs=B.gather_chunks(batch.log_probs, ks, ms, L),
+            old_log_probs=gather_chunks(batch.log_probs, ks, ms, L),
             advantages=adv,
             clip=self.ppo.clip,
         )
         total = loss - self.ppo.entropy_coef * entropy.mean()
         grad_norm = _step(self.policy_opt, self.policy, total, self.ppo.max_grad_norm)
         return {
-            M.POLICY_LOSS: float(loss.detach()),
-            M.ENTROPY: float(entropy.detach().mean()),
-            M.APPROX_KL: float(info.approx_kl),
-            M.CLIP_FRACTION: float(info.clip_fraction),
-            M.GRAD_NORM_POLICY: grad_norm,
+            POLICY_LOSS: float(loss.detach()),
+            ENTROPY: float(entropy.detach().mean()),
+            APPROX_KL: float(info.approx_kl),
+            CLIP_FRACTION: float(info.clip_fraction),
+            GRAD_NORM_POLICY: grad_norm,
         }
 
     def _critic_step(
         self,
-        batch: B.Batch,
+        batch: Batch,
         returns: torch.Tensor,
         values: torch.Tensor,
         ts: torch.Tensor,
@@ -233,7 +253,7 @@ class Learner:
         grad_norm = _step(
             self.critic_opt, self.critic, self.ppo.value_coef * loss, self.ppo.max_grad_norm
         )
-        return {M.VALUE_LOSS: float(loss.detach()), M.GRAD_NORM_CRITIC: grad_norm}
+        return {VALUE_LOSS: float(loss.detach()), GRAD_NORM_CRITIC: grad_norm}
 
     # -- checkpoints ---------------------------------------------------------------------
 

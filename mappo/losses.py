@@ -6,6 +6,10 @@ function here broadcasts over trailing axes). Conventions:
 - `dones[t] = 1` when the episode ended at step t: no bootstrapping from step t + 1. Football
   episodes end on a fixed step count, and the critic sees the remaining time, so that end is a
   true terminal of the (time-aware) MDP.
+- `truncated[t] = 1` (with `dones[t]`) when the episode was cut short at step t (a server
+  fault): not a real end, but its next state is gone (the game restarted), so step t gets no
+  advantage at all and nothing flows across it, as Brax's PPO masks truncated steps; the step
+  before still bootstraps from V(s_t).
 - With value normalisation the critic predicts normalised values; `gae` takes denormalised
   values and returns raw returns, which `ValueNormalizer.normalize` maps to critic targets.
 
@@ -29,20 +33,24 @@ def gae(
     values: torch.Tensor,
     dones: torch.Tensor,
     last_value: torch.Tensor,
+    truncated: torch.Tensor | None = None,
     gamma: float = PPOConfig.gamma,
     lam: float = PPOConfig.gae_lambda,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Generalised advantage estimates and λ-returns.
 
     rewards, values, dones  # [T, N]  (dones 1 where the episode ended at step t)
+    truncated               # [T, N]  1 where that end cut the episode short; None: never
     last_value              # [N]     V(s_T), the value after the last step
     returns                 # (advantages [T, N], returns [T, N] = advantages + values)
 
-        δ_t = r_t + γ·(1 − d_t)·V_{t+1} − V_t,   A_t = δ_t + γ·λ·(1 − d_t)·A_{t+1}
+        δ_t = (1 − c_t)·(r_t + γ·(1 − d_t)·V_{t+1} − V_t),   A_t = δ_t + γ·λ·(1 − d_t)·A_{t+1}
     """
     not_done = 1.0 - dones.to(values.dtype)  # [T, N]
     next_values = torch.cat([values[1:], last_value.unsqueeze(0)], dim=0)  # [T, N]
     deltas = rewards + gamma * not_done * next_values - values  # [T, N]
+    if truncated is not None:
+        deltas = deltas * (1.0 - truncated.to(values.dtype))
     advantages = torch.empty_like(values)
     running = torch.zeros_like(last_value)  # [N]
     for t in range(values.shape[0] - 1, -1, -1):

@@ -20,6 +20,7 @@ for all games at once.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -38,7 +39,7 @@ from mappo.checkpoint import to_arrays, to_tensors
 from mappo.config import NetworkConfig
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
 from mappo.players import BotPlayer, PolicyPlayer
-from mappo.simulator import SimulatorConfig, close_env, make_vector_env
+from mappo.simulator import SimulatorConfig, make_vector_env
 from mappo.trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -144,7 +145,7 @@ class RolloutWorker:
             self._apply_opponent(*self._pending)
             self._pending = None
         learners = [side for side in self._sides if side.learning]
-        buffers = [self._empty_buffers(side.team) for side in learners]
+        buffers = [self._empty_trajectory(side.team) for side in learners]
         results: list[list[GameResult]] = [[] for _ in learners]
         for t in range(self.fragment_length):
             actions = []
@@ -153,15 +154,16 @@ class RolloutWorker:
                 actions.append(self._act(side, t, buffers[k] if k >= 0 else None))
             self._out = self.env.step(actions[HOME], actions[AWAY])
             for buf, res, side in zip(buffers, results, learners, strict=True):
-                buf["rewards"][t] = self._out.reward[side.team].reshape(-1)
-                buf["dones"][t] = self._out.done
+                buf.rewards[t] = self._out.reward[side.team].reshape(-1)
+                buf.dones[t] = self._out.done
+                buf.truncated[t] = self._out.truncated
                 res.extend(self._results(side.team))
             self._starts = self._out.done.copy()
         trajectories = []
         for buf, res, side in zip(buffers, results, learners, strict=True):
             for key, value in self._out.global_state[side.team].items():
-                buf["global_state"][key][-1] = value
-            trajectories.append(self._trajectory(buf, side, tuple(res)))
+                buf.global_state[key][-1] = value
+            trajectories.append(self._finish(buf, side, tuple(res)))
         elapsed = time.perf_counter() - begin
         steps = self.fragment_length * self.num_games * self.env_params.num_players
         finished = results[0]
@@ -177,7 +179,7 @@ class RolloutWorker:
 
     def close(self) -> None:
         """Stop the simulator's processes (rcssserver); a football_env worker has none."""
-        close_env(self.env)
+        self.env.close()
 
     # -- checkpoints ---------------------------------------------------------------------
 
@@ -253,27 +255,29 @@ class RolloutWorker:
         self._sides = (self._sides[HOME], away)
         self.opponent = choice
 
-    def _act(self, side: _Side, t: int, buf: dict | None) -> np.ndarray:
+    def _act(self, side: _Side, t: int, buf: Trajectory | None) -> np.ndarray:
         """Actions `[B, N_team, 2]` of one team for step t, recording them when learning."""
         obs = self._out.obs[side.team]
         if buf is None or not isinstance(side.player, PolicyPlayer):
             return side.player.act(obs, self._starts)
-        flat = {key: buf["obs"][key][t] for key in OBS_KEYS}  # [M, ...] views of the buffer
+        flat = {key: buf.obs[key][t] for key in OBS_KEYS}  # [M, ...] views of the buffer
         for key in OBS_KEYS:
             flat[key][...] = obs[key].reshape(flat[key].shape)
         for key, value in self._out.global_state[side.team].items():
-            buf["global_state"][key][t] = value
-        buf["starts"][t] = self._starts
+            buf.global_state[key][t] = value
+        buf.starts[t] = self._starts
         if t % self.chunk_length == 0:
             h, c = side.player.lstm
-            buf["lstm"][t // self.chunk_length] = torch.stack([h, c]).numpy()
+            buf.lstm_states[t // self.chunk_length] = torch.stack([h, c]).numpy()
         actions = side.player.act(obs, self._starts, flat=flat)
-        buf["actions"][t] = actions.reshape(-1, 2)
-        buf["log_probs"][t] = side.player.log_prob
+        buf.actions[t] = actions.reshape(-1, 2)
+        buf.log_probs[t] = side.player.log_prob
         return actions
 
     def _results(self, team: int) -> list[GameResult]:
-        done = np.flatnonzero(self._out.done)
+        """The games that ended with this step, as `team` saw them; a game cut short (a
+        server fault) is void: it counts for no one."""
+        done = np.flatnonzero(self._out.done & ~self._out.truncated)
         own, other = (0, 1) if team == HOME else (1, 0)
         return [
             GameResult.from_goals(
@@ -285,36 +289,23 @@ class RolloutWorker:
             for b in done
         ]
 
-    def _empty_buffers(self, team: int) -> dict:
-        t, b = self.fragment_length, self.num_games
-        m = b * self.env_params.team_sizes[team]
-        shapes = obs_shapes(self.env_params, team)
+    def _empty_trajectory(self, team: int) -> Trajectory:
         glob = self._out.global_state[team]
-        lstm = self.policy.config.lstm_size
-        return {
-            "obs": {k: np.empty((t, m, *shapes[k]), np.float32) for k in OBS_KEYS},
-            "global_state": {k: np.empty((t + 1, *v.shape), np.float32) for k, v in glob.items()},
-            "actions": np.empty((t, m, 2), np.float32),
-            "log_probs": np.empty((t, m), np.float32),
-            "rewards": np.empty((t, m), np.float32),
-            "dones": np.empty((t, b), bool),
-            "starts": np.empty((t, b), bool),
-            "lstm": np.empty((t // self.chunk_length, 2, NUM_LSTM_LAYERS, m, lstm), np.float32),
-        }
-
-    def _trajectory(self, buf: dict, side: _Side, results: tuple[GameResult, ...]) -> Trajectory:
-        trajectory = Trajectory(
-            obs=buf["obs"],
-            global_state=buf["global_state"],
-            actions=buf["actions"],
-            log_probs=buf["log_probs"],
-            rewards=buf["rewards"],
-            dones=buf["dones"],
-            starts=buf["starts"],
-            lstm_states=buf["lstm"],
+        return Trajectory.empty(
+            length=self.fragment_length,
+            num_games=self.num_games,
+            team_size=self.env_params.team_sizes[team],
+            obs_shapes=obs_shapes(self.env_params, team),
+            global_shapes={k: v.shape[1:] for k, v in glob.items()},
+            lstm=(NUM_LSTM_LAYERS, self.policy.config.lstm_size),
             chunk_length=self.chunk_length,
+        )
+
+    def _finish(self, buf: Trajectory, side: _Side, results: tuple[GameResult, ...]) -> Trajectory:
+        """The filled-in fragment, with what describes it as a whole."""
+        trajectory = dataclasses.replace(
+            buf,
             policy_version=self.version,
-            team_size=self.env_params.team_sizes[side.team],
             opponent_id=self.opponent.opponent_id,
             results=results,
             mirror=side.team == AWAY,

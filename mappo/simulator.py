@@ -4,9 +4,10 @@ RoboCup 2D server through `rcss_bridge`.
     simulator = SimulatorConfig(name="rcss")                  # config key `simulator`
     env = make_vector_env(simulator, 4, params, seed=0)       # RCSSVectorEnv, 4 servers
 
-Both give `VectorFootballEnv`'s surface (`reset`, `step`, `set_shaping`, `params`,
-`state_dict`, ...) with football_env's observations and `[move, rotate]` actions, so rollout
-workers, evaluations and the trainer run on either unchanged. `params` (an `EnvParams`) holds
+Both implement football_env's `VectorEnv` contract (`reset`, `step`, `set_shaping`,
+`snapshot`, `played`, `state_dict`, `close`, ...) with football_env's observations and
+`[move, rotate]` actions, so rollout workers, evaluations and the trainer run on either
+unchanged. `params` (an `EnvParams`) holds
 what the two share (team sizes, episode length, spawn, reward); on the server the physics
 are the server's own. Server games cannot be saved mid-episode: a resumed run starts new
 episodes there.
@@ -16,32 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Final, Literal, Protocol
-
-import numpy as np
+from typing import Any, Final, Literal
 
 from football_env.params import EnvParams
-from football_env.vector_env import VecStep, VectorFootballEnv
+from football_env.vector_env import VectorEnv, VectorFootballEnv
 
 SimulatorName = Literal["football_env", "rcss"]
 SIMULATORS: Final[tuple[SimulatorName, ...]] = ("football_env", "rcss")
-
-
-class VectorEnv(Protocol):
-    """What rollout workers and evaluations use of `VectorFootballEnv`."""
-
-    params: EnvParams
-    num_games: int
-
-    def reset(self, seed: int | None = None) -> VecStep: ...
-
-    def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep: ...
-
-    def set_shaping(self, enabled: bool) -> None: ...
-
-    def state_dict(self) -> dict[str, Any]: ...
-
-    def load_state_dict(self, saved: Any) -> VecStep: ...
 
 
 @dataclass(frozen=True)
@@ -108,10 +90,3 @@ def make_vector_env(
 
     config = dataclasses.replace(simulator.rcss_config(params), scripted=scripted)
     return RCSSVectorEnv(num_games, seed=seed, config=config, copy=copy)
-
-
-def close_env(env: VectorEnv) -> None:
-    """Stop what the env runs (the servers of an `RCSSVectorEnv`); football_env has nothing."""
-    close = getattr(env, "close", None)
-    if close is not None:
-        close()

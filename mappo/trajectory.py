@@ -12,6 +12,7 @@ last one for bootstrapping) with its current weights.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,6 +28,7 @@ class Trajectory:
     log_probs: np.ndarray  # [T, M] float32, log-probs under the behaviour policy
     rewards: np.ndarray  # [T, M] float32
     dones: np.ndarray  # [T, B] bool, the episode ended with step t
+    truncated: np.ndarray  # [T, B] bool, ended but cut short (a server fault): not a real end
     starts: np.ndarray  # [T, B] bool, step t is the first step of an episode
     lstm_states: np.ndarray  # [T // L, 2, layers, M, S] float32, (h, c) before steps 0, L, ...
     chunk_length: int  # L: recurrent minibatch chunks start at multiples of L
@@ -35,6 +37,42 @@ class Trajectory:
     opponent_id: str
     results: tuple[GameResult, ...] = field(default=())  # games that ended in this fragment
     mirror: bool = False  # the away side of a both-sides fragment: same games as the home one
+
+    @classmethod
+    def empty(
+        cls,
+        *,
+        length: int,
+        num_games: int,
+        team_size: int,
+        obs_shapes: Mapping[str, tuple[int, ...]],
+        global_shapes: Mapping[str, tuple[int, ...]],
+        lstm: tuple[int, int],
+        chunk_length: int,
+    ) -> Trajectory:
+        """Uninitialised arrays for a fragment of `length` steps of `num_games` games that a
+        worker fills in step by step (`obs_shapes`: one player's, `global_shapes`: one
+        game's; `lstm`: (layers, size)); the fields that describe the fragment as a whole
+        (`policy_version`, `opponent_id`, `results`, `mirror`) are set when it is done."""
+        t, b, m = length, num_games, num_games * team_size
+        layers, size = lstm
+        return cls(
+            obs={k: np.empty((t, m, *shape), np.float32) for k, shape in obs_shapes.items()},
+            global_state={
+                k: np.empty((t + 1, b, *shape), np.float32) for k, shape in global_shapes.items()
+            },
+            actions=np.empty((t, m, 2), np.float32),
+            log_probs=np.empty((t, m), np.float32),
+            rewards=np.empty((t, m), np.float32),
+            dones=np.empty((t, b), bool),
+            truncated=np.empty((t, b), bool),
+            starts=np.empty((t, b), bool),
+            lstm_states=np.empty((t // chunk_length, 2, layers, m, size), np.float32),
+            chunk_length=chunk_length,
+            policy_version=-1,
+            team_size=team_size,
+            opponent_id="",
+        )
 
     @property
     def length(self) -> int:
@@ -62,7 +100,13 @@ class Trajectory:
         b = self.num_games
         if m != b * self.team_size:
             raise ValueError(f"{m} player rows but {b} games x {self.team_size} players")
-        expected = {"log_probs": (t, m), "rewards": (t, m), "dones": (t, b), "starts": (t, b)}
+        expected = {
+            "log_probs": (t, m),
+            "rewards": (t, m),
+            "dones": (t, b),
+            "truncated": (t, b),
+            "starts": (t, b),
+        }
         for name, shape in expected.items():
             if getattr(self, name).shape != shape:
                 actual = getattr(self, name).shape

@@ -15,8 +15,9 @@ what the games share with football_env (`rcss_bridge.config`), so `env.params.ep
 and `env.params.team_sizes` mean what they mean there. Finished games restart inside `step`
 (one kick-off cycle): where `out.done` is set, `out.obs` shows the new episode and
 `out.final_score` the one that ended. A game whose server broke off is done too (its
-`final_score` the score so far); its server restarts at once, `failures` counts these and a
-warning is logged.
+`final_score` the score so far) and `truncated` (cut short: learners must not take its end
+for a real one); its server restarts at once, `failures` counts these and a warning is
+logged.
 
 `state` is the true state of every game (the trainer's see_global) as football_env's
 `EnvState`, on football_env's pitch (`football_frame`), and `played` what every player did in
@@ -117,6 +118,10 @@ class RCSSVectorEnv:
         zeros = np.zeros((self.num_games, 2), dtype=np.int64)
         return self._stack(outs, np.zeros(self.num_games, dtype=bool), zeros, zeros.copy())
 
+    def snapshot(self) -> EnvState:
+        """The true state of every game now (`state`, already a fresh copy)."""
+        return self.state
+
     def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep:
         """Step every game with `[B, N_team, 2]` actions per team."""
         b = self.num_games
@@ -125,18 +130,20 @@ class RCSSVectorEnv:
         away = _checked(away_actions, (b, n_away, SIMPLE_SIZE), TEAM_NAMES[AWAY])
         outs, rewards, goals = [], [], np.zeros((b, 2), dtype=np.int64)
         done = np.zeros(b, dtype=bool)
+        truncated = np.zeros(b, dtype=bool)
         final_score = np.zeros((b, 2), dtype=np.int64)
         for g, (game, rng) in enumerate(zip(self.games, self._rngs, strict=True)):
             out = game.step(np.concatenate([home[g], away[g]]), rng)
             rewards.append(out.reward)
             goals[g], final_score[g], done[g] = out.goals, out.score, out.done
             if out.failed is not None:
+                truncated[g] = True
                 self.failures += 1
                 logger.warning("game %d: %s; its server restarts", g, out.failed)
             if out.done:
                 out = game.reset(rng)
             outs.append(out)
-        return self._stack(outs, done, goals, final_score, np.stack(rewards))
+        return self._stack(outs, done, goals, final_score, np.stack(rewards), truncated)
 
     @property
     def state(self) -> EnvState:
@@ -197,6 +204,7 @@ class RCSSVectorEnv:
         goals: np.ndarray,
         final_score: np.ndarray,
         rewards: np.ndarray | None = None,
+        truncated: np.ndarray | None = None,
     ) -> VecStep:
         n_home = self.team_sizes[0]
         if rewards is None:
@@ -212,6 +220,7 @@ class RCSSVectorEnv:
             global_state=(glob[HOME], glob[AWAY]),
             reward=(rewards[:, :n_home], rewards[:, n_home:]),
             done=done,
+            truncated=np.zeros_like(done) if truncated is None else truncated,
             goals=goals,
             score=np.stack([o.score for o in outs]),
             final_score=final_score,

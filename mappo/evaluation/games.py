@@ -22,27 +22,23 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.results import summarise as summarise_scores
 from football_env.state import EnvState
-from football_env.vector_env import VectorFootballEnv
+from football_env.vector_env import VectorEnv
 from mappo import metrics as M
 from mappo.evaluation.filters import ObservationFilter
 from mappo.networks.policy import Policy
 from mappo.players import Player, make_players, rcss_script
-from mappo.simulator import SimulatorConfig, VectorEnv, close_env, make_vector_env
+from mappo.simulator import SimulatorConfig, make_vector_env
 
-if TYPE_CHECKING:
-    from rcss_bridge.vector_env import RCSSVectorEnv
-
-# Called once per step with the state the actions were chosen in (world frame; football_env's
-# is overwritten by the step, so reduce it at once; the server's is its true state on
-# football_env's pitch, `RCSSVectorEnv.state`) and the actions of (home, away) as played (a
-# scripted side's: its commands' `[move, rotate]` equivalents, `RCSSVectorEnv.played`).
+# Called once per step with the state the actions were chosen in (`VectorEnv.snapshot`:
+# world frame, football_env's pitch; the server's true state mapped onto it) and the actions
+# of (home, away) as played (`VectorEnv.played`; a scripted server side's: its commands'
+# `[move, rotate]` equivalents).
 StepHook = Callable[[EnvState, tuple[np.ndarray, np.ndarray]], None]
 
 
@@ -115,23 +111,12 @@ def play_episode(
         )
         if on_step is None:
             out = env.step(actions[HOME], actions[AWAY])
-        elif isinstance(env, VectorFootballEnv):
-            on_step(env.state, (actions[HOME], actions[AWAY]))  # before the step overwrites it
-            out = env.step(actions[HOME], actions[AWAY])
         else:
-            before = _server(env).state  # a copy
+            before = env.snapshot()
             out = env.step(actions[HOME], actions[AWAY])
-            on_step(before, _server(env).played)
+            on_step(before, env.played)
         starts = out.done
     return out.final_score.copy()  # every game ended with the last step
-
-
-def _server(env: VectorEnv) -> RCSSVectorEnv:
-    from rcss_bridge.vector_env import RCSSVectorEnv
-
-    if not isinstance(env, RCSSVectorEnv):
-        raise TypeError(f"step hooks read football_env's or the server's state, not {env!r}")
-    return env
 
 
 def play_match(
@@ -169,7 +154,7 @@ def play_match(
     try:
         return play_episode(env, players, seed=seed, filters=filters, on_step=on_step)
     finally:
-        close_env(env)
+        env.close()
 
 
 def evaluate(

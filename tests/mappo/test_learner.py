@@ -220,6 +220,7 @@ def test_update_rejects_mismatched_trajectories(batches) -> None:
         log_probs=short.log_probs[:25],
         rewards=short.rewards[:25],
         dones=short.dones[:25],
+        truncated=short.truncated[:25],
         starts=short.starts[:25],
         lstm_states=short.lstm_states[:1],
     )

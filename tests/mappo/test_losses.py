@@ -71,6 +71,24 @@ def test_gae_done_cuts_bootstrapping():
     torch.testing.assert_close(returns, column(1.25, 0, 3))
 
 
+def test_gae_truncation_zeroes_the_cut_step_and_keeps_the_bootstrap_before_it():
+    # As the hand-worked case with the episode cut short at t = 1 (a server fault):
+    # δ1 = 0 (masked: its next state belongs to the new game), A1 = 0, nothing flows back;
+    # δ0 = 1 + 0.5·V_1 − 0.5 = 1 still bootstraps from V_1 = 1, A0 = 1 + 0.25·0 = 1;
+    # t = 2 starts the new episode: A2 = 2. R = [1.5, 1, 3]: the cut step keeps its value.
+    advantages, returns = gae(
+        rewards=column(1, 0, 2),
+        values=column(0.5, 1, 1),
+        dones=column(0, 1, 0),
+        truncated=column(0, 1, 0),
+        last_value=torch.tensor([2.0], dtype=torch.float64),
+        gamma=0.5,
+        lam=0.5,
+    )
+    torch.testing.assert_close(advantages, column(1, 0, 2))
+    torch.testing.assert_close(returns, column(1.5, 1, 3))
+
+
 def test_gae_matches_plain_loop_on_random_data():
     rng = np.random.default_rng(0)
     steps, players = 37, 6

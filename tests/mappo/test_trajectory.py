@@ -145,6 +145,7 @@ def tiny_trajectory(
         log_probs=np.zeros((t, m), np.float32),
         rewards=np.zeros((t, m), np.float32),
         dones=np.zeros((t, b), bool),
+        truncated=np.zeros((t, b), bool),
         starts=np.zeros((t, b), bool),
         lstm_states=np.zeros((t // chunk_length, 2, NUM_LSTM_LAYERS, m, 4), np.float32),
         chunk_length=chunk_length,
