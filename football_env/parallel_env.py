@@ -13,11 +13,17 @@
 Infos per agent: `score` (own, opponent), `goals` scored this step by (own, opponent), and at the
 end `outcome` (win 1, draw 0.5, loss 0). The adapter is a thin layer over a batch of one game
 of the batched core.
+
+`TeamParallelEnv` is what it shares with `rcss_bridge`'s `RCSSParallelEnv` (the same game on
+the RoboCup server): the agents and their spaces, seeding, the checks of `step`'s actions,
+per-agent observations and infos, `state()`. A subclass plays the game (`_start`,
+`_advance`) and gives the critic's `global_state`.
 """
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from gymnasium import spaces
@@ -26,6 +32,7 @@ from pettingzoo import ParallelEnv
 from football_env import core
 from football_env.observation import (
     OBS_KEYS,
+    GlobalState,
     Observation,
     action_space,
     empty_global_state,
@@ -38,9 +45,170 @@ from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
 from football_env.state import EnvState
 
 AgentID = str
+SCORE, GOALS, OUTCOME = "score", "goals", "outcome"  # the info keys of every agent
 
 
-class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
+class TeamStep(Protocol):
+    """One step of one game as the adapters read it (`rcss_bridge.game.GameStep` is one)."""
+
+    @property
+    def obs(self) -> tuple[Observation, Observation]: ...  # per team, each key [N_team, ...]
+
+    @property
+    def reward(self) -> np.ndarray: ...  # [P], home players then away
+
+    @property
+    def goals(self) -> np.ndarray: ...  # [2] goals of (home, away) in this step
+
+    @property
+    def score(self) -> np.ndarray: ...  # [2] the score after this step
+
+    @property
+    def done(self) -> bool: ...  # the episode ended: every agent is truncated
+
+
+@dataclass(frozen=True)
+class _Step:
+    obs: tuple[Observation, Observation]
+    reward: np.ndarray
+    goals: np.ndarray
+    score: np.ndarray
+    done: bool
+
+
+class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
+    """A PettingZoo `ParallelEnv` of one game of two teams, agents `home_i` and `away_j`.
+
+    Subclasses call `_setup(params, action_space)` and implement `_start(rng)` (a fresh
+    episode), `_advance(actions [P, A])` (one step) and `global_state(team)`; `_extra_infos`
+    adds info entries of their own.
+    """
+
+    def _setup(self, params: EnvParams, action_space: spaces.Box) -> None:
+        n_home, n_away = params.team_sizes
+        self.possible_agents = [f"{TEAM_NAMES[HOME]}_{i}" for i in range(n_home)] + [
+            f"{TEAM_NAMES[AWAY]}_{i}" for i in range(n_away)
+        ]
+        self._team_agents = (self.possible_agents[:n_home], self.possible_agents[n_home:])
+        self._obs_spaces = {
+            agent: observation_space(params, team)
+            for team, agents in enumerate(self._team_agents)
+            for agent in agents
+        }
+        self._action_space = action_space
+        self._seeds = np.random.default_rng()
+        self.agents: list[AgentID] = []
+
+    def _start(self, rng: np.random.Generator) -> TeamStep:
+        raise NotImplementedError
+
+    def _advance(self, actions: np.ndarray) -> TeamStep:
+        raise NotImplementedError
+
+    def global_state(self, team: int) -> GlobalState:
+        """`team`'s critic state now: `ball [5]`, `team [N, 10]`, `opponents [N_opp, 10]`."""
+        raise NotImplementedError
+
+    def _extra_infos(self, step: TeamStep) -> dict[str, Any]:
+        """Info entries every agent gets besides score, goals and outcome."""
+        return {}
+
+    def observation_space(self, agent: AgentID) -> spaces.Space:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: AgentID) -> spaces.Space:
+        return self._action_space
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[AgentID, Observation], dict[AgentID, dict[str, Any]]]:
+        if seed is not None:
+            self._seeds = np.random.default_rng(seed)
+        step = self._start(self._seeds)
+        self.agents = list(self.possible_agents)
+        return self._split(step.obs), self._infos(step)
+
+    def step(
+        self, actions: dict[AgentID, np.ndarray]
+    ) -> tuple[
+        dict[AgentID, Observation],
+        dict[AgentID, float],
+        dict[AgentID, bool],
+        dict[AgentID, bool],
+        dict[AgentID, dict[str, Any]],
+    ]:
+        if not self.agents:
+            raise RuntimeError("step() called before reset() or after the episode ended")
+        missing = [agent for agent in self.agents if agent not in actions]
+        unknown = [agent for agent in actions if agent not in self._obs_spaces]
+        if missing or unknown:
+            raise ValueError(
+                f"actions must name every live agent: missing {missing}, unknown {unknown}"
+            )
+        out = self._advance(self._stack_actions(actions))
+        agents = self.agents
+        rewards = dict(zip(agents, out.reward.tolist(), strict=True))
+        terminations = dict.fromkeys(agents, False)
+        truncations = dict.fromkeys(agents, bool(out.done))
+        obs, infos = self._split(out.obs), self._infos(out)
+        if out.done:
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        """The home team's global state, flattened (PettingZoo's optional `state()`)."""
+        return np.concatenate([value.ravel() for value in self.global_state(HOME).values()])
+
+    def _stack_actions(self, actions: dict[AgentID, np.ndarray]) -> np.ndarray:
+        """All agents' actions as one [P, A] array, each checked for its shape."""
+        size = self._action_space.shape[0]
+        try:
+            stacked = np.array([actions[agent] for agent in self.possible_agents], np.float64)
+        except (ValueError, TypeError):
+            stacked = np.empty(0)
+        if stacked.shape != (len(self.possible_agents), size):
+            meaning = " = [move, rotate]" if size == 2 else ""
+            for agent in self.possible_agents:
+                if np.shape(actions[agent]) != (size,):
+                    raise ValueError(
+                        f"action of {agent} must have shape ({size},){meaning}, "
+                        f"got {np.shape(actions[agent])}"
+                    )
+        return stacked
+
+    def _split(self, team_obs: tuple[Observation, Observation]) -> dict[AgentID, Observation]:
+        """Per-agent observation dicts from each team's `[N_team, ...]` arrays."""
+        result: dict[AgentID, Observation] = {}
+        for agents, obs in zip(self._team_agents, team_obs, strict=True):
+            if len(agents) == 1:  # one view per key; cheaper than list() of one row
+                result[agents[0]] = player_observation(*(obs[key][0] for key in OBS_KEYS))
+                continue
+            columns = [list(obs[key]) for key in OBS_KEYS]  # per key, a view per player
+            for agent, *entries in zip(agents, *columns, strict=True):
+                result[agent] = player_observation(*entries)
+        return result
+
+    def _infos(self, step: TeamStep) -> dict[AgentID, dict[str, Any]]:
+        home, away = step.score.tolist()
+        home_goals, away_goals = step.goals.tolist()
+        per_team: list[dict[str, Any]] = [
+            {SCORE: (home, away), GOALS: (home_goals, away_goals)},
+            {SCORE: (away, home), GOALS: (away_goals, home_goals)},
+        ]
+        extra = self._extra_infos(step)
+        for team in per_team:
+            team.update(extra)
+        if step.done:
+            per_team[HOME][OUTCOME] = 0.5 + 0.5 * float(np.sign(home - away))
+            per_team[AWAY][OUTCOME] = 1.0 - per_team[HOME][OUTCOME]
+        return {
+            agent: per_team[team].copy()
+            for team, agents in enumerate(self._team_agents)
+            for agent in agents
+        }
+
+
+class FootballParallelEnv(TeamParallelEnv):
     metadata: ClassVar[dict[str, Any]] = {
         "name": "football_v0",
         "render_modes": ["rgb_array"],
@@ -66,63 +234,26 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
-        n_home, n_away = self.params.team_sizes
-        self.possible_agents = [f"{TEAM_NAMES[HOME]}_{i}" for i in range(n_home)] + [
-            f"{TEAM_NAMES[AWAY]}_{i}" for i in range(n_away)
-        ]
-        self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
-        self._team_agents = (self.possible_agents[:n_home], self.possible_agents[n_home:])
-        self._obs_spaces = {
-            agent: observation_space(self.params, self._team(agent))
-            for agent in self.possible_agents
-        }
-        self._action_space = action_space()
-        self._seeds = np.random.default_rng()
+        self._setup(self.params, action_space())
         self._actions = np.zeros((1, self.params.num_players, 2))
         # Buffers that never leave the adapter (observations handed out are always fresh).
         self._step_out = core.empty_step_output(1, self.params.num_players)
         self._globals = tuple(empty_global_state(self.params, team, 1) for team in (HOME, AWAY))
-        self.agents: list[AgentID] = []
         self.game_state: EnvState | None = None
 
-    def _team(self, agent: AgentID) -> int:
-        return HOME if self._index[agent] < self.params.team_sizes[0] else AWAY
-
-    def observation_space(self, agent: AgentID) -> spaces.Space:
-        return self._obs_spaces[agent]
-
-    def action_space(self, agent: AgentID) -> spaces.Space:
-        return self._action_space
-
-    def reset(
-        self, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[AgentID, Observation], dict[AgentID, dict[str, Any]]]:
-        if seed is not None:
-            self._seeds = np.random.default_rng(seed)
-        game_seed = int(self._seeds.integers(2**63))
-        self.game_state = core.reset(self.params, 1, game_seed)
-        self.agents = list(self.possible_agents)
+    def _start(self, rng: np.random.Generator) -> TeamStep:
+        self.game_state = core.reset(self.params, 1, int(rng.integers(2**63)))
+        obs = tuple(
+            observe(self.game_state, self.params, team, (None, self._globals[team]))[0]
+            for team in (HOME, AWAY)
+        )
         no_goals = np.zeros(2, dtype=np.int64)
-        return self._observations(), self._infos(no_goals, done=False)
+        rewards = np.zeros(self.params.num_players, dtype=np.float32)
+        return self._game_step(obs, rewards, no_goals, done=False)
 
-    def step(
-        self, actions: dict[AgentID, np.ndarray]
-    ) -> tuple[
-        dict[AgentID, Observation],
-        dict[AgentID, float],
-        dict[AgentID, bool],
-        dict[AgentID, bool],
-        dict[AgentID, dict[str, Any]],
-    ]:
-        if self.game_state is None or not self.agents:
-            raise RuntimeError("step() called before reset() or after the episode ended")
-        if len(actions) != len(self.agents) or any(a not in actions for a in self.agents):
-            missing = [agent for agent in self.agents if agent not in actions]
-            unknown = [agent for agent in actions if agent not in self._index]
-            raise ValueError(
-                f"actions must name every live agent: missing {missing}, unknown {unknown}"
-            )
-        self._actions[0] = self._stack_actions(actions)
+    def _advance(self, actions: np.ndarray) -> TeamStep:
+        assert self.game_state is not None
+        self._actions[0] = core.check_actions(actions, (len(self.possible_agents), 2))
         fresh = tuple(empty_observation(self.params, team, 1) for team in (HOME, AWAY))
         views = ((fresh[HOME], self._globals[HOME]), (fresh[AWAY], self._globals[AWAY]))
         code, out = core.advance_and_observe(
@@ -135,75 +266,28 @@ class FootballParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
         )
         if code >= 0:
             raise core.team_non_finite_error(code, 1, self.params)
-        done = bool(out.done[0])
-        obs = self._split(fresh)
-        rewards = dict(zip(self.agents, out.rewards[0].tolist(), strict=True))
-        terminations = dict.fromkeys(self.agents, False)
-        truncations = dict.fromkeys(self.agents, done)
-        infos = self._infos(out.goals[0], done)
-        if done:
-            self.agents = []
-        return obs, rewards, terminations, truncations, infos
+        return self._game_step(fresh, out.rewards[0], out.goals[0], done=bool(out.done[0]))
 
-    def _stack_actions(self, actions: dict[AgentID, np.ndarray]) -> np.ndarray:
-        """All agents' actions as one checked [P, 2] array (agents never leave mid-episode)."""
-        try:
-            stacked = np.array([actions[agent] for agent in self.possible_agents], np.float64)
-        except (ValueError, TypeError):
-            stacked = np.empty(0)
-        if stacked.shape != (len(self.possible_agents), 2):
-            for agent in self.possible_agents:
-                if np.shape(actions[agent]) != (2,):
-                    raise ValueError(
-                        f"action of {agent} must have shape (2,) = [move, rotate], "
-                        f"got {np.shape(actions[agent])}"
-                    )
-        return core.check_actions(stacked, (len(self.possible_agents), 2))
-
-    def _observations(self) -> dict[AgentID, Observation]:
+    def _game_step(
+        self, obs: tuple[Observation, ...], rewards: np.ndarray, goals: np.ndarray, *, done: bool
+    ) -> TeamStep:
+        """A `TeamStep` of game 0: its teams' `[1, N_team, ...]` arrays as `[N_team, ...]`."""
         assert self.game_state is not None
-        return self._split(
-            tuple(
-                observe(self.game_state, self.params, team, (None, self._globals[team]))[0]
-                for team in (HOME, AWAY)
-            )
+        per_team = tuple({key: value[0] for key, value in team.items()} for team in obs)
+        return _Step(
+            obs=(per_team[HOME], per_team[AWAY]),
+            reward=rewards,
+            goals=goals,
+            score=self.game_state.score[0],
+            done=done,
         )
 
-    def _split(self, team_obs: tuple[Observation, ...]) -> dict[AgentID, Observation]:
-        """Per-agent observation dicts from each team's `[1, N_team, ...]` arrays."""
-        result: dict[AgentID, Observation] = {}
-        for agents, obs in zip(self._team_agents, team_obs, strict=True):
-            if len(agents) == 1:  # one view per key; cheaper than list() of one row
-                result[agents[0]] = player_observation(*(obs[key][0, 0] for key in OBS_KEYS))
-                continue
-            columns = [list(obs[key][0]) for key in OBS_KEYS]  # per key, a view per player
-            for agent, *entries in zip(agents, *columns, strict=True):
-                result[agent] = player_observation(*entries)
-        return result
-
-    def _infos(self, goals: np.ndarray, done: bool) -> dict[AgentID, dict[str, Any]]:
-        assert self.game_state is not None
-        home, away = self.game_state.score[0].tolist()
-        home_goals, away_goals = goals.tolist()
-        per_team: list[dict[str, Any]] = [
-            {"score": (home, away), "goals": (home_goals, away_goals)},
-            {"score": (away, home), "goals": (away_goals, home_goals)},
-        ]
-        if done:
-            per_team[HOME]["outcome"] = 0.5 + 0.5 * float(np.sign(home - away))
-            per_team[AWAY]["outcome"] = 1.0 - per_team[HOME]["outcome"]
-        return {
-            agent: per_team[team].copy()
-            for team, agents in enumerate(self._team_agents)
-            for agent in agents
-        }
-
-    def state(self) -> np.ndarray:
-        """The home team's global state, flattened (PettingZoo's optional `state()`)."""
+    def global_state(self, team: int) -> GlobalState:
+        """`team`'s critic state now, as `observe` gives it for a batch of one game."""
         if self.game_state is None:
             raise RuntimeError("state() called before reset()")
-        _, glob = observe(self.game_state, self.params, HOME)
-        return np.concatenate([v[0].ravel() for v in glob.values()])
+        _, glob = observe(self.game_state, self.params, team)
+        return {key: value[0] for key, value in glob.items()}
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

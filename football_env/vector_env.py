@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -107,7 +107,46 @@ class VectorEnv(Protocol):
         ...
 
 
-class VectorFootballEnv:
+_Env = TypeVar("_Env", bound="BatchedEnv")
+
+
+class BatchedEnv:
+    """What the batched envs share: sizes, spaces, the shaping switch, `with` closing.
+
+    A subclass sets `params` and `num_games` and implements the rest of `VectorEnv`.
+    """
+
+    params: EnvParams
+    num_games: int
+
+    @property
+    def team_sizes(self) -> tuple[int, int]:
+        return self.params.team_sizes
+
+    def observation_space(self, team: int) -> spaces.Dict:
+        """The space of one player's observation of `team`."""
+        return observation_space(self.params, team)
+
+    @property
+    def action_space(self) -> spaces.Box:
+        """The space of one player's action: `[move, rotate]`."""
+        return action_space()
+
+    def set_shaping(self, enabled: bool) -> None:
+        """Switch the shaped reward terms on or off (the trainer's curriculum)."""
+        self.params = self.params.replace(shaping=bool(enabled))
+
+    def close(self) -> None:
+        """Stop what the env runs; nothing here."""
+
+    def __enter__(self: _Env) -> _Env:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+class VectorFootballEnv(BatchedEnv):
     """A batch of `num_games` football games stepped together.
 
     With `copy=False` the returned arrays are buffers that the next `step` overwrites (the
@@ -139,23 +178,6 @@ class VectorFootballEnv:
             empty_global_state(self.params, team, self.num_games),
         )
 
-    @property
-    def team_sizes(self) -> tuple[int, int]:
-        return self.params.team_sizes
-
-    def observation_space(self, team: int) -> spaces.Dict:
-        """The space of one player's observation of `team`."""
-        return observation_space(self.params, team)
-
-    @property
-    def action_space(self) -> spaces.Box:
-        """The space of one player's action."""
-        return action_space()
-
-    def set_shaping(self, enabled: bool) -> None:
-        """Switch the shaped reward terms on or off (the trainer's curriculum)."""
-        self.params = self.params.replace(shaping=bool(enabled))
-
     def snapshot(self) -> EnvState:
         """A copy of the games' state now (`state` is the live one that `step` advances)."""
         return self.state.copy()
@@ -165,9 +187,6 @@ class VectorFootballEnv:
         """The actions of the last step (home [B, N_home, 2], away [B, N_away, 2]), copies."""
         n_home = self.team_sizes[HOME]
         return self._actions[:, :n_home].copy(), self._actions[:, n_home:].copy()
-
-    def close(self) -> None:
-        """Nothing to stop: the games live in this process."""
 
     def reset(self, seed: int | None = None) -> VecStep:
         """Start fresh episodes in every game (from `seed`, else the next seed in line)."""

@@ -18,10 +18,11 @@ import time
 import numpy as np
 
 from football_env.observation import OBS_KEYS
+from football_env.parallel_env import SCORE
 from football_env.params import TEAM_NAMES, EnvParams
 from football_env.teams import TEAM_REGISTRY, make_team
 from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.env import MISSED_CYCLES, SCORE, RCSSParallelEnv
+from rcss_bridge.env import MISSED_CYCLES, RCSSParallelEnv
 from rcss_bridge.localisation import normalize_angle
 
 

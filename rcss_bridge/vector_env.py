@@ -37,13 +37,11 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 
-from football_env.observation import observation_space
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
 from football_env.state import EnvState, make_state
-from football_env.vector_env import VecStep
-from rcss_bridge.actions import SIMPLE_SIZE, action_space
+from football_env.vector_env import BatchedEnv, VecStep
+from rcss_bridge.actions import SIMPLE_SIZE
 from rcss_bridge.config import RcssEnvConfig
 from rcss_bridge.frames import Scales, canonical_xy
 from rcss_bridge.game import GameStep, RcssGame
@@ -51,7 +49,7 @@ from rcss_bridge.game import GameStep, RcssGame
 logger = logging.getLogger(__name__)
 
 
-class RCSSVectorEnv:
+class RCSSVectorEnv(BatchedEnv):
     """`num_games` rcssserver games stepped together, arrays shaped `[B, N_team, ...]`."""
 
     def __init__(
@@ -85,28 +83,9 @@ class RCSSVectorEnv:
         children = np.random.SeedSequence(seed).spawn(self.num_games)
         return [np.random.default_rng(child) for child in children]
 
-    def __enter__(self) -> RCSSVectorEnv:
-        return self
-
-    def __exit__(self, *exc_info: object) -> None:
-        self.close()
-
-    @property
-    def team_sizes(self) -> tuple[int, int]:
-        return self.params.team_sizes
-
-    def observation_space(self, team: int) -> spaces.Dict:
-        """The space of one player's observation of `team`."""
-        return observation_space(self.params, team)
-
-    @property
-    def action_space(self) -> spaces.Box:
-        """The space of one player's action: `[move, rotate]`."""
-        return action_space("simple")
-
     def set_shaping(self, enabled: bool) -> None:
         """Switch the shaped reward terms (and with `set_pieces="auto"` the set pieces)."""
-        self.params = self.params.replace(shaping=bool(enabled))
+        super().set_shaping(enabled)
         for game in self.games:
             game.set_shaping(enabled)
 

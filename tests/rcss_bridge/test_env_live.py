@@ -24,6 +24,7 @@ from football_env.observation import (
     TEAMMATES_MASK,
     obs_shapes,
 )
+from football_env.parallel_env import GOALS, OUTCOME, SCORE
 from football_env.params import AWAY, HOME, EnvParams
 from mappo.evaluation.games import play_episode
 from mappo.networks.policy import Policy
@@ -32,7 +33,7 @@ from rcss_bridge import commands
 from rcss_bridge.actions import BodyCommand, hybrid_action
 from rcss_bridge.clients import RcssMissedCycle
 from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.env import GOALS, MISSED_CYCLES, OUTCOME, SCORE, SERVER_ERROR, RCSSParallelEnv
+from rcss_bridge.env import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
 from rcss_bridge.localisation import normalize_angle
 from rcss_bridge.messages import Hear
 from rcss_bridge.naive import NaivePlayer

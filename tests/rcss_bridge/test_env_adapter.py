@@ -1,0 +1,122 @@
+"""`RCSSParallelEnv` as a PettingZoo env without a server: its game (`RcssGame`) is stood in
+for by one football_env game with `RcssGame`'s surface, so the adapter's own work (agents,
+spaces, action checks, per-agent observations and infos, a broken-off episode) is tested
+everywhere; `test_env_live` runs it on a real rcssserver."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from football_env.parallel_env import OUTCOME, SCORE
+from football_env.params import AWAY, HOME, EnvParams
+from football_env.vector_env import VecStep, VectorFootballEnv
+from rcss_bridge import env as rcss_env
+from rcss_bridge.config import RcssEnvConfig
+from rcss_bridge.env import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
+from rcss_bridge.game import GameStep
+
+
+class StandInGame:
+    """`RcssGame`'s surface over one football_env game; `fail_at`: the step at which the
+    "server" breaks off the episode, as a dead rcssserver does."""
+
+    fail_at: int | None = None
+
+    def __init__(self, config: RcssEnvConfig) -> None:
+        self.params = config.params
+        self.env = VectorFootballEnv(1, config.params)
+        self.t = 0
+        self.closed = False
+
+    def reset(self, rng: np.random.Generator) -> GameStep:
+        self.t = 0
+        out = self.env.reset(seed=int(rng.integers(2**31)))
+        return self._step(out, done=False, failed=None)
+
+    def step(self, actions: np.ndarray, rng: np.random.Generator) -> GameStep:
+        self.t += 1
+        n_home = self.params.team_sizes[HOME]
+        out = self.env.step(actions[None, :n_home], actions[None, n_home:])
+        failed = "RcssServerDied: the server exited" if self.t == self.fail_at else None
+        return self._step(out, done=bool(out.done[0]) or failed is not None, failed=failed)
+
+    def _step(self, out: VecStep, *, done: bool, failed: str | None) -> GameStep:
+        team = (HOME, AWAY)
+        return GameStep(
+            obs=tuple({k: v[0] for k, v in out.obs[t].items()} for t in team),  # type: ignore[arg-type]
+            global_state=tuple({k: v[0] for k, v in out.global_state[t].items()} for t in team),  # type: ignore[arg-type]
+            reward=np.concatenate([out.reward[HOME][0], out.reward[AWAY][0]]),
+            goals=out.goals[0],
+            score=out.final_score[0] if done else out.score[0],
+            done=done,
+            failed=failed,
+            missed_cycles=1 if self.t == 3 else 0,
+        )
+
+    def set_shaping(self, enabled: bool) -> None:
+        self.env.set_shaping(enabled)
+
+    def close(self) -> None:
+        self.closed = True
+
+
+@pytest.fixture
+def stand_in(monkeypatch: pytest.MonkeyPatch) -> type[StandInGame]:
+    monkeypatch.setattr(rcss_env, "RcssGame", StandInGame)
+    return StandInGame
+
+
+def make_env(team_size: int = 2, episode: int = 30) -> RCSSParallelEnv:
+    params = EnvParams.for_team_size(team_size).replace(episode_length=episode)
+    return RCSSParallelEnv(RcssEnvConfig(params=params, action_mode="simple"))
+
+
+@pytest.mark.parametrize("team_size", [1, 3])
+def test_the_adapter_passes_pettingzoos_parallel_api_test(stand_in, team_size) -> None:
+    parallel_api_test(make_env(team_size), num_cycles=70)
+
+
+def test_an_episode_ends_truncated_with_outcomes_and_missed_cycles(stand_in) -> None:
+    env = make_env(team_size=2, episode=30)
+    _, infos = env.reset(seed=0)
+    assert env.agents == ["home_0", "home_1", "away_0", "away_1"]
+    assert infos["away_1"][SCORE] == (0, 0)
+    assert infos["home_0"][MISSED_CYCLES] == 0
+    steps = 0
+    while env.agents:
+        actions = {agent: env.action_space(agent).sample() for agent in env.agents}
+        _, _, terminations, truncations, infos = env.step(actions)
+        steps += 1
+        if steps == 3:
+            assert all(info[MISSED_CYCLES] == 1 for info in infos.values())
+    assert steps == 30
+    assert all(truncations.values())
+    assert not any(terminations.values())
+    assert infos["home_0"][OUTCOME] + infos["away_0"][OUTCOME] == 1.0
+    assert SERVER_ERROR not in infos["home_0"]
+    assert env.state().shape == (sum(v.size for v in env.global_state(HOME).values()),)
+
+
+def test_a_broken_off_episode_truncates_every_agent_with_the_error(stand_in) -> None:
+    stand_in.fail_at = 5
+    env = make_env(team_size=1, episode=30)
+    env.reset(seed=1)
+    for _ in range(5):
+        actions = {agent: np.zeros(2, np.float32) for agent in env.agents}
+        _, _, _, truncations, infos = env.step(actions)
+    assert env.agents == []
+    assert all(truncations.values())
+    assert infos["home_0"][SERVER_ERROR].startswith("RcssServerDied")
+    env.close()
+    assert env.game.closed  # type: ignore[attr-defined]
+
+
+def test_bad_actions_are_named(stand_in) -> None:
+    env = make_env(team_size=1)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"missing \['away_0'\]"):
+        env.step({"home_0": np.zeros(2)})
+    with pytest.raises(ValueError, match=r"action of away_0 must have shape \(2,\)"):
+        env.step({"home_0": np.zeros(2), "away_0": np.zeros(3)})
