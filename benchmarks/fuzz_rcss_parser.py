@@ -1,4 +1,4 @@
-"""Fuzz `rcss_bridge.protocol.parse_message` with a seeded mutation loop.
+"""Fuzz `rcss_bridge.protocol.parse.parse_message` with a seeded mutation loop.
 
     python benchmarks/fuzz_rcss_parser.py --cases 200000 --seed 0
 
@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from rcss_bridge.fuzzing import ODD_TOKENS, WORDS, judge
-from rcss_bridge.sexp import Quoted, SExpr, parse_sexp, to_text
+from rcss_bridge.protocol.sexp import Quoted, SExpr, parse_sexp, to_text
 
 FIXTURES = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "rcss"
 

@@ -49,7 +49,7 @@ SCORE, GOALS, OUTCOME = "score", "goals", "outcome"  # the info keys of every ag
 
 
 class TeamStep(Protocol):
-    """One step of one game as the adapters read it (`rcss_bridge.game.GameStep` is one)."""
+    """One step of one game as the adapters read it (`rcss_bridge.env.game.GameStep` is one)."""
 
     @property
     def obs(self) -> tuple[Observation, Observation]: ...  # per team, each key [N_team, ...]

@@ -31,7 +31,6 @@ from __future__ import annotations
 import logging
 import math
 import os
-import sys
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -48,6 +47,7 @@ from football_env.params import EnvParams
 from football_env.teams import TEAM_REGISTRY
 from mappo import schema
 from mappo.checkpoint import CheckpointError
+from mappo.cli import run_command
 from mappo.evaluation.analysis import report, tables
 from mappo.evaluation.contestants import (
     TeamError,
@@ -288,15 +288,14 @@ def summary(settings: EvaluateSettings, result: TournamentResult, seconds: float
 @hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name=CONFIG_NAME)
 def main(cfg: DictConfig) -> None:
     begin = time.perf_counter()
-    try:
+
+    def work() -> str:
         settings = build(cfg, out=HydraConfig.get().runtime.output_dir)
         config = OmegaConf.to_container(cfg, resolve=True)
         result = evaluate(settings, config=config)  # type: ignore[arg-type]
-    except ConfigError as error:
-        sys.exit(f"config error: {error}")
-    except CheckpointError as error:
-        sys.exit(f"checkpoint error: {error}")
-    print(summary(settings, result, time.perf_counter() - begin))
+        return summary(settings, result, time.perf_counter() - begin)
+
+    run_command(work)
 
 
 if __name__ == "__main__":

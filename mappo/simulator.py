@@ -47,8 +47,8 @@ class SimulatorConfig:
 
     def rcss_config(self, params: EnvParams) -> Any:
         """The `rcss_bridge.RcssEnvConfig` of these settings for games of `params`."""
-        from rcss_bridge.config import RcssEnvConfig
-        from rcss_bridge.server import ServerConfig
+        from rcss_bridge.env.config import RcssEnvConfig
+        from rcss_bridge.server.process import ServerConfig
 
         return RcssEnvConfig(
             params=params,
@@ -86,7 +86,7 @@ def make_vector_env(
         )
     if simulator is None or not on_server:
         return VectorFootballEnv(num_games, params, seed=seed, copy=copy)
-    from rcss_bridge.vector_env import RCSSVectorEnv
+    from rcss_bridge.env.vector import RCSSVectorEnv
 
     config = dataclasses.replace(simulator.rcss_config(params), scripted=scripted)
     return RCSSVectorEnv(num_games, seed=seed, config=config, copy=copy)

@@ -27,7 +27,6 @@ import contextlib
 import csv
 import logging
 import os
-import sys
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -42,6 +41,7 @@ from football_env.replay.render import render_recording, write_video
 from football_env.replay.viewer import write_viewer
 from mappo import schema
 from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
+from mappo.cli import run_command
 from mappo.config import NetworkConfig
 from mappo.evaluation.games import EvalResult, evaluate
 from mappo.evaluation.video import record_policy_game, record_policy_match
@@ -49,7 +49,7 @@ from mappo.history import METRICS_FILE, MetricsLog
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner, LogFn, RunClock
-from mappo.schema import ConfigError, TrainSettings
+from mappo.schema import TrainSettings
 from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
 
 log = logging.getLogger(__name__)
@@ -329,15 +329,14 @@ def report(settings: TrainSettings, result: TrainResult, seconds: float) -> str:
 @hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name="config")
 def main(cfg: DictConfig) -> None:
     begin = time.perf_counter()
-    try:
+
+    def work() -> str:
         settings = schema.build(cfg)
         config = OmegaConf.to_container(cfg, resolve=True)
         result = train(settings, config=config)  # type: ignore[arg-type]
-    except ConfigError as error:
-        sys.exit(f"config error: {error}")
-    except CheckpointError as error:
-        sys.exit(f"checkpoint error: {error}")
-    print(report(settings, result, time.perf_counter() - begin))
+        return report(settings, result, time.perf_counter() - begin)
+
+    run_command(work)
 
 
 if __name__ == "__main__":

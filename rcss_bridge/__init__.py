@@ -1,14 +1,19 @@
-"""The RoboCup 2D soccer server (rcssserver 19) bridge, in layers:
+"""The RoboCup 2D soccer server (rcssserver 19) bridge, one folder per layer, each using only
+the ones above it:
 
-| layer                   | modules                                                         |
-|-------------------------|-----------------------------------------------------------------|
-| protocol                | `sexp`, `protocol`, `visual`, `messages`, `playmodes`, `commands` |
-| server and clients      | `server` (`RcssServer`), `endpoint`, `clients` (`SyncClients`)  |
-| where players are       | `landmarks`, `localisation` (`Localiser`), `perception`         |
-| football_env's contract | `frames`, `observe`, `actions`, `episode`, `policy_io`          |
-| environments            | `config` (`RcssEnvConfig`), `game` (`RcssGame`),                |
-|                         | `env` (`RCSSParallelEnv`), `vector_env` (`RCSSVectorEnv`)       |
-| tools                   | `naive` (`NaivePlayer`), `measure` (`python -m rcss_bridge.measure`) |
+| layer (folder)                      | modules                                                 |
+|-------------------------------------|---------------------------------------------------------|
+| `protocol/`: the server's language  | `sexp`, `parse`, `visual`, `messages`, `playmodes`,     |
+|                                     | `commands`                                              |
+| `server/`: process and clients      | `process` (`RcssServer`), `endpoint`, `clients`         |
+|                                     | (`SyncClients`)                                         |
+| `perception/`: where players are    | `landmarks`, `localisation` (`Localiser`), `see`        |
+| `contract/`: football_env's terms   | `frames`, `observe`, `actions`, `episode`, `policy_io`  |
+| `env/`: the environments            | `config` (`RcssEnvConfig`), `game` (`RcssGame`),        |
+|                                     | `parallel` (`RCSSParallelEnv`), `vector`                |
+|                                     | (`RCSSVectorEnv`, football_env's `VectorEnv`)           |
+| tools                               | `naive` (`NaivePlayer`), `measure`                      |
+|                                     | (`python -m rcss_bridge.measure`), `fuzzing`            |
 
 Nothing is imported here, so the protocol layer loads without numpy or PettingZoo.
 """

@@ -15,9 +15,9 @@ from __future__ import annotations
 import typing
 from typing import Final, Literal
 
-from rcss_bridge.messages import Message
-from rcss_bridge.protocol import parse_message
-from rcss_bridge.sexp import ProtocolError
+from rcss_bridge.protocol.messages import Message
+from rcss_bridge.protocol.parse import parse_message
+from rcss_bridge.protocol.sexp import ProtocolError
 
 Outcome = Literal["message", "protocol_error", "net"]
 MESSAGE_TYPES: Final = typing.get_args(Message)

@@ -21,9 +21,9 @@ from football_env.observation import OBS_KEYS
 from football_env.parallel_env import SCORE
 from football_env.params import TEAM_NAMES, EnvParams
 from football_env.teams import TEAM_REGISTRY, make_team
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.env import MISSED_CYCLES, RCSSParallelEnv
-from rcss_bridge.localisation import normalize_angle
+from rcss_bridge.env.config import RcssEnvConfig
+from rcss_bridge.env.parallel import MISSED_CYCLES, RCSSParallelEnv
+from rcss_bridge.perception.localisation import normalize_angle
 
 
 def summary(values: list[float]) -> str:

@@ -18,7 +18,7 @@ cycle at normal view width):
 | ball not seen                            | `(turn 60)`: look for it                     |
 | no see this cycle                        | repeat a dash or search turn, else nothing   |
 
-The goal direction comes from the player's pose (`rcss_bridge.localisation.Localiser`), or
+The goal direction comes from the player's pose (`perception.localisation.Localiser`), or
 from the goal itself when it is in view; directions in see are from the head, so the body
 direction adds the neck angle. `decide` gives the same command as a `BodyCommand` (how
 `RcssGame` plays a scripted side, `RcssEnvConfig.scripted`).
@@ -29,11 +29,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from rcss_bridge.actions import NO_COMMAND, BodyCommand
-from rcss_bridge.clients import latest
-from rcss_bridge.landmarks import LANDMARKS
-from rcss_bridge.localisation import DEFAULT_PLAYER_DECAY, Localiser, Pose, normalize_angle
-from rcss_bridge.messages import Message, See, SenseBody, Side
+from rcss_bridge.contract.actions import NO_COMMAND, BodyCommand
+from rcss_bridge.perception.landmarks import LANDMARKS
+from rcss_bridge.perception.localisation import (
+    DEFAULT_PLAYER_DECAY,
+    Localiser,
+    Pose,
+    normalize_angle,
+)
+from rcss_bridge.protocol.messages import Message, See, SenseBody, Side
+from rcss_bridge.server.clients import latest
 
 # player_size 0.3 + kickable_margin 0.7 + ball_size 0.085 of player_type 0, a little less
 KICKABLE_DISTANCE = 1.0

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from rcss_bridge.actions import (
+from rcss_bridge.contract.actions import (
     HYBRID_SIZE,
     TURN_STEP,
     ActionLimits,
@@ -152,7 +152,7 @@ def test_equivalent_action():
 
 
 def test_limits_from_server_params(transcripts):
-    from rcss_bridge.protocol import parse_message
+    from rcss_bridge.protocol.parse import parse_message
 
     server = parse_message(transcripts.first("player_handshake.txt", "(server_param"))
     player = parse_message(transcripts.first("player_handshake.txt", "(player_type (id 0)"))

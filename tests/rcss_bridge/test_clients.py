@@ -18,16 +18,8 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from rcss_bridge import commands, endpoint
-from rcss_bridge.clients import (
-    RcssDisconnected,
-    RcssInitError,
-    RcssMissedCycle,
-    RcssTimeout,
-    SyncClients,
-    latest,
-)
-from rcss_bridge.messages import (
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.messages import (
     CoachInit,
     Hear,
     InitReply,
@@ -38,8 +30,17 @@ from rcss_bridge.messages import (
     SenseBody,
     ServerParam,
 )
-from rcss_bridge.protocol import parse_message
-from rcss_bridge.server import RcssError, RcssServerDied, ServerPorts
+from rcss_bridge.protocol.parse import parse_message
+from rcss_bridge.server import endpoint
+from rcss_bridge.server.clients import (
+    RcssDisconnected,
+    RcssInitError,
+    RcssMissedCycle,
+    RcssTimeout,
+    SyncClients,
+    latest,
+)
+from rcss_bridge.server.process import RcssError, RcssServerDied, ServerPorts
 
 HOST = "127.0.0.1"
 THINK = "(think)"
@@ -280,7 +281,7 @@ def test_step_sends_commands_and_waits_for_the_next_cycle(fake):
 def test_malformed_messages_are_logged_and_skipped(fake, caplog):
     with connect(fake, sizes=(1, 0), trainer=False) as clients:
         fake.extra = ["(see 3 ((f c) 1", b"\xff\xfe(think\x00", '(hear 3 referee "x)', "(ok move)"]
-        with caplog.at_level(logging.WARNING, logger="rcss_bridge.clients"):
+        with caplog.at_level(logging.WARNING, logger="rcss_bridge.server.clients"):
             cycle = clients.step([""])
         player = clients.players[0]
         assert player.malformed == 3

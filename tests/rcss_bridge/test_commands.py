@@ -8,9 +8,9 @@ import re
 import numpy as np
 import pytest
 
-from rcss_bridge import commands
-from rcss_bridge.playmodes import PlayMode
-from rcss_bridge.sexp import SExpr, as_text, parse_sexps
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.playmodes import PlayMode
+from rcss_bridge.protocol.sexp import SExpr, as_text, parse_sexps
 
 # Sent lines that are malformed on purpose (player_errors.txt, init_errors.txt,
 # trainer_session.txt) or use commands we do not build.

@@ -8,10 +8,10 @@ import pytest
 
 from football_env.observation import OBS_KEYS, observation_space
 from football_env.params import AWAY, HOME, EnvParams
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.env import RCSSParallelEnv
-from rcss_bridge.server import RcssBinaryNotFound
-from rcss_bridge.vector_env import RCSSVectorEnv
+from rcss_bridge.env.config import RcssEnvConfig
+from rcss_bridge.env.parallel import RCSSParallelEnv
+from rcss_bridge.env.vector import RCSSVectorEnv
+from rcss_bridge.server.process import RcssBinaryNotFound
 
 needs_server = pytest.mark.skipif(
     shutil.which("rcssserver") is None, reason="rcssserver 19 is not on PATH"

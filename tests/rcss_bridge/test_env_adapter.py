@@ -12,10 +12,10 @@ from pettingzoo.test import parallel_api_test
 from football_env.parallel_env import OUTCOME, SCORE
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.vector_env import VecStep, VectorFootballEnv
-from rcss_bridge import env as rcss_env
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.env import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
-from rcss_bridge.game import GameStep
+from rcss_bridge.env import parallel as rcss_env
+from rcss_bridge.env.config import RcssEnvConfig
+from rcss_bridge.env.game import GameStep
+from rcss_bridge.env.parallel import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
 
 
 class StandInGame:

@@ -29,16 +29,16 @@ from football_env.params import AWAY, HOME, EnvParams
 from mappo.evaluation.games import play_episode
 from mappo.networks.policy import Policy
 from mappo.players import make_players
-from rcss_bridge import commands
-from rcss_bridge.actions import BodyCommand, hybrid_action
-from rcss_bridge.clients import RcssMissedCycle
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.env import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
-from rcss_bridge.localisation import normalize_angle
-from rcss_bridge.messages import Hear
+from rcss_bridge.contract.actions import BodyCommand, hybrid_action
+from rcss_bridge.contract.observe import cone_view
+from rcss_bridge.env.config import RcssEnvConfig
+from rcss_bridge.env.parallel import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
+from rcss_bridge.env.vector import RCSSVectorEnv
 from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.observe import cone_view
-from rcss_bridge.vector_env import RCSSVectorEnv
+from rcss_bridge.perception.localisation import normalize_angle
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.messages import Hear
+from rcss_bridge.server.clients import RcssMissedCycle
 
 pytestmark = pytest.mark.skipif(
     shutil.which("rcssserver") is None, reason="rcssserver 19 is not on PATH"

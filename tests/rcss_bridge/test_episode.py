@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from football_env.params import FORMATION_11, EnvParams
-from rcss_bridge.episode import (
+from rcss_bridge.contract.episode import (
     Placement,
     ball_back_in_play,
     goal_rewards,
@@ -18,11 +18,11 @@ from rcss_bridge.episode import (
     skips_set_pieces,
     spawn,
 )
-from rcss_bridge.frames import Scales
-from rcss_bridge.messages import Hear
-from rcss_bridge.observe import Truth
-from rcss_bridge.playmodes import PlayMode
-from rcss_bridge.protocol import parse_message
+from rcss_bridge.contract.frames import Scales
+from rcss_bridge.contract.observe import Truth
+from rcss_bridge.protocol.messages import Hear
+from rcss_bridge.protocol.parse import parse_message
+from rcss_bridge.protocol.playmodes import PlayMode
 
 HL, HW = 52.5, 34.0
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from rcss_bridge.frames import (
+from rcss_bridge.contract.frames import (
     Scales,
     canonical_angle,
     canonical_heading,

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rcss_bridge.fuzzing import ODD_TOKENS, WORDS, judge
-from rcss_bridge.sexp import CLIP_CHARS, Quoted, SExpr, parse_sexp, to_text
+from rcss_bridge.protocol.sexp import CLIP_CHARS, Quoted, SExpr, parse_sexp, to_text
 
 FUZZ = settings(
     max_examples=800,
@@ -102,7 +102,7 @@ def test_random_bytes_and_text(raw):
 
 
 def test_the_judge_tells_a_parser_bug_from_a_refusal(monkeypatch) -> None:
-    from rcss_bridge import protocol
+    from rcss_bridge.protocol import parse as protocol
 
     assert judge("(think)")[0] == "message"
     assert judge("(see 12")[0] == "protocol_error"  # unbalanced: refused on purpose

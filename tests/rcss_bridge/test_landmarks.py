@@ -12,9 +12,9 @@ from collections.abc import Mapping
 import numpy as np
 import pytest
 
-from rcss_bridge.landmarks import GOALS, LANDMARKS, LINES, line_head_direction
-from rcss_bridge.messages import FullState, See, SeeGlobal
-from rcss_bridge.protocol import parse_message
+from rcss_bridge.perception.landmarks import GOALS, LANDMARKS, LINES, line_head_direction
+from rcss_bridge.protocol.messages import FullState, See, SeeGlobal
+from rcss_bridge.protocol.parse import parse_message
 
 
 @pytest.mark.parametrize(

@@ -12,11 +12,11 @@ import signal
 
 import pytest
 
-from rcss_bridge import commands
-from rcss_bridge.clients import Cycle, SyncClients, latest
-from rcss_bridge.messages import ChangePlayerType, Hear, SeeGlobal, SenseBody
 from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.server import RcssBinaryNotFound, RcssServer, RcssServerDied
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.messages import ChangePlayerType, Hear, SeeGlobal, SenseBody
+from rcss_bridge.server.clients import Cycle, SyncClients, latest
+from rcss_bridge.server.process import RcssBinaryNotFound, RcssServer, RcssServerDied
 
 needs_server = pytest.mark.skipif(
     shutil.which("rcssserver") is None, reason="rcssserver 19 is not on PATH"

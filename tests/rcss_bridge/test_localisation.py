@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from rcss_bridge.landmarks import LANDMARKS
-from rcss_bridge.localisation import (
+from rcss_bridge.perception.landmarks import LANDMARKS
+from rcss_bridge.perception.localisation import (
     Localiser,
     Pose,
     dead_reckon,
@@ -17,8 +17,8 @@ from rcss_bridge.localisation import (
     normalize_angle,
     turn_angle,
 )
-from rcss_bridge.messages import FullState, See, SeenLandmark, SeenLine, SenseBody, Think
-from rcss_bridge.protocol import parse_message
+from rcss_bridge.protocol.messages import FullState, See, SeenLandmark, SeenLine, SenseBody, Think
+from rcss_bridge.protocol.parse import parse_message
 
 TYPE_1_DECAY = 0.459309  # Alpha 2 plays as player_type 1 in fullstate_cycles.txt
 

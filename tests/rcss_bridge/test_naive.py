@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from rcss_bridge.actions import NO_COMMAND, BodyCommand
-from rcss_bridge.localisation import Pose
-from rcss_bridge.messages import See, SeenBall, SeenLandmark, SenseBody
+from rcss_bridge.contract.actions import NO_COMMAND, BodyCommand
 from rcss_bridge.naive import NaivePlayer, kick_direction
+from rcss_bridge.perception.localisation import Pose
+from rcss_bridge.protocol.messages import See, SeenBall, SeenLandmark, SenseBody
 
 
 def body(neck: float = 0.0) -> SenseBody:

@@ -22,10 +22,8 @@ from football_env.observation import (
 )
 from football_env.params import LENGTH_SCALE, WIDTH_SCALE, EnvParams
 from football_env.state import make_state
-from rcss_bridge.frames import Scales
-from rcss_bridge.localisation import Localiser, Pose
-from rcss_bridge.messages import FullState, See, SeenBall, SeenPlayer, SenseBody, Think
-from rcss_bridge.observe import (
+from rcss_bridge.contract.frames import Scales
+from rcss_bridge.contract.observe import (
     Truth,
     cone_view,
     entity_features,
@@ -35,8 +33,10 @@ from rcss_bridge.observe import (
     see_view,
     self_features,
 )
-from rcss_bridge.perception import SeenObject, SeenWorld, ball_after, seen_object, seen_world
-from rcss_bridge.protocol import parse_message
+from rcss_bridge.perception.localisation import Localiser, Pose
+from rcss_bridge.perception.see import SeenObject, SeenWorld, ball_after, seen_object, seen_world
+from rcss_bridge.protocol.messages import FullState, See, SeenBall, SeenPlayer, SenseBody, Think
+from rcss_bridge.protocol.parse import parse_message
 
 # football_env's units: with these scales the bridge's features are football_env's exactly
 # (positions / 50 and / 35, ball speeds / 5, player steps / 2, velocity = last displacement).

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from rcss_bridge.messages import Hear
-from rcss_bridge.playmodes import PlayMode, RefereeEvent, parse_play_mode, referee_event
-from rcss_bridge.protocol import parse_message
+from rcss_bridge.protocol.messages import Hear
+from rcss_bridge.protocol.parse import parse_message
+from rcss_bridge.protocol.playmodes import PlayMode, RefereeEvent, parse_play_mode, referee_event
 
 
 def events_of(transcripts, name: str) -> list[RefereeEvent]:

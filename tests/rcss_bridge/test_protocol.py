@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from rcss_bridge.messages import (
+from rcss_bridge.protocol.messages import (
     ArmState,
     BodyCounts,
     ChangePlayerType,
@@ -30,9 +30,9 @@ from rcss_bridge.messages import (
     UnknownMessage,
     WarningMessage,
 )
-from rcss_bridge.playmodes import PlayMode
-from rcss_bridge.protocol import parse_message
-from rcss_bridge.sexp import ProtocolError
+from rcss_bridge.protocol.parse import parse_message
+from rcss_bridge.protocol.playmodes import PlayMode
+from rcss_bridge.protocol.sexp import ProtocolError
 
 # Protocol 7 replies in init_errors.txt use positional parameters, which we do not read.
 LEGACY_POSITIONAL = ("(server_param 14.02 ", "(player_param 18 3 ", "(player_type 0 1.05 ")

@@ -7,7 +7,7 @@ import logging
 
 import pytest
 
-from rcss_bridge.messages import (
+from rcss_bridge.protocol.messages import (
     Clang,
     ErrorMessage,
     FullState,
@@ -18,9 +18,9 @@ from rcss_bridge.messages import (
     SenseBody,
     UnknownMessage,
 )
-from rcss_bridge.playmodes import PlayMode
-from rcss_bridge.protocol import parse_message
-from rcss_bridge.sexp import CLIP_CHARS, ProtocolError
+from rcss_bridge.protocol.parse import parse_message
+from rcss_bridge.protocol.playmodes import PlayMode
+from rcss_bridge.protocol.sexp import CLIP_CHARS, ProtocolError
 
 
 def seen_player(obj: str) -> SeenPlayer:
@@ -125,7 +125,7 @@ def test_bytes_with_the_servers_trailing_nul():
 
 
 def test_unknown_message_is_returned_and_logged_at_debug(caplog):
-    with caplog.at_level(logging.DEBUG, logger="rcss_bridge.protocol"):
+    with caplog.at_level(logging.DEBUG, logger="rcss_bridge.protocol.parse"):
         message = parse_message("(monitor_only 1 2 (x))")
     assert message == UnknownMessage(head="monitor_only", text="(monitor_only 1 2 (x))")
     assert any("monitor_only" in record.getMessage() for record in caplog.records)

@@ -13,9 +13,9 @@ import pytest
 
 from football_env.observation import G_BALL, G_OPPONENTS, G_TEAM
 from football_env.params import AWAY, HOME, EnvParams
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.frames import Scales
-from rcss_bridge.vector_env import RCSSVectorEnv, football_frame
+from rcss_bridge.contract.frames import Scales
+from rcss_bridge.env.config import RcssEnvConfig
+from rcss_bridge.env.vector import RCSSVectorEnv, football_frame
 
 SCALE = np.array([50.0, 35.0])  # football_env's half pitch: normalised -> pitch units
 live = pytest.mark.skipif(shutil.which("rcssserver") is None, reason="rcssserver is not on PATH")

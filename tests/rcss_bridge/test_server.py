@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from rcss_bridge.server import (
+from rcss_bridge.server.process import (
     MISSED_CYCLE,
     PORT_CLASH,
     RcssBinaryNotFound,

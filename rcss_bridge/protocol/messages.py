@@ -1,7 +1,7 @@
 """Typed, frozen messages from rcssserver 19 (protocol versions 18 and 19).
 
-`rcss_bridge.protocol.parse_message(text)` returns one of these (its docstring maps server text
-to message types). Coordinates and angles are the server's own: x from the left goal (-52.5) to
+`rcss_bridge.protocol.parse.parse_message(text)` returns one of these (its docstring maps server
+text to message types). Coordinates and angles are the server's own: x from the left goal (-52.5) to
 the right goal (+52.5), y positive towards the bottom touch line (the `b` flags), angles in
 degrees from +x towards +y (clockwise on the monitor). Relative directions in `see` are measured
 from the head (body + neck) direction; in global views `body` is global and `neck` relative to
@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal, TypeAlias
 
-from rcss_bridge.playmodes import PlayMode
+from rcss_bridge.protocol.playmodes import PlayMode
 
 Side: TypeAlias = Literal["l", "r"]
 Card: TypeAlias = Literal["yellow", "red"]
@@ -127,7 +127,7 @@ class SenseBody:
 class SeenLandmark:
     """A flag `(f c t)` or goal `(g r)`; `name` is None for the unnamed close ones `(F)`, `(G)`.
 
-    `name` keys `rcss_bridge.landmarks.LANDMARKS`. Distance changes come only for near flags.
+    `name` keys `perception.landmarks.LANDMARKS`. Distance changes come only for near flags.
     """
 
     name: str | None
@@ -141,7 +141,7 @@ class SeenLandmark:
 @dataclass(frozen=True)
 class SeenLine:
     """A pitch line `(l b)`: distance along the line of sight to where it meets the line, and
-    the angle between sight and line (see `rcss_bridge.landmarks.line_head_direction`)."""
+    the angle between sight and line (see `perception.landmarks.line_head_direction`)."""
 
     name: str
     distance: float

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rcss_bridge.landmarks import HALF_LENGTH, HALF_WIDTH
-from rcss_bridge.messages import ParamValue, Side
+from rcss_bridge.perception.landmarks import HALF_LENGTH, HALF_WIDTH
+from rcss_bridge.protocol.messages import ParamValue, Side
 
 
 def side_sign(side: Side) -> float:

@@ -1,5 +1,5 @@
 """Parsers of the visual messages: a player's `see`, the trainer's `see_global` / `ok look`, and
-`fullstate`. `rcss_bridge.protocol.parse_message` dispatches here; the grammar (rcssserver 19,
+`fullstate`. `rcss_bridge.protocol.parse.parse_message` dispatches here; the grammar (rcssserver 19,
 `serializerplayerstdv13/14.cpp`, `serializercoachstdv14.cpp`, `fullstatesender.cpp`) is:
 
     see object      ((NAME) DIST DIR [DIST_CHG DIR_CHG])             flags (f ..), goals (g ..),
@@ -19,8 +19,8 @@ Protocol 3-6 long names (`(flag c t)`, `(player Alpha 1)`, `(Ball)`) are read as
 
 from __future__ import annotations
 
-from rcss_bridge.landmarks import LANDMARKS, LINES
-from rcss_bridge.messages import (
+from rcss_bridge.perception.landmarks import LANDMARKS, LINES
+from rcss_bridge.protocol.messages import (
     ArmState,
     Card,
     FullState,
@@ -36,8 +36,8 @@ from rcss_bridge.messages import (
     SeenPlayer,
     Side,
 )
-from rcss_bridge.playmodes import PlayMode, parse_play_mode
-from rcss_bridge.sexp import (
+from rcss_bridge.protocol.playmodes import PlayMode, parse_play_mode
+from rcss_bridge.protocol.sexp import (
     Atom,
     ProtocolError,
     SExpr,

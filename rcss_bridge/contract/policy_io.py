@@ -1,12 +1,12 @@
 """What passes between the policy and the players of an `RcssGame` in one cycle.
 
 - `player_command`: one player's action, or its scripted player's decision from its own
-  messages of the last cycle, as the one body command it sends (`rcss_bridge.actions`), with
+  messages of the last cycle, as the one body command it sends (`contract.actions`), with
   the football_env `[move, rotate]` equivalent that the observations report as its last
   action, the rotation a `simple` action still owes and the body turn its `Localiser` is told
 - `team_observation`: one team's observation from what its players know (their estimated
   poses and, for `vision="see"`, what they saw within the last view period) and the critic's
-  global state from the trainer's true state (`rcss_bridge.observe`)
+  global state from the trainer's true state (`rcss_bridge.contract.observe`)
 
 Both are pure: `RcssGame` keeps the per-player state and passes in what they need.
 """
@@ -19,12 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from football_env.observation import GlobalState, Observation
-from rcss_bridge import actions as A
-from rcss_bridge.frames import Scales
-from rcss_bridge.localisation import Pose
-from rcss_bridge.messages import Message, Side
-from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.observe import (
+from rcss_bridge.contract import actions as A
+from rcss_bridge.contract.frames import Scales
+from rcss_bridge.contract.observe import (
     Truth,
     Vision,
     cone_view,
@@ -33,7 +30,10 @@ from rcss_bridge.observe import (
     see_view,
     self_features,
 )
-from rcss_bridge.perception import PlayerKey, SeenWorld
+from rcss_bridge.naive import NaivePlayer
+from rcss_bridge.perception.localisation import Pose
+from rcss_bridge.perception.see import PlayerKey, SeenWorld
+from rcss_bridge.protocol.messages import Message, Side
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@
 Players are home (the left team, unums 1..N) then away; one `step` is one server cycle.
 What happens in a step, in order:
 
-1. each player's action becomes one body command (`rcss_bridge.policy_io`); the trainer sends
+1. each player's action becomes one body command (`contract.policy_io`); the trainer sends
    what the previous cycle left to do (putting the ball back in play after a set piece)
 2. the server runs the cycle; the trainer's `see_global` is the true state, each player's
    `sense_body` and `see` update its `Localiser` (the turn it was sent is passed on) and, for
@@ -17,7 +17,7 @@ What happens in a step, in order:
 3. rewards from the true state and the referee's goal calls; after a goal the trainer sets up
    a kick-off in one more cycle (players idle), so the step returns the kick-off, as
    football_env does
-4. the observations (`rcss_bridge.policy_io`) of both teams and the critic's global states
+4. the observations (`rcss_bridge.contract.policy_io`) of both teams and the critic's global states
 
 A side that `RcssEnvConfig.scripted` names is played by that scripted team (`NaivePlayer`,
 deciding from its own messages of the last cycle): its rows of `actions` are ignored.
@@ -40,12 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from football_env.observation import GlobalState, Observation
-from rcss_bridge import actions as A
-from rcss_bridge import commands
-from rcss_bridge.clients import RcssMissedCycle, RcssTimeout, SyncClients, latest
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.endpoint import ClientEndpoint
-from rcss_bridge.episode import (
+from rcss_bridge.contract import actions as A
+from rcss_bridge.contract.episode import (
     Placement,
     RefereeCalls,
     goal_rewards,
@@ -56,14 +52,18 @@ from rcss_bridge.episode import (
     skips_set_pieces,
     spawn,
 )
-from rcss_bridge.frames import Scales, polar_offset
-from rcss_bridge.localisation import Localiser
-from rcss_bridge.messages import Message, See, SeeGlobal, SenseBody, Side
+from rcss_bridge.contract.frames import Scales, polar_offset
+from rcss_bridge.contract.observe import Truth, truth_from_view
+from rcss_bridge.contract.policy_io import player_command, team_observation
+from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.observe import Truth, truth_from_view
-from rcss_bridge.perception import SeenWorld, seen_world
-from rcss_bridge.policy_io import player_command, team_observation
-from rcss_bridge.server import RcssError, RcssServer
+from rcss_bridge.perception.localisation import Localiser
+from rcss_bridge.perception.see import SeenWorld, seen_world
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.messages import Message, See, SeeGlobal, SenseBody, Side
+from rcss_bridge.server.clients import RcssMissedCycle, RcssTimeout, SyncClients, latest
+from rcss_bridge.server.endpoint import ClientEndpoint
+from rcss_bridge.server.process import RcssError, RcssServer
 
 logger = logging.getLogger(__name__)
 
@@ -202,7 +202,7 @@ class RcssGame:
         self.params = self.params.replace(shaping=bool(enabled))
 
     def add_trainer_commands(self, texts: list[str]) -> None:
-        """Trainer commands (`rcss_bridge.commands`) to send with the next step: scenarios
+        """Trainer commands (`rcss_bridge.protocol.commands`) to send with the next step: scenarios
         such as a ball placed for a set piece."""
         self._pending.extend(texts)
 

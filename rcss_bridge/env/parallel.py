@@ -4,13 +4,13 @@
 |-------------------|-------------------------------------------------------------------------|
 | agents            | `home_0 .. home_{n-1}` (the left team, unums 1..n), `away_0 ..` (right)  |
 | action space      | `hybrid`: `Box(-1, 1, (11,))`, the paper's Table 1 shape; `simple`:     |
-|                   | `Box(-1, 1, (2,))` = football_env's `[move, rotate]` (`rcss_bridge.actions`) |
+|                   | `Box(-1, 1, (2,))` = football_env's `[move, rotate]` (`contract.actions`) |
 | observation space | football_env's `Dict` (`football_env.observation`), from what each      |
-|                   | player sees and its own pose estimate (`rcss_bridge.observe`)           |
+|                   | player sees and its own pose estimate (`contract.observe`)              |
 | reward            | football_env's: goal ±1, plus 0.1 · ball velocity towards the opponents' |
 |                   | goal and 0.05 · own velocity towards the ball while shaping is on       |
 | episode           | `episode_length` server cycles (400), then every agent is truncated;    |
-|                   | goals restart play from a kick-off (`rcss_bridge.episode`)              |
+|                   | goals restart play from a kick-off (`contract.episode`)                 |
 | server            | one rcssserver of its own, started by the first `reset`, stopped by     |
 |                   | `close` (`RcssBinaryNotFound` when there is none)                       |
 
@@ -39,9 +39,9 @@ import numpy as np
 from football_env.observation import GlobalState
 from football_env.parallel_env import TeamParallelEnv, TeamStep
 from football_env.params import EnvParams
-from rcss_bridge.actions import action_space
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.game import GameStep, RcssGame
+from rcss_bridge.contract.actions import action_space
+from rcss_bridge.env.config import RcssEnvConfig
+from rcss_bridge.env.game import GameStep, RcssGame
 
 MISSED_CYCLES = "missed_cycles"
 SERVER_ERROR = "server_error"

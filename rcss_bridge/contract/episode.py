@@ -36,11 +36,11 @@ from typing import Literal, TypeAlias
 import numpy as np
 
 from football_env.params import FORMATION_11, LENGTH_SCALE, WIDTH_SCALE, EnvParams
-from rcss_bridge import commands
-from rcss_bridge.frames import Scales
-from rcss_bridge.messages import Hear, Message
-from rcss_bridge.observe import PlayerKey, Truth
-from rcss_bridge.playmodes import PlayMode, referee_event
+from rcss_bridge.contract.frames import Scales
+from rcss_bridge.contract.observe import PlayerKey, Truth
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.messages import Hear, Message
+from rcss_bridge.protocol.playmodes import PlayMode, referee_event
 
 SetPieces: TypeAlias = Literal["auto", "skip", "play"]
 SET_PIECE_OPTIONS: tuple[SetPieces, ...] = ("auto", "skip", "play")

@@ -24,7 +24,7 @@ import math
 import numbers
 import re
 
-from rcss_bridge.playmodes import PlayMode
+from rcss_bridge.protocol.playmodes import PlayMode
 
 PROTOCOL_VERSION = 19
 DECIMALS = 4

@@ -21,11 +21,11 @@ from dataclasses import dataclass, field
 from typing import Literal, TypeAlias
 
 from football_env.params import EnvParams
-from rcss_bridge.actions import ACTION_MODES, ActionMode
-from rcss_bridge.commands import VIEW_WIDTHS
-from rcss_bridge.episode import SET_PIECE_OPTIONS, SetPieces
-from rcss_bridge.observe import VISIONS, Vision
-from rcss_bridge.server import ServerConfig
+from rcss_bridge.contract.actions import ACTION_MODES, ActionMode
+from rcss_bridge.contract.episode import SET_PIECE_OPTIONS, SetPieces
+from rcss_bridge.contract.observe import VISIONS, Vision
+from rcss_bridge.protocol.commands import VIEW_WIDTHS
+from rcss_bridge.server.process import ServerConfig
 
 ViewWidth: TypeAlias = Literal["narrow", "normal", "wide"]
 VIEW_PERIODS: dict[str, int] = {"narrow": 1, "normal": 2, "wide": 3}  # cycles between sees

@@ -44,9 +44,9 @@ from typing import Literal, TypeAlias
 import numpy as np
 from gymnasium import spaces
 
-from rcss_bridge import commands
-from rcss_bridge.localisation import turn_angle
-from rcss_bridge.messages import ParamValue
+from rcss_bridge.perception.localisation import turn_angle
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.messages import ParamValue
 
 ActionMode: TypeAlias = Literal["hybrid", "simple"]
 ACTION_MODES: tuple[ActionMode, ...] = ("hybrid", "simple")

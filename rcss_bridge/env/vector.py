@@ -11,7 +11,7 @@ workers and evaluations run on the real server with football_env policies and bo
 One server per game, each started by the first `reset` (a few seconds each) and stopped by
 `close`; the games step one after another (each step waits for its server's cycle). Actions
 are football_env's `[move, rotate]` (`action_mode="simple"`); `params` (an `EnvParams`) is
-what the games share with football_env (`rcss_bridge.config`), so `env.params.episode_length`
+what the games share with football_env (`rcss_bridge.env.config`), so `env.params.episode_length`
 and `env.params.team_sizes` mean what they mean there. Finished games restart inside `step`
 (one kick-off cycle): where `out.done` is set, `out.obs` shows the new episode and
 `out.final_score` the one that ended. A game whose server broke off is done too (its
@@ -41,10 +41,10 @@ import numpy as np
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
 from football_env.state import EnvState, make_state
 from football_env.vector_env import BatchedEnv, VecStep
-from rcss_bridge.actions import SIMPLE_SIZE
-from rcss_bridge.config import RcssEnvConfig
-from rcss_bridge.frames import Scales, canonical_xy
-from rcss_bridge.game import GameStep, RcssGame
+from rcss_bridge.contract.actions import SIMPLE_SIZE
+from rcss_bridge.contract.frames import Scales, canonical_xy
+from rcss_bridge.env.config import RcssEnvConfig
+from rcss_bridge.env.game import GameStep, RcssGame
 
 logger = logging.getLogger(__name__)
 
@@ -157,7 +157,7 @@ class RCSSVectorEnv(BatchedEnv):
     @property
     def played(self) -> tuple[np.ndarray, np.ndarray]:
         """What every player did in the last step as `[move, rotate]` (the equivalents of the
-        commands sent, `rcss_bridge.actions.equivalent_action`, for scripted sides):
+        commands sent, `rcss_bridge.contract.actions.equivalent_action`, for scripted sides):
         (home [B, N_home, 2], away [B, N_away, 2])."""
         played = np.stack([game.played for game in self.games])  # [B, P, 2]
         n_home = self.team_sizes[HOME]

@@ -23,7 +23,7 @@ server time stays put before kick-off and in stoppages.
 Every socket is bound to the loopback host and non-blocking; after `(init ...)` each client
 talks only to the dedicated port the server replied from (the socket is connected to it, so
 datagrams from elsewhere are dropped and a dead server shows up as refused). Each client keeps
-at most `rcss_bridge.endpoint.MAX_MESSAGES` messages per cycle.
+at most `rcss_bridge.server.endpoint.MAX_MESSAGES` messages per cycle.
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NoReturn, TypeVar
 
-from rcss_bridge import commands
-from rcss_bridge.endpoint import ClientEndpoint, PlayerClient, RcssTimeout
-from rcss_bridge.messages import CoachInit, ErrorMessage, InitReply, Message
-from rcss_bridge.server import RcssError, ServerPorts
+from rcss_bridge.protocol import commands
+from rcss_bridge.protocol.messages import CoachInit, ErrorMessage, InitReply, Message
+from rcss_bridge.server.endpoint import ClientEndpoint, PlayerClient, RcssTimeout
+from rcss_bridge.server.process import RcssError, ServerPorts
 
 __all__ = [
     "ClientEndpoint",

@@ -8,7 +8,7 @@
         if isinstance(message, See): ...
 
 `parse_message` accepts the text (or bytes) of one datagram, with or without the server's
-trailing NUL, and returns a frozen dataclass of `rcss_bridge.messages`:
+trailing NUL, and returns a frozen dataclass of `rcss_bridge.protocol.messages`:
 
 | server text                                          | message                              |
 |------------------------------------------------------|--------------------------------------|
@@ -30,7 +30,7 @@ trailing NUL, and returns a frozen dataclass of `rcss_bridge.messages`:
 
 Unknown message types are logged at debug level. Anything malformed raises `ProtocolError` (a
 `ValueError`, with the offending text clipped) and no other exception escapes. Visual messages
-(`see`, `see_global`, `ok look`, `fullstate`) are parsed in `rcss_bridge.visual`.
+(`see`, `see_global`, `ok look`, `fullstate`) are parsed in `rcss_bridge.protocol.visual`.
 """
 
 from __future__ import annotations
@@ -38,8 +38,8 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
-from rcss_bridge import visual
-from rcss_bridge.messages import (
+from rcss_bridge.protocol import visual
+from rcss_bridge.protocol.messages import (
     BodyCounts,
     ChangePlayerType,
     CheckBall,
@@ -63,7 +63,7 @@ from rcss_bridge.messages import (
     UnknownMessage,
     WarningMessage,
 )
-from rcss_bridge.sexp import (
+from rcss_bridge.protocol.sexp import (
     ProtocolError,
     Quoted,
     SExpr,
@@ -79,7 +79,7 @@ from rcss_bridge.sexp import (
     parse_sexp,
     to_text,
 )
-from rcss_bridge.visual import as_card, as_play_mode, as_side, parse_arm
+from rcss_bridge.protocol.visual import as_card, as_play_mode, as_side, parse_arm
 
 logger = logging.getLogger(__name__)
 

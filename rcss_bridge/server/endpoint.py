@@ -1,12 +1,12 @@
 """One UDP client of rcssserver: a non-blocking loopback socket, first talking to the server's
 init port, then (`attach`) only to the dedicated port the server replied from.
 
-`receive` reads what has arrived, parses it with `rcss_bridge.protocol.parse_message` (a
+`receive` reads what has arrived, parses it with `rcss_bridge.protocol.parse.parse_message` (a
 malformed datagram is logged, counted in `malformed` and skipped) and files it in `inbox`;
 each `(think)` closes the inbox into `batches`, one per cycle. Parameters from the handshake
 are kept (`server_param`, `player_param`, `player_types`). Buffers are bounded: at most
 `MAX_READS` datagrams per `receive`, `MAX_MESSAGES` per cycle and `MAX_BATCHES` cycles.
-`rcss_bridge.clients.SyncClients` steps many of these in lockstep.
+`rcss_bridge.server.clients.SyncClients` steps many of these in lockstep.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import select
 import socket
 from collections.abc import Sequence
 
-from rcss_bridge.messages import (
+from rcss_bridge.protocol.messages import (
     CoachInit,
     ErrorMessage,
     InitReply,
@@ -27,9 +27,9 @@ from rcss_bridge.messages import (
     Side,
     WarningMessage,
 )
-from rcss_bridge.protocol import parse_message
-from rcss_bridge.server import RcssError
-from rcss_bridge.sexp import ProtocolError
+from rcss_bridge.protocol.parse import parse_message
+from rcss_bridge.protocol.sexp import ProtocolError
+from rcss_bridge.server.process import RcssError
 
 logger = logging.getLogger(__name__)
 

@@ -31,7 +31,7 @@ Two ways to see (config `vision`):
 The critic's global state (`global_state`) is the trainer's `see_global`: `ball [5]` x / 52.5,
 y / 34, v / ball_speed_max, time remaining; `team [N, 10]`, `opponents [N_opp, 10]` x / 52.5,
 y / 34, cos/sin heading, displacement / player_speed_max, start x / 52.5, start y / 34, last
-move, last rotate; all in the team's canonical frame (`rcss_bridge.frames`).
+move, last rotate; all in the team's canonical frame (`rcss_bridge.contract.frames`).
 """
 
 from __future__ import annotations
@@ -58,9 +58,9 @@ from football_env.observation import (
     Observation,
 )
 from football_env.params import F_BALL, F_ENTITY, F_GLOBAL_ENTITY, F_SELF
-from rcss_bridge.frames import Scales, canonical_heading, canonical_xy, egocentric
-from rcss_bridge.messages import SeeGlobal, Side
-from rcss_bridge.perception import PlayerKey, SeenObject, SeenWorld, ball_after
+from rcss_bridge.contract.frames import Scales, canonical_heading, canonical_xy, egocentric
+from rcss_bridge.perception.see import PlayerKey, SeenObject, SeenWorld, ball_after
+from rcss_bridge.protocol.messages import SeeGlobal, Side
 
 Vision: TypeAlias = Literal["see", "cone"]
 VISIONS: tuple[Vision, ...] = ("see", "cone")

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:
-    from rcss_bridge.messages import Hear
+    from rcss_bridge.protocol.messages import Hear
 
 REFEREE = "referee"
 
@@ -143,7 +143,7 @@ class RefereeEvent:
 def referee_event(hear: Hear) -> RefereeEvent | None:
     """The referee call in `hear`, or None if it is not one (players, coaches, trainer's say).
 
-    >>> from rcss_bridge.messages import Hear
+    >>> from rcss_bridge.protocol.messages import Hear
     >>> referee_event(Hear(time=62, sender="referee", message="goal_l_1")).scoring_side
     'l'
     """

@@ -17,9 +17,9 @@ from typing import TypeAlias
 
 import numpy as np
 
-from rcss_bridge.frames import polar_offset
-from rcss_bridge.localisation import Pose
-from rcss_bridge.messages import See
+from rcss_bridge.contract.frames import polar_offset
+from rcss_bridge.perception.localisation import Pose
+from rcss_bridge.protocol.messages import See
 
 PlayerKey: TypeAlias = tuple[str, int]  # (team name, uniform number)
 

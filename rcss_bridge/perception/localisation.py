@@ -15,7 +15,7 @@ then multiplies the velocity by `player_decay` before reporting it, so the last 
 keeps players in. Collisions and the referee moving players away from a set piece are not
 modelled: the next fix corrects them.
 
-Coordinates and angles are the server's (see `rcss_bridge.messages`); the body direction is
+Coordinates and angles are the server's (see `rcss_bridge.protocol.messages`); the body direction is
 `head - neck` with the neck angle `SenseBody.head_angle`.
 """
 
@@ -26,14 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rcss_bridge.landmarks import (
+from rcss_bridge.perception.landmarks import (
     HALF_LENGTH,
     HALF_WIDTH,
     LANDMARKS,
     PITCH_MARGIN,
     line_head_direction,
 )
-from rcss_bridge.messages import See, SenseBody
+from rcss_bridge.protocol.messages import See, SenseBody
 
 DEFAULT_PLAYER_DECAY = 0.4  # player_type 0 (homogeneous players)
 DEFAULT_INERTIA_MOMENT = 5.0  # player_type 0

@@ -1,0 +1,3 @@
+"""The server's language: s-expressions (`sexp`), datagrams parsed into typed messages
+(`parse`, `messages`, `visual` for `see`, `playmodes`), and the commands players and the
+trainer send (`commands`). No numpy here, no sockets."""
