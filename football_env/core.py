@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from football_env import kernels
-from football_env.kernels import packed_params
-from football_env.observation import GLOBAL_KEYS, OBS_KEYS, GlobalState, Observation
+from football_env import kernels, observe_kernels
+from football_env.kernels import kernel_params, state_arrays
+from football_env.observation import GlobalState, Observation, view_arrays
 from football_env.params import FORMATION_11, TEAM_NAMES, EnvParams
 from football_env.state import EnvState, game_keys
 
@@ -65,7 +65,7 @@ def reset(params: EnvParams, num_games: int, seed: int = 0, first_game: int = 0)
         rng_key=game_keys(seed, b, first_game),
         rng_counter=np.zeros(b, dtype=np.uint64),
     )
-    kernels.reset_kernel(*_state_args(state), FORMATION_11, packed_params(params))
+    kernels.reset_kernel(state_arrays(state), FORMATION_11, kernel_params(params))
     return state
 
 
@@ -134,9 +134,9 @@ def advance(
     if out is None:
         out = empty_step_output(state.num_games, params.num_players)
     code = kernels.step_kernel(
-        *_state_args(nxt),
+        state_arrays(nxt),
         FORMATION_11,
-        packed_params(params),
+        kernel_params(params),
         actions,
         auto_reset,
         *_output_args(out),
@@ -163,17 +163,15 @@ def advance_and_observe(
     if out is None:
         out = empty_step_output(state.num_games, params.num_players)
     (h_obs, h_glob), (a_obs, a_glob) = views
-    code = kernels.step_observe_kernel(
-        *_state_args(state),
+    code = observe_kernels.step_observe_kernel(
+        state_arrays(state),
         FORMATION_11,
-        packed_params(params),
+        kernel_params(params),
         actions,
         auto_reset,
-        *_output_args(out),
-        *map(h_obs.__getitem__, OBS_KEYS),
-        *map(h_glob.__getitem__, GLOBAL_KEYS),
-        *map(a_obs.__getitem__, OBS_KEYS),
-        *map(a_glob.__getitem__, GLOBAL_KEYS),
+        _output_args(out),
+        view_arrays(h_obs, h_glob),
+        view_arrays(a_obs, a_glob),
     )
     return code, out
 
@@ -189,19 +187,3 @@ def empty_step_output(num_games: int, num_players: int) -> StepOutput:
 
 def _output_args(out: StepOutput) -> tuple[np.ndarray, ...]:
     return out.rewards, out.goals, out.done, out.final_score
-
-
-def _state_args(state: EnvState) -> tuple[np.ndarray, ...]:
-    return (
-        state.pos,
-        state.heading,
-        state.vel,
-        state.last_action,
-        state.start_pos,
-        state.ball_pos,
-        state.ball_vel,
-        state.score,
-        state.t,
-        state.rng_key,
-        state.rng_counter,
-    )

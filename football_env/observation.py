@@ -38,7 +38,7 @@ from typing import Final
 import numpy as np
 from gymnasium import spaces
 
-from football_env import kernels
+from football_env import kernels, observe_kernels
 from football_env.params import (
     F_BALL,
     F_ENTITY,
@@ -151,6 +151,12 @@ def empty_global_state(params: EnvParams, team: int, num_games: int) -> GlobalSt
     return {key: np.empty(shape, dtype=OBS_DTYPE) for key, shape in shapes}
 
 
+def view_arrays(obs: Observation, glob: GlobalState) -> tuple[np.ndarray, ...]:
+    """A team's observation and global-state arrays as the kernels take them: one tuple,
+    `OBS_KEYS` then `GLOBAL_KEYS`."""
+    return (*map(obs.__getitem__, OBS_KEYS), *map(glob.__getitem__, GLOBAL_KEYS))
+
+
 def observe(
     state: EnvState,
     params: EnvParams,
@@ -168,25 +174,10 @@ def observe(
         obs = empty_observation(params, team, state.num_games)
     if glob is None:
         glob = empty_global_state(params, team, state.num_games)
-    kernels.observe_kernel(
-        state.pos,
-        state.heading,
-        state.vel,
-        state.last_action,
-        state.start_pos,
-        state.ball_pos,
-        state.ball_vel,
-        state.t,
-        kernels.packed_params(params),
+    observe_kernels.observe_kernel(
+        kernels.state_arrays(state),
+        kernels.kernel_params(params),
         team,
-        obs[SELF],
-        obs[BALL],
-        obs[TEAMMATES],
-        obs[TEAMMATES_MASK],
-        obs[OPPONENTS],
-        obs[OPPONENTS_MASK],
-        glob[G_BALL],
-        glob[G_TEAM],
-        glob[G_OPPONENTS],
+        view_arrays(obs, glob),
     )
     return obs, glob
