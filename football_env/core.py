@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from football_env import kernels, observe_kernels
-from football_env.kernels import kernel_params, state_arrays
+from football_env.kernels import kernel_params
 from football_env.observation import GlobalState, Observation, view_arrays
 from football_env.params import FORMATION_11, TEAM_NAMES, EnvParams
 from football_env.state import EnvState, game_keys
@@ -65,7 +65,7 @@ def reset(params: EnvParams, num_games: int, seed: int = 0, first_game: int = 0)
         rng_key=game_keys(seed, b, first_game),
         rng_counter=np.zeros(b, dtype=np.uint64),
     )
-    kernels.reset_kernel(state_arrays(state), FORMATION_11, kernel_params(params))
+    kernels.reset_kernel(state.arrays(), FORMATION_11, kernel_params(params))
     return state
 
 
@@ -134,7 +134,7 @@ def advance(
     if out is None:
         out = empty_step_output(state.num_games, params.num_players)
     code = kernels.step_kernel(
-        state_arrays(nxt),
+        nxt.arrays(),
         FORMATION_11,
         kernel_params(params),
         actions,
@@ -164,7 +164,7 @@ def advance_and_observe(
         out = empty_step_output(state.num_games, params.num_players)
     (h_obs, h_glob), (a_obs, a_glob) = views
     code = observe_kernels.step_observe_kernel(
-        state_arrays(state),
+        state.arrays(),
         FORMATION_11,
         kernel_params(params),
         actions,

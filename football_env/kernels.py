@@ -2,7 +2,7 @@
 
 The loops over games and players live here, in numba, and nowhere else. The Python side
 (`football_env.core`) allocates outputs, validates input, and hands every kernel the same
-two things: the state's arrays as one tuple (`state_arrays`, in `STATE_FIELDS` order) and
+two things: the state's arrays as one tuple (`EnvState.arrays()`, `STATE_FIELDS` order) and
 the params as a `KernelParams` named tuple (`kernel_params`), read by name. A step is one
 compiled helper per phase of DESIGN.md's order, inlined into `step_kernel`:
 
@@ -17,13 +17,10 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-
-if TYPE_CHECKING:
-    from football_env.state import EnvState
 
 from football_env.params import EnvParams
 
@@ -78,11 +75,6 @@ _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
 _INV_2_53 = 1.0 / 9007199254740992.0
-
-
-def state_arrays(state: EnvState) -> tuple[np.ndarray, ...]:
-    """The state's arrays in `STATE_FIELDS` order: the first argument of every kernel."""
-    return tuple(getattr(state, name) for name in STATE_FIELDS)
 
 
 @functools.lru_cache(maxsize=64)

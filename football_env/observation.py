@@ -175,7 +175,7 @@ def observe(
     if glob is None:
         glob = empty_global_state(params, team, state.num_games)
     observe_kernels.observe_kernel(
-        kernels.state_arrays(state),
+        state.arrays(),
         kernels.kernel_params(params),
         team,
         view_arrays(obs, glob),

@@ -38,6 +38,22 @@ class EnvState:
     def num_players(self) -> int:
         return int(self.pos.shape[1])
 
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays in field order, as every kernel takes them (`kernels.STATE_FIELDS`)."""
+        return (
+            self.pos,
+            self.heading,
+            self.vel,
+            self.last_action,
+            self.start_pos,
+            self.ball_pos,
+            self.ball_vel,
+            self.score,
+            self.t,
+            self.rng_key,
+            self.rng_counter,
+        )
+
     def copy(self) -> EnvState:
         return EnvState(**{f.name: getattr(self, f.name).copy() for f in dataclasses.fields(self)})
 

@@ -26,10 +26,23 @@ from __future__ import annotations
 import enum
 import re
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import Literal, Protocol
 
-if TYPE_CHECKING:
-    from rcss_bridge.protocol.messages import Hear
+
+class Heard(Protocol):
+    """What `referee_event` reads of a `messages.Hear` (playmodes sits below messages)."""
+
+    @property
+    def time(self) -> int: ...
+
+    @property
+    def sender(self) -> str: ...
+
+    @property
+    def message(self) -> str | None: ...
+
+    @property
+    def quoted(self) -> bool: ...
 
 REFEREE = "referee"
 
@@ -140,7 +153,7 @@ class RefereeEvent:
         return self.side if self.goals is not None else None
 
 
-def referee_event(hear: Hear) -> RefereeEvent | None:
+def referee_event(hear: Heard) -> RefereeEvent | None:
     """The referee call in `hear`, or None if it is not one (players, coaches, trainer's say).
 
     >>> from rcss_bridge.protocol.messages import Hear

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from football_env import EnvParams, reset, step
+from football_env import EnvParams, core, kernels, reset, step
 from football_env.params import FORMATION_11
 
 STATE_FIELDS = ("pos", "heading", "vel", "start_pos", "ball_pos", "ball_vel", "score", "t")
@@ -131,3 +131,10 @@ def test_bad_actions_are_rejected():
         step(state, bad, params)
     with pytest.raises(ValueError, match="num_games"):
         reset(params, 0)
+
+
+def test_the_kernels_take_the_state_arrays_in_field_order() -> None:
+    state = core.reset(EnvParams.for_team_size(2), 3, seed=0)
+    names = tuple(f.name for f in dataclasses.fields(state))
+    assert names == kernels.STATE_FIELDS
+    assert all(a is getattr(state, n) for a, n in zip(state.arrays(), names, strict=True))
