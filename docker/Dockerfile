@@ -31,7 +31,10 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
     PATH=/home/football/.local/bin:$PATH
 
-RUN useradd --create-home --uid 1000 --shell /bin/bash football
+# the app folder exists, owned by the user, before USER: the classic builder's WORKDIR would
+# otherwise create it root-owned and `pip install` could not write the egg-info there
+RUN useradd --create-home --uid 1000 --shell /bin/bash football \
+    && install -d -o football -g football /home/football/app
 USER 1000
 # conf/ is read from the source tree (mappo/train.py), so runs start from this folder
 WORKDIR /home/football/app

@@ -3,10 +3,12 @@
 # from a laptop_2v2 team (the attention networks take any number of players, so its weights
 # fit as they are; optimisers, counters and the league start fresh):
 #   python -m mappo.train experiment=laptop_11v11 init_from=outputs/laptop_2v2/<date>
-# The laptop_2v2 settings (see there for why) at 11 a side, with 16 games per fragment: an
-# update learns from 17,600 agent-steps. Not yet measured to its goal (issue 13: >= 0.95
-# against naive, >= 0.85 against teamwork and >= 0.65 against the best 2v2 team at 11v11):
-# its first 20 minutes (250 updates) from the better laptop_2v2 team gave 0.89 against
+# The budget is the run's, resumes included (the checkpoint keeps its clock): a run stopped
+# after 100 minutes and resumed with `resume=<its folder>` trains 80 more.
+# The laptop_2v2 settings (see there for why) at 11 a side, with 48 games per fragment: an
+# update learns from 52,800 agent-steps of 48 games (laptop_2v2: 25,600 of 128 games; at
+# 1v1 and 2v2 more games per update was what decided learning per hour, issue 13). With 16
+# games, its first 20 minutes (250 updates) from a 32-game laptop_2v2 team gave 0.89 against
 # naive, 0.70 against teamwork and 0.43 against that 2v2 team (200 games each).
 defaults:
   - override /env: 11v11  # spawn: formation (the kick-off spots of FORMATION_11)
@@ -34,7 +36,7 @@ curriculum:
 
 system:
   num_workers: 1
-  games_per_worker: 16
+  games_per_worker: 48
   fragment_length: 100
   chunk_length: 25
   device: cpu

@@ -41,7 +41,7 @@ curriculum:
 
 system:
   num_workers: 1
-  games_per_worker: 32
+  games_per_worker: 128
   fragment_length: 100
   chunk_length: 25
   device: cpu
