@@ -6,7 +6,8 @@
 
 A mistake the user can fix (a config value, a checkpoint that does not load) stops the
 command with one line (`config error: ...`, `checkpoint error: ...`) and exit status 1,
-before anything is written; everything else is a bug and keeps its traceback.
+before anything is written; so does a RoboCup server that keeps failing (`server error:
+...`, no result is reported). Everything else is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 from collections.abc import Callable
 
 from mappo.checkpoint import CheckpointError
+from mappo.evaluation.games import ServerFaultError
 from mappo.schema import ConfigError
 
 
@@ -26,4 +28,6 @@ def run_command(work: Callable[[], str]) -> None:
         sys.exit(f"config error: {error}")
     except CheckpointError as error:
         sys.exit(f"checkpoint error: {error}")
+    except ServerFaultError as error:
+        sys.exit(f"server error: {error}")
     print(text)

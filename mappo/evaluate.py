@@ -273,7 +273,12 @@ def summary(settings: EvaluateSettings, result: TournamentResult, seconds: float
     return "\n".join(
         [
             f"{settings.name}: {len(result.labels)} teams, {settings.games} games per pairing "
-            f"on {settings.simulator.name}, {seconds:.0f} s",
+            f"on {settings.simulator.name}, {seconds:.0f} s"
+            + (
+                f"; {result.voided} games cut short by server faults were void and replayed"
+                if result.voided
+                else ""
+            ),
             "",
             tables.outcomes_markdown(result),
             "",

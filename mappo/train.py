@@ -68,6 +68,7 @@ EVAL_COLUMNS = (
     "score_stderr",
     "goals_for",
     "goals_against",
+    "voided",
 )
 
 schema.register()
@@ -260,6 +261,7 @@ def eval_rows(results: Mapping[str, EvalResult]) -> list[list[Any]]:
             r.score_stderr,
             r.goals_for,
             r.goals_against,
+            r.voided,
         ]
         for name, r in results.items()
     ]
@@ -280,6 +282,13 @@ def format_eval_table(results: Mapping[str, EvalResult]) -> str:
         lines.append(
             f"| {name} | {r.games} | {r.wins} / {r.draws} / {r.losses} "
             f"| {r.score:.3f} ± {r.score_stderr:.3f} | {r.goals_for:.2f} | {r.goals_against:.2f} |"
+        )
+    voided = {name: r.voided for name, r in results.items() if r.voided}
+    if voided:
+        lines.append("")
+        lines.append(
+            "Void (cut short by server faults, replayed, not counted): "
+            + ", ".join(f"{n} against {name}" for name, n in voided.items())
         )
     return "\n".join(lines)
 

@@ -20,8 +20,10 @@ naive team, which the server env plays from its own server messages:
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,6 +43,15 @@ from mappo.simulator import SimulatorConfig, make_vector_env
 # `[move, rotate]` equivalents).
 StepHook = Callable[[EnvState, tuple[np.ndarray, np.ndarray]], None]
 
+MAX_REPLAYS = 3  # rounds of replaying void games before the counted games fall short
+REPLAY_SEED_STRIDE = 1_000_003  # replays play other games than the ones they replace
+
+log = logging.getLogger(__name__)
+
+
+class ServerFaultError(RuntimeError):
+    """Server faults kept cutting games short: there is no result to report."""
+
 
 @dataclass(frozen=True)
 class EvalResult:
@@ -54,6 +65,7 @@ class EvalResult:
     score_stderr: float
     goals_for: float  # per game
     goals_against: float  # per game
+    voided: int = 0  # games cut short by a server fault, replayed and not counted
 
     def as_metrics(self, opponent: str) -> dict[str, float]:
         """`eval/<opponent>/score|win|draw|loss|goals_for|goals_against`."""
@@ -65,10 +77,11 @@ class EvalResult:
             M.eval_metric(opponent, "loss"): self.losses / n,
             M.eval_metric(opponent, "goals_for"): self.goals_for,
             M.eval_metric(opponent, "goals_against"): self.goals_against,
+            M.eval_metric(opponent, "voided"): float(self.voided),
         }
 
 
-def summarise(goals_for: np.ndarray, goals_against: np.ndarray) -> EvalResult:
+def summarise(goals_for: np.ndarray, goals_against: np.ndarray, *, voided: int = 0) -> EvalResult:
     """An `EvalResult` from per-game goals [G] of each side (the statistics of
     `football_env.results.summarise`, with the evaluated side as home)."""
     summary = summarise_scores(np.stack([goals_for, goals_against], axis=-1))
@@ -81,7 +94,16 @@ def summarise(goals_for: np.ndarray, goals_against: np.ndarray) -> EvalResult:
         score_stderr=summary.outcome_stderr,
         goals_for=summary.home_goals_per_game,
         goals_against=summary.away_goals_per_game,
+        voided=voided,
     )
+
+
+class Played(NamedTuple):
+    """The games of one batch: final scores [B, 2], and which were void [B] (cut short by a
+    server fault: their scores are no result)."""
+
+    final: np.ndarray
+    void: np.ndarray
 
 
 def play_episode(
@@ -91,14 +113,16 @@ def play_episode(
     seed: int,
     filters: tuple[ObservationFilter | None, ObservationFilter | None] = (None, None),
     on_step: StepHook | None = None,
-) -> np.ndarray:
-    """Reset `env` from `seed` and play one full episode of every game; final scores [B, 2].
+) -> Played:
+    """Reset `env` from `seed` and play one full episode of every game: final scores and
+    the games a server fault cut short (`VecStep.truncated`: void).
 
     `players` are (home, away); `filters[side]`, when set, changes that side's observations
     (with its global state) before its player sees them.
     """
     out = env.reset(seed=seed)
     starts = np.ones(env.num_games, dtype=bool)  # [B]
+    void = np.zeros(env.num_games, dtype=bool)
     for _ in range(env.params.episode_length):
         actions = tuple(
             players[side].act(
@@ -116,7 +140,8 @@ def play_episode(
             out = env.step(actions[HOME], actions[AWAY])
             on_step(before, env.played)
         starts = out.done
-    return out.final_score.copy()  # every game ended with the last step
+        void |= out.truncated
+    return Played(out.final_score.copy(), void)  # every game ended with the last step
 
 
 def play_match(
@@ -130,8 +155,9 @@ def play_match(
     filters: tuple[ObservationFilter | None, ObservationFilter | None] = (None, None),
     on_step: StepHook | None = None,
     simulator: SimulatorConfig | None = None,
-) -> np.ndarray:
-    """Final scores [games, 2] of `games` full episodes of `home` against `away`, in one batch.
+) -> Played:
+    """Final scores [games, 2] of `games` full episodes of `home` against `away`, in one batch,
+    and which games were void (`play_episode`).
 
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
     team name, or on the server `rcss_naive`. Shaping is switched off (it changes no game,
@@ -179,13 +205,35 @@ def evaluate(
         if team_size is None:
             raise ValueError("give team_size or params")
         params = EnvParams.for_team_size(team_size)
-    final = play_match(
-        team,
-        opponent,
-        params=params,
-        games=games,
-        seed=seed,
-        deterministic=deterministic,
-        simulator=simulator,
-    )
-    return summarise(final[:, HOME].astype(float), final[:, AWAY].astype(float))
+    finals: list[np.ndarray] = []
+    voided = 0
+    for attempt in range(MAX_REPLAYS + 1):
+        missing = games - sum(len(f) for f in finals)
+        if missing == 0:
+            break
+        played = play_match(
+            team,
+            opponent,
+            params=params,
+            games=missing,
+            seed=replay_seed(seed, attempt),
+            deterministic=deterministic,
+            simulator=simulator,
+        )
+        finals.append(played.final[~played.void])
+        voided += int(played.void.sum())
+    if voided:
+        log.warning(
+            "%d of the games against %s were cut short by server faults: void and replayed "
+            "(%d counted)",
+            voided,
+            opponent if isinstance(opponent, str) else "a policy",
+            sum(len(f) for f in finals),
+        )
+    final = np.concatenate(finals)
+    return summarise(final[:, HOME].astype(float), final[:, AWAY].astype(float), voided=voided)
+
+
+def replay_seed(seed: int, attempt: int) -> int:
+    """The seed of the `attempt`-th replay of void games (0: the games themselves)."""
+    return seed if attempt == 0 else seed + REPLAY_SEED_STRIDE * attempt

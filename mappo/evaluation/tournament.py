@@ -41,7 +41,7 @@ from mappo.evaluation.analysis.heatmaps import PositionCounts
 from mappo.evaluation.analysis.team_metrics import MetricSums, step_metrics
 from mappo.evaluation.contestants import Contestant, TeamSpec, check_labels, check_simulator
 from mappo.evaluation.filters import ObservationFilter, nearest_to_ball
-from mappo.evaluation.games import play_match
+from mappo.evaluation.games import MAX_REPLAYS, ServerFaultError, play_match, replay_seed
 from mappo.simulator import SimulatorConfig
 
 # -- the schedule --------------------------------------------------------------------------
@@ -108,6 +108,7 @@ class SideRecord:
     goals: np.ndarray  # [G, 2] int: goals (for, against) per game
     metrics: np.ndarray  # [G, K] per-game means of `team_metrics.STEP_METRICS`
     positions: np.ndarray  # [N, nx, ny] int: position counts per shirt, canonical frame
+    voided: int = 0  # games cut short by server faults: their chunk was replayed
 
     @property
     def games(self) -> int:
@@ -124,6 +125,7 @@ class SideRecord:
             goals=np.concatenate([p.goals for p in parts]),
             metrics=np.concatenate([p.metrics for p in parts]),
             positions=np.sum([p.positions for p in parts], axis=0),
+            voided=sum(p.voided for p in parts),
         )
 
 
@@ -135,6 +137,11 @@ class TournamentResult:
 
     def record(self, team: str, opponent: str) -> SideRecord:
         return self.records[team, opponent]
+
+    @property
+    def voided(self) -> int:
+        """Games cut short by server faults over the whole tournament (each replayed)."""
+        return sum(r.voided for (a, b), r in self.records.items() if a < b)
 
     def opponents(self, team: str) -> list[str]:
         return [label for label in self.labels if label != team]
@@ -189,10 +196,57 @@ def play_chunk(
 ) -> tuple[SideRecord, SideRecord]:
     """Play `chunk` between the pair's `first` and `second` teams on `simulator` (None:
     football_env); their records, in that order. `progress` hears the games' share played
-    after every step."""
+    after every step. A chunk in which a server fault cut a game short is played again from
+    the next replay seed (its statistics are of whole games only; `SideRecord.voided` counts
+    the void games); a `ServerFaultError` when that keeps happening."""
     home, away = (first, second) if chunk.first_home else (second, first)
-    stats = [SideStats(params=params, side=side, num_games=chunk.games) for side in (HOME, AWAY)]
-    per_step = chunk.games / params.episode_length
+    voided = 0
+    for attempt in range(MAX_REPLAYS + 1):
+        final, void, stats = _play_once(
+            home,
+            away,
+            chunk.games,
+            seed=replay_seed(chunk.seed, attempt),
+            params=params,
+            deterministic=deterministic,
+            progress=progress if attempt == 0 else None,
+            simulator=simulator,
+        )
+        voided += int(void.sum())
+        if not void.any():
+            break
+    else:
+        raise ServerFaultError(
+            f"{home.label} vs {away.label}: server faults cut games short in "
+            f"{MAX_REPLAYS + 1} attempts at chunk {chunk.index}; no result"
+        )
+    records = [
+        SideRecord(
+            goals=final if side == HOME else final[:, ::-1].copy(),
+            metrics=stats[side].sums.game_means(),
+            positions=stats[side].positions.counts,
+            voided=voided,
+        )
+        for side in (HOME, AWAY)
+    ]
+    return (records[HOME], records[AWAY]) if chunk.first_home else (records[AWAY], records[HOME])
+
+
+def _play_once(
+    home: Contestant,
+    away: Contestant,
+    games: int,
+    *,
+    seed: int,
+    params: EnvParams,
+    deterministic: bool,
+    progress: Callable[[float], None] | None,
+    simulator: SimulatorConfig | None,
+) -> tuple[np.ndarray, np.ndarray, list[SideStats]]:
+    """One batch of `games`: final scores [G, 2] (home, away), void games [G], each side's
+    per-step statistics."""
+    stats = [SideStats(params=params, side=side, num_games=games) for side in (HOME, AWAY)]
+    per_step = games / params.episode_length
 
     def on_step(state: EnvState, actions: tuple[np.ndarray, np.ndarray]) -> None:
         for side in (HOME, AWAY):
@@ -200,26 +254,18 @@ def play_chunk(
         if progress is not None:
             progress(per_step)
 
-    final = play_match(
+    final, void = play_match(
         home.who,
         away.who,
         params=params,
-        games=chunk.games,
-        seed=chunk.seed,
+        games=games,
+        seed=seed,
         deterministic=deterministic,
         filters=(_observation_filter(home), _observation_filter(away)),
         on_step=on_step,
         simulator=simulator,
-    )  # [G, 2] home, away
-    records = [
-        SideRecord(
-            goals=final if side == HOME else final[:, ::-1].copy(),
-            metrics=stats[side].sums.game_means(),
-            positions=stats[side].positions.counts,
-        )
-        for side in (HOME, AWAY)
-    ]
-    return (records[HOME], records[AWAY]) if chunk.first_home else (records[AWAY], records[HOME])
+    )
+    return final, void, stats
 
 
 def run_tournament(

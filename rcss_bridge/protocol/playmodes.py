@@ -44,6 +44,7 @@ class Heard(Protocol):
     @property
     def quoted(self) -> bool: ...
 
+
 REFEREE = "referee"
 
 

@@ -58,6 +58,7 @@ def test_as_metrics_names_and_fractions() -> None:
         "eval/naive/loss": 0.0,
         "eval/naive/goals_for": 1.5,
         "eval/naive/goals_against": 0.5,
+        "eval/naive/voided": 0.0,
     }
 
 
@@ -120,7 +121,8 @@ def test_play_match_shows_every_step_before_it_is_played() -> None:
     def on_step(state: EnvState, actions: tuple[np.ndarray, np.ndarray]) -> None:
         seen.append((int(state.t[0]), actions[HOME].shape, actions[AWAY].shape, state.pos.copy()))
 
-    final = play_match("naive", "random", params=params, games=3, seed=5, on_step=on_step)
+    final, void = play_match("naive", "random", params=params, games=3, seed=5, on_step=on_step)
+    assert not void.any()
     assert [t for t, *_ in seen] == list(range(20))
     assert {(h, a) for _, h, a, _ in seen} == {((3, 2, 2), (3, 1, 2))}
     assert not np.array_equal(seen[0][3], seen[-1][3])  # the players moved
@@ -170,7 +172,7 @@ def test_a_policy_against_rcss_naive_shows_every_step_of_the_true_state() -> Non
 
     torch.manual_seed(0)
     policy = Policy(NET).eval()
-    final = play_match(
+    final, _ = play_match(
         policy, "rcss_naive", params=params, games=1, seed=2, simulator=RCSS, on_step=on_step
     )
     assert final.shape == (1, 2)
@@ -184,3 +186,22 @@ def test_a_policy_against_rcss_naive_shows_every_step_of_the_true_state() -> Non
     check_counts(result, 1)
     outcome = {1: "wins", 0: "draws", -1: "losses"}[int(np.sign(final[0, 0] - final[0, 1]))]
     assert getattr(result, outcome) == 1
+
+
+def test_a_game_cut_short_by_a_server_fault_is_void_and_replayed(faulty_games) -> None:
+    params = EnvParams.for_team_size(1).replace(episode_length=20)
+    clean = evaluate("naive", "random", games=4, params=params, seed=3)
+    faulty_games(1)
+    result = evaluate("naive", "random", games=4, params=params, seed=3)
+    assert result.games == 4  # three of the first batch, one replayed
+    assert result.voided == 1
+    assert result.as_metrics("random")["eval/random/voided"] == 1.0
+    assert clean.voided == 0
+
+
+def test_games_that_keep_failing_are_counted_short_not_faked(faulty_games) -> None:
+    params = EnvParams.for_team_size(1).replace(episode_length=20)
+    faulty_games(10)  # every batch, replays included, loses its game 0
+    result = evaluate("naive", "random", games=3, params=params, seed=3)
+    assert result.voided == 4  # the first batch and its three replays
+    assert result.games == 3 - 1  # the last replay's game never came back clean

@@ -3,7 +3,6 @@ the stored chunk states, game results, opponent switching and kinds, both sides,
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -338,31 +337,11 @@ def test_a_saved_worker_continues_its_games_exactly(opponent: str, tmp_path) -> 
     assert continued.results  # the episode that was under way ended inside this fragment
 
 
-class CutShort:
-    """A `VectorFootballEnv` whose game 0 breaks off after step `at` of the first episode, as
-    a game whose server died does (`RCSSVectorEnv`: done and truncated)."""
-
-    def __init__(self, env: VectorFootballEnv, at: int) -> None:
-        self.env, self.at, self.steps = env, at, 0
-
-    def __getattr__(self, name: str):
-        return getattr(self.env, name)
-
-    def step(self, home: np.ndarray, away: np.ndarray):
-        out = self.env.step(home, away)
-        self.steps += 1
-        if self.steps != self.at:
-            return out
-        done, truncated = out.done.copy(), out.truncated.copy()
-        done[0] = truncated[0] = True
-        return dataclasses.replace(out, done=done, truncated=truncated)
-
-
-def test_a_game_cut_short_is_marked_truncated_and_its_result_is_void() -> None:
+def test_a_game_cut_short_is_marked_truncated_and_its_result_is_void(cut_short) -> None:
     """Episodes of 30 steps in a 50-step fragment: every game ends at step 29 (index) and
     reports its result; game 0, cut short at step 10 as well, reports nothing for that."""
     worker = make_worker(episode=30, num_games=3, fragment=50)
-    worker.env = CutShort(worker.env, at=10)  # type: ignore[assignment]
+    worker.env = cut_short(worker.env, at=10)
     (trajectory,), _ = worker.collect()
     assert trajectory.truncated[9].tolist() == [True, False, False]
     assert trajectory.dones[9].tolist() == [True, False, False]

@@ -30,7 +30,7 @@ from mappo.evaluation.contestants import (
     load_contestant,
     parse_team,
 )
-from mappo.evaluation.games import play_match
+from mappo.evaluation.games import ServerFaultError, play_match
 from mappo.evaluation.tournament import Chunk, play_chunk, run_tournament, schedule, to_canonical
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
@@ -192,7 +192,7 @@ def test_chunk_metrics_match_a_loop_over_the_replayed_games() -> None:
         states.append((state.pos.copy(), state.ball_pos.copy()))
         actions.append((step_actions[HOME].copy(), step_actions[AWAY].copy()))
 
-    final = play_match("teamwork", "naive", params=params, games=3, seed=11, on_step=keep)
+    final, _ = play_match("teamwork", "naive", params=params, games=3, seed=11, on_step=keep)
     np.testing.assert_array_equal(second.goals, final)  # teamwork was home
     np.testing.assert_array_equal(first.goals, final[:, ::-1])
     for record, side in ((second, HOME), (first, AWAY)):
@@ -294,3 +294,21 @@ def test_a_chunk_on_the_server_reduces_metrics_and_positions_from_the_true_state
     assert naive[T.MOVE] > 0.5  # the naive team mostly dashes (its commands' equivalents)
     assert abs(rand[T.MOVE]) < 0.2  # random moves average out
     assert naive[T.BALL_DISTANCE] < rand[T.BALL_DISTANCE]  # it chases the ball
+
+
+def test_a_chunk_with_a_void_game_is_played_again_whole(faulty_games) -> None:
+    teams = bots("naive", "random")
+    clean = run_tournament(teams, params=SHORT_1V1, games=4, batch=2, seed=1)
+    faulty_games(1)  # the first chunk loses a game to a server fault
+    result = run_tournament(teams, params=SHORT_1V1, games=4, batch=2, seed=1)
+    assert result.voided == 1
+    assert clean.voided == 0
+    record = result.record("naive", "random")
+    assert record.games == 4  # every game counted is a whole one
+    assert record.metrics.shape[0] == 4
+
+
+def test_a_server_that_keeps_failing_gives_no_result(faulty_games) -> None:
+    faulty_games(100)
+    with pytest.raises(ServerFaultError, match="server faults cut games short in 4 attempts"):
+        run_tournament(bots("naive", "random"), params=SHORT_1V1, games=2, batch=2, seed=1)

@@ -257,7 +257,8 @@ def test_vector_env_plays_a_football_env_policy():
     params = EnvParams.for_team_size(1, episode_length=30, shaping=False)
     with RCSSVectorEnv(2, params, seed=0) as env:
         players = make_players(Policy(), "naive", params=params, num_games=2, seed=0)
-        final = play_episode(env, players, seed=0)  # type: ignore[arg-type]
+        final, void = play_episode(env, players, seed=0)  # type: ignore[arg-type]
+        assert not void.any()
         assert final.shape == (2, 2)
         out = env.reset(seed=3)
         for key in OBS_KEYS:
