@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from football_env.core import non_finite_error
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
 from football_env.state import EnvState, make_state
 from football_env.vector_env import BatchedEnv, VecStep
@@ -207,11 +208,16 @@ class RCSSVectorEnv(BatchedEnv):
 
 
 def _checked(actions: np.ndarray, shape: tuple[int, ...], team: str) -> np.ndarray:
+    """`actions` as float64 of `shape`, all finite: checked for the whole batch before any
+    game is stepped (as football_env does), so a bad value changes nothing."""
     array = np.asarray(actions, dtype=np.float64)
     if array.shape != shape:
         raise ValueError(
             f"{team} actions must have shape {shape} ([move, rotate]), got {array.shape}"
         )
+    bad = np.flatnonzero(~np.isfinite(array))
+    if bad.size:
+        raise non_finite_error(int(bad[0]), shape, f"{team} actions")
     return array
 
 

@@ -120,3 +120,30 @@ def test_bad_actions_are_named(stand_in) -> None:
         env.step({"home_0": np.zeros(2)})
     with pytest.raises(ValueError, match=r"action of away_0 must have shape \(2,\)"):
         env.step({"home_0": np.zeros(2), "away_0": np.zeros(3)})
+
+
+def test_the_vector_env_checks_the_whole_batch_before_stepping_any_game(monkeypatch) -> None:
+    """A NaN in game 1's actions: no game is stepped, game 0 included (issue 11, item 3)."""
+    from rcss_bridge.env import vector
+
+    stepped: list[int] = []
+
+    class Counting(StandInGame):
+        def step(self, actions: np.ndarray, rng: np.random.Generator) -> GameStep:
+            stepped.append(id(self))
+            return super().step(actions, rng)
+
+    monkeypatch.setattr(vector, "RcssGame", Counting)
+    params = EnvParams.for_team_size(1).replace(episode_length=10)
+    env = vector.RCSSVectorEnv(2, params, config=RcssEnvConfig(action_mode="simple"))
+    env.reset(seed=0)
+    home = np.zeros((2, 1, 2))
+    away = np.zeros((2, 1, 2))
+    away[1, 0, 1] = np.nan
+    with pytest.raises(
+        ValueError, match=r"away actions contain NaN or inf \(first at index \[1, 0, 1\]\)"
+    ):
+        env.step(home, away)
+    assert stepped == []
+    env.step(home, np.zeros((2, 1, 2)))
+    assert len(stepped) == 2
