@@ -64,6 +64,7 @@ from mappo.schema import (
     ConfigError,
     SimulatorSchema,
     check_no_unknown_keys,
+    check_server,
     make_config,
     mirror,
 )
@@ -151,6 +152,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         paths={"team_sizes": "team_size"},
     )
     simulator = make_config("simulator", SimulatorConfig, values["simulator"])
+    check_server(simulator)
     try:
         teams = tuple(parse_team(text) for text in values["teams"])
         check_labels([t.label for t in teams])

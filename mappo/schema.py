@@ -253,6 +253,7 @@ def build(cfg: DictConfig) -> TrainSettings:
     rollout = make_config("system", RolloutConfig, rollout_values, paths=rollout_paths)
     run = make_config("run", RunConfig, run_values)
     simulator = make_config("simulator", SimulatorConfig, values["simulator"])
+    check_server(simulator)
     try:
         spec = ExperimentSpec(
             env=env,
@@ -278,6 +279,14 @@ def build(cfg: DictConfig) -> TrainSettings:
         logger=make_config("logger", WandbConfig, values["logger"]),
         ray=_ray_config(system) if system.runner == "ray" else None,
     )
+
+
+def check_server(simulator: SimulatorConfig) -> None:
+    """A `ConfigError` naming `simulator.binary` when the rcss simulator has no server."""
+    try:
+        simulator.find_server()
+    except ValueError as error:
+        raise ConfigError(f"simulator.{error}") from None
 
 
 def _ray_config(system: SystemConfig) -> RaySystemConfig:

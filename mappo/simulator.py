@@ -45,6 +45,24 @@ class SimulatorConfig:
         if self.name == "rcss":
             self.rcss_config(EnvParams())  # the bridge checks its own fields
 
+    def find_server(self) -> str | None:
+        """The rcssserver executable `rcss` runs (None for football_env); a `ValueError`
+        naming `simulator.binary` when there is none, before any game starts."""
+        if self.name != "rcss":
+            return None
+        from rcss_bridge.server.process import SERVER_VERSION, RcssBinaryNotFound, find_binary
+
+        try:
+            return find_binary(self.binary)
+        except RcssBinaryNotFound:
+            where = f"at {self.binary!r}" if self.binary else "on PATH"
+            raise ValueError(
+                f"binary: no rcssserver {where}; the rcss simulator needs rcssserver "
+                f"{SERVER_VERSION} (build it from https://github.com/rcsoccersim/rcssserver), "
+                "on PATH or given as simulator.binary=/path/to/rcssserver, its libraries "
+                "found through LD_LIBRARY_PATH"
+            ) from None
+
     def rcss_config(self, params: EnvParams) -> Any:
         """The `rcss_bridge.RcssEnvConfig` of these settings for games of `params`."""
         from rcss_bridge.env.config import RcssEnvConfig

@@ -109,10 +109,16 @@ def test_bad_values_name_their_key(
         settings(*overrides)
 
 
-def test_the_simulator_key(hydra_context: None) -> None:
+def test_the_simulator_key(hydra_context: None, tmp_path: Path) -> None:
     assert settings().simulator == SimulatorConfig()  # football_env
-    s = settings("simulator.name=rcss", "simulator.vision=cone", "teams=[rcss_naive,naive]")
-    assert s.simulator == SimulatorConfig(name="rcss", vision="cone")
+    server = tmp_path / "rcssserver"  # only its presence is checked here
+    server.write_text("#!/bin/sh\n")
+    server.chmod(0o755)
+    rcss = ("simulator.name=rcss", f"simulator.binary={server}", "simulator.vision=cone")
+    s = settings(*rcss, "teams=[rcss_naive,naive]")
+    assert s.simulator == SimulatorConfig(name="rcss", binary=str(server), vision="cone")
+    with pytest.raises(ConfigError, match=r"^simulator\.binary: no rcssserver at '/no/rcssserver'"):
+        settings("simulator.name=rcss", "simulator.binary=/no/rcssserver")
     assert s.teams[0] == TeamSpec("rcss_naive", "rcss_naive")
 
 

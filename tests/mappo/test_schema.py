@@ -53,6 +53,15 @@ def composed(*overrides: str) -> DictConfig:
     return compose("config", overrides=[*overrides, "out_dir=/nonexistent/out"])
 
 
+@pytest.fixture
+def fake_server(tmp_path: Path) -> Path:
+    """An executable named rcssserver: building a config only checks that the binary exists."""
+    server = tmp_path / "rcssserver"
+    server.write_text("#!/bin/sh\n")
+    server.chmod(0o755)
+    return server
+
+
 def settings(*overrides: str) -> TrainSettings:
     return schema.build(composed(*overrides))
 
@@ -86,12 +95,13 @@ def test_every_group_has_the_options_the_design_names():
     "override",
     [f"{group}={option}" for group in GROUPS if group != "experiment" for option in options(group)],
 )
-def test_every_group_option_composes_and_builds(hydra_context, override):
+def test_every_group_option_composes_and_builds(hydra_context, override, fake_server):
     if override == "system=cluster" and not ray_available():
         with pytest.raises(ConfigError, match=r"system\.runner"):
             settings(override)
         return
-    built = settings(override)
+    server = [f"simulator.binary={fake_server}"] if override.startswith("env=rcss") else []
+    built = settings(override, *server)
     assert isinstance(built.spec.env, EnvParams)
     assert built.out_dir == Path("/nonexistent/out")
 
@@ -346,9 +356,9 @@ def test_the_command_line_prints_a_config_error_in_one_line(tmp_path):
     assert list((tmp_path / "cwd").iterdir()) == []
 
 
-def test_rcss_env_options_put_the_games_on_the_server(hydra_context):
+def test_rcss_env_options_put_the_games_on_the_server(hydra_context, fake_server):
     for option, size in (("rcss_2v2", 2), ("rcss_11v11", 11)):
-        built = settings(f"env={option}")
+        built = settings(f"env={option}", f"simulator.binary={fake_server}")
         assert built.spec.env.team_sizes == (size, size)
         assert built.spec.simulator.name == "rcss"
         assert built.spec.simulator.set_pieces == "auto"
@@ -357,3 +367,15 @@ def test_rcss_env_options_put_the_games_on_the_server(hydra_context):
         settings("simulator.name=mujoco")
     with pytest.raises(ConfigError, match=r"simulator.*set_pieces"):
         settings("env=rcss_2v2", "simulator.set_pieces=sometimes")
+
+
+def test_a_missing_server_is_one_config_error_line(tmp_path):
+    done = cli(tmp_path, "env=rcss_2v2", "simulator.binary=/nowhere/rcssserver")
+    assert done.returncode != 0
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith(
+        "config error: simulator.binary: no rcssserver at '/nowhere/rcssserver'; the rcss "
+        "simulator needs rcssserver 19"
+    )
+    assert list((tmp_path / "cwd").iterdir()) == []
