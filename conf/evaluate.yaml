@@ -26,6 +26,9 @@ seed: 0
 reference: naive  # the opponent of the team-metrics table (paper Table 3)
 deterministic: false  # policies play their mean action instead of sampling
 progress: true  # a progress bar with an ETA on stderr
+torch_threads: 1  # the policies' inference is small: more threads only contend with other
+#                   processes (with two tournaments running, a third on this 2-core machine
+#                   took 2.4x as long with torch's default of 2 threads as with 1)
 out: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}  # tables, figures, .hydra/, evaluate.log
 
 env:  # football_env.params.EnvParams without team_sizes (use team_size) and shaping

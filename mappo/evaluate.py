@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any, Final, List, Optional  # noqa: UP035 (OmegaConf needs them)
 
 import hydra
+import torch
 import wandb
 from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
@@ -101,6 +102,7 @@ class EvaluateSchema:
     reference: str = "naive"  # the opponent of the team-metrics table
     deterministic: bool = False  # policies play their mean action instead of sampling
     progress: bool = True  # a progress bar with an ETA on stderr
+    torch_threads: int = 1  # of this process; the policies' batched inference is small
     out: str = MISSING  # everything is written here
     env: Any = field(default_factory=EnvSchema)  # game settings (team sizes: `team_size`)
     simulator: Any = field(default_factory=SimulatorSchema)  # football_env or rcss
@@ -125,6 +127,7 @@ class EvaluateSettings:
     params: EnvParams
     logger: WandbConfig
     simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
+    torch_threads: int = 1
 
 
 def register() -> None:
@@ -141,7 +144,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
     names the key of a bad value."""
     check_no_unknown_keys(cfg, path="")
     values: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
-    for key, low in (("games", 1), ("batch", 1), ("workers", 0)):
+    for key, low in (("games", 1), ("batch", 1), ("workers", 0), ("torch_threads", 1)):
         if values[key] < low:
             raise ConfigError(f"{key} must be an integer >= {low}, got {values[key]}")
     size = values["team_size"]
@@ -175,6 +178,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         reference=values["reference"],
         deterministic=values["deterministic"],
         progress=values["progress"],
+        torch_threads=values["torch_threads"],
         out=Path(values["out"] if out is None else out),
         params=params,
         logger=make_config("logger", WandbConfig, values["logger"]),
@@ -184,6 +188,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
 
 def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> TournamentResult:
     """Load the teams, play, write the report into `settings.out`, log it to wandb."""
+    torch.set_num_threads(settings.torch_threads)
     contestants = []
     for spec in settings.teams:
         try:
