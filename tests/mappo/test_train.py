@@ -5,6 +5,7 @@ folders of a sweep), nothing into the working directory, and `resume=` continues
 from __future__ import annotations
 
 import csv
+import dataclasses
 import os
 import subprocess
 import sys
@@ -252,9 +253,17 @@ def test_the_evaluation_table_in_markdown_and_csv(tmp_path):
     rows = list(csv.reader((tmp_path / "eval.csv").open()))
     assert rows == [
         list(EVAL_COLUMNS),
-        ["naive", "4", "2", "1", "1", "0.625", "0.125", "1.5", "0.75"],
-        ["random", "4", "4", "0", "0", "1.0", "0.0", "3.0", "0.0"],
+        ["naive", "4", "2", "1", "1", "0.625", "0.125", "1.5", "0.75", "0"],
+        ["random", "4", "4", "0", "0", "1.0", "0.0", "3.0", "0.0", "0"],
     ]
+
+
+def test_the_evaluation_table_names_void_games(tmp_path):
+    voided = {**RESULTS, "naive": dataclasses.replace(RESULTS["naive"], voided=2)}
+    lines = format_eval_table(voided).splitlines()
+    assert lines[-1] == "Void (cut short by server faults, replayed, not counted): 2 against naive"
+    write_eval_tables(voided, tmp_path)
+    assert list(csv.reader((tmp_path / "eval.csv").open()))[1][-1] == "2"
 
 
 def test_a_match_video_has_the_kickoff_and_one_frame_per_step(tmp_path):
@@ -292,10 +301,29 @@ def test_a_recorded_policy_game_is_that_game_of_an_evaluation():
 
 def test_a_wall_clock_budget_ends_the_run_with_its_checkpoint_and_evaluation(tmp_path):
     out = tmp_path / "run"
-    # 0.001 minutes is spent during the first iteration; 1,000 iterations are never reached
-    run_train(tmp_path / "cwd", "iterations=1000", "run.max_minutes=0.001", f"hydra.run.dir={out}")
-    check_outputs(out, iteration=1, seed=0)
-    assert "wall-clock budget of 0.001 minutes spent" in (out / "train.log").read_text()
+    # the run's clock starts with the run (the logger and runner start-up count): 0.15 minutes
+    # pass within a few iterations, 1,000 are never reached
+    run_train(tmp_path / "cwd", "iterations=1000", "run.max_minutes=0.15", f"hydra.run.dir={out}")
+    done = load_checkpoint(out / "checkpoints")["iteration"]
+    assert 0 < done < 1000
+    check_outputs(out, iteration=done, seed=0)
+    assert "wall-clock budget of 0.15 minutes spent" in (out / "train.log").read_text()
+    assert read_history(out)[-1]["seconds"] >= 9.0  # the run's own clock, in metrics.jsonl
+
+
+def test_a_resumed_run_spends_only_the_rest_of_its_budget(tmp_path):
+    """The checkpoint keeps the run's clock: resumed with the budget already spent, the run
+    makes no more updates; its metrics' seconds go on from the checkpoint's."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    run_train(tmp_path / "cwd", "iterations=2", f"hydra.run.dir={first}")
+    spent = load_checkpoint(first / "checkpoints")["seconds"]
+    assert spent > 0
+    budget = f"run.max_minutes={spent / 60 / 2}"  # half of what the first run took
+    run_train(
+        tmp_path / "cwd", "iterations=5", f"resume={first}", budget, f"hydra.run.dir={second}"
+    )
+    assert load_checkpoint(second / "checkpoints")["iteration"] == 2  # no update was made
+    assert read_history(second)[-1]["seconds"] >= spent
 
 
 def test_init_from_starts_a_2v2_run_from_a_1v1_runs_weights(tiny_run, tmp_path):
