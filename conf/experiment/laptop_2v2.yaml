@@ -11,10 +11,13 @@
 # - The league: its own snapshots (the newest 20), the latest policy, and the three bots;
 #   p ∝ w^ψ draws whoever beats the team most often, so teamwork is trained against while it
 #   wins. The bots are thus not held out: these presets train to beat them.
-# - A small attention network, one process, one torch thread, 32 games x 100 steps per update.
-# Measured (2 cores, 2 seeds side by side, 200-game tournaments at 2v2 after the hour): 0.73
-# and 0.52 against naive, 0.65 and 0.41 against teamwork; the goals of issue 13 (0.9, 0.8)
-# are not reached yet. README, Learning.
+# - 128 games x 100 steps per update (25,600 agent-steps), as at 1v1: with 32 games the two
+#   seeds reached 0.73 and 0.52 against naive in the hour (200-game tournaments); with 128
+#   games seed 0 scored 0.91 against naive after 23 minutes (in-training evaluation) and
+#   0.930 against naive, 0.938 against teamwork after the hour (200 games; the same run with
+#   league_mixed: 0.968 and 0.955). An update takes about 4 s instead of 2 s, but learns from
+#   four times the games. README, Learning.
+# - A small attention network, one process, one torch thread.
 defaults:
   - override /env: 2v2  # spawn: random
   - override /network: attention

@@ -6,6 +6,10 @@ the right goal (+52.5), y positive towards the bottom touch line (the `b` flags)
 degrees from +x towards +y (clockwise on the monitor). Relative directions in `see` are measured
 from the head (body + neck) direction; in global views `body` is global and `neck` relative to
 the body.
+
+One dataclass per message the server sends, each with its fields documented where they are
+declared: the module is as long as the protocol it types (a little over 400 lines), and
+splitting it would only scatter the message union `Message` across files.
 """
 
 from __future__ import annotations
