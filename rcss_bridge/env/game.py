@@ -304,13 +304,13 @@ class RcssGame:
         self, texts: list[str], trainer: list[str], turned: np.ndarray
     ) -> tuple[RefereeCalls, int]:
         """Run one server cycle and take in what it showed: the referee's calls and how
-        many cycles the server ran without some client (0 or 1)."""
+        many cycles the server ran without some client's commands."""
         assert self.clients is not None
         missed = 0
         try:
             cycle = self.clients.step(texts, trainer, timeout_s=self.config.step_timeout_s)
         except RcssMissedCycle as skipped:
-            cycle, missed = skipped.cycle, 1
+            cycle, missed = skipped.cycle, skipped.cycles
             logger.debug("rcss game: %s", skipped)
         self.cycles += 1
         view = latest(cycle.trainer, SeeGlobal)

@@ -62,13 +62,17 @@ MessageT = TypeVar("MessageT")
 
 
 class RcssMissedCycle(RcssError):
-    """Some clients saw more than one `(think)` in one step: the server ran cycles without
-    their commands. `cycle` holds everything received (the next step runs normally)."""
+    """Some clients saw more than one `(think)` in one step: the server ran `cycles` cycles
+    without their commands. `cycle` holds everything received (the next step runs normally)."""
 
-    def __init__(self, cycle: Cycle, missed: Sequence[str]) -> None:
+    def __init__(self, cycle: Cycle, missed: Sequence[str], cycles: int = 1) -> None:
         self.cycle = cycle
         self.missed = tuple(missed)
-        super().__init__(f"cycle {cycle.index}: the server skipped {', '.join(self.missed)}")
+        self.cycles = cycles
+        super().__init__(
+            f"cycle {cycle.index}: the server ran {cycles} cycle(s) without "
+            f"{', '.join(self.missed)}"
+        )
 
 
 class RcssInitError(RcssError):
@@ -219,9 +223,10 @@ class SyncClients:
         self._pump(0.0)
         self.cycles += 1
         missed = [client.name for client in self._stepped if len(client.batches) > 1]
+        extra = max((len(client.batches) - 1 for client in self._stepped), default=0)
         self._current = self._collect()
         if missed:
-            raise RcssMissedCycle(self._current, missed)
+            raise RcssMissedCycle(self._current, missed, cycles=extra)
         return self._current
 
     def close(self) -> None:

@@ -332,6 +332,9 @@ def test_missed_cycle_is_reported_once(transcripts):
             # The skipped cycles' messages are merged into the reported one.
             sense_bodies = [m for m in error.value.cycle.players[0] if isinstance(m, SenseBody)]
             assert len(sense_bodies) >= 2
+            # the count, not a flag: every cycle the fake ran past its (think) (one each 0.5 s)
+            assert error.value.cycles >= 2
+            assert error.value.cycles >= len(sense_bodies) - 1
             assert clients.step(["", ""]).index == 2  # the next step is normal again
     finally:
         fake.close()
