@@ -37,11 +37,11 @@ from tqdm import tqdm
 from football_env import core
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
-from mappo.evaluation.analysis.heatmaps import PositionCounts
-from mappo.evaluation.analysis.team_metrics import MetricSums, step_metrics
 from mappo.evaluation.contestants import Contestant, TeamSpec, check_labels, check_simulator
 from mappo.evaluation.filters import ObservationFilter, nearest_to_ball
 from mappo.evaluation.games import MAX_REPLAYS, ServerFaultError, play_match, replay_seed
+from mappo.evaluation.positions import PositionCounts
+from mappo.evaluation.team_metrics import MetricSums, step_metrics
 from mappo.simulator import SimulatorConfig
 
 # -- the schedule --------------------------------------------------------------------------

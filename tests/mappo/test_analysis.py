@@ -13,16 +13,10 @@ import pytest
 from PIL import Image
 
 from football_env.params import FORMATION_11, EnvParams
+from mappo.evaluation import team_metrics as T
 from mappo.evaluation.analysis import plots, report, tables
-from mappo.evaluation.analysis import team_metrics as T
-from mappo.evaluation.analysis.heatmaps import (
-    PositionCounts,
-    figure_pixels,
-    grid_shape,
-    plot_positions,
-    position_counts,
-    spawn_positions,
-)
+from mappo.evaluation.analysis.heatmaps import figure_pixels, plot_positions, spawn_positions
+from mappo.evaluation.positions import PositionCounts, grid_shape, position_counts
 from mappo.evaluation.tournament import SideRecord, TournamentResult
 
 # -- team metrics ----------------------------------------------------------------------

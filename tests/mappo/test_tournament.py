@@ -19,8 +19,8 @@ from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
 from mappo.checkpoint import CheckpointError, save_checkpoint, with_config
 from mappo.config import NetworkConfig
+from mappo.evaluation import team_metrics as T
 from mappo.evaluation.analysis import tables
-from mappo.evaluation.analysis import team_metrics as T
 from mappo.evaluation.contestants import (
     Contestant,
     TeamError,

@@ -18,7 +18,7 @@ from typing import Any, Final
 import numpy as np
 
 from football_env.results import summarise
-from mappo.evaluation.analysis.team_metrics import (
+from mappo.evaluation.team_metrics import (
     ABS_ROTATE,
     GAME_METRICS,
     GOALS_AGAINST,
