@@ -13,10 +13,11 @@
 #   wins. The bots are thus not held out: these presets train to beat them.
 # - 128 games x 100 steps per update (25,600 agent-steps), as at 1v1: with 32 games the two
 #   seeds reached 0.73 and 0.52 against naive in the hour (200-game tournaments); with 128
-#   games seed 0 scored 0.91 against naive after 23 minutes (in-training evaluation) and
-#   0.930 against naive, 0.938 against teamwork after the hour (200 games; the same run with
-#   league_mixed: 0.968 and 0.955). An update takes about 4 s instead of 2 s, but learns from
-#   four times the games. README, Learning.
+#   games both seeds reached >= 0.9 against naive and >= 0.8 against teamwork (in-training
+#   evaluation) after 23.0 and 17.5 minutes; after the hour, in 200-game tournaments, 0.943
+#   and 0.973 against naive, 0.900 and 0.980 against teamwork (seed 0 with league_mixed: 0.968
+#   and 0.955). An iteration takes 4.6 s instead of 2.0 s, but learns from four times the
+#   games. README, Learning.
 # - A small attention network, one process, one torch thread.
 defaults:
   - override /env: 2v2  # spawn: random
