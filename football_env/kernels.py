@@ -3,7 +3,8 @@
 The loops over games and players live here, in numba, and nowhere else. The Python side
 (`football_env.core`) allocates outputs, validates input, and hands every kernel the same
 two things: the state's arrays as one tuple (`EnvState.arrays()`, `STATE_FIELDS` order) and
-the params as a `KernelParams` named tuple (`kernel_params`), read by name. A step is one
+the params as one record (`kernel_params`), which each kernel reads by name as a
+`KernelParams` named tuple (`named`). A step is one
 compiled helper per phase of DESIGN.md's order, inlined into `step_kernel`:
 
     _move_players -> _ball_contacts -> _cap_speed -> _move_ball -> _goal_or_walls
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import math
+import typing
 from typing import NamedTuple
 
 import numpy as np
@@ -77,9 +79,28 @@ _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(
 _INV_2_53 = 1.0 / 9007199254740992.0
 
 
+# A compiled kernel is handed the params as one record (a structured array of one element,
+# `kernel_params`): typing an array argument costs a compiled call 0.4 us, a named tuple of
+# these fields 2.4 us (a fifth of a one-game step). Inside, `named` turns it back into a
+# `KernelParams`: plain values, which the compiler keeps in registers.
+_NUMPY_TYPES = {float: np.float64, bool: np.bool_, int: np.int64}
+KERNEL_PARAMS = np.dtype(
+    [(name, _NUMPY_TYPES[kind]) for name, kind in typing.get_type_hints(KernelParams).items()]
+)
+
+
 @functools.lru_cache(maxsize=64)
-def kernel_params(params: EnvParams) -> KernelParams:
-    """The params of `params` the kernels need (cached: one per distinct `EnvParams`)."""
+def kernel_params(params: EnvParams) -> np.ndarray:
+    """The params of `params` the kernels need, a read-only `KERNEL_PARAMS` record array of
+    one element (cached: one per distinct `EnvParams`)."""
+    record = np.zeros(1, dtype=KERNEL_PARAMS)
+    for name, value in zip(KernelParams._fields, _values(params), strict=True):
+        record[name] = value
+    record.flags.writeable = False
+    return record
+
+
+def _values(params: EnvParams) -> KernelParams:
     n_home, n_away = params.team_sizes
     return KernelParams(
         half_length=float(params.half_length),
@@ -107,6 +128,18 @@ def kernel_params(params: EnvParams) -> KernelParams:
         n_home=int(n_home),
         n_away=int(n_away),
     )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def named(params):
+    """The `KernelParams` of a `kernel_params` record array, inside a kernel."""
+    p = params[0]
+    return KernelParams(
+        p.half_length, p.half_width, p.half_goal, p.radius, p.leg, p.push, p.kick,
+        p.max_ball, p.friction, p.stop, p.damping, p.move, p.turn, p.noise,
+        p.spawn_random, p.ball_random, p.ball_margin, p.shaping, p.goal_reward,
+        p.ball_weight, p.player_weight, p.episode, p.n_home, p.n_away,
+    )  # fmt: skip
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -195,7 +228,8 @@ def kickoff(b, full, state, formation, kp):
 
 
 @njit(cache=True, error_model="numpy")
-def reset_kernel(state, formation, kp):
+def reset_kernel(state, formation, params):
+    kp = named(params)
     for b in range(state[0].shape[0]):
         kickoff(b, True, state, formation, kp)
 
@@ -313,7 +347,7 @@ def _add_team_rewards(b, rewards, kp, scorer, b_home, b_away):
 
 
 @njit(cache=True, error_model="numpy")
-def step_kernel(state, formation, kp, actions, auto_reset, rewards, goals, done, final_score):
+def step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done, final_score):
     """Advance every game one step, in DESIGN.md's order (see the module docstring).
 
     Writes per-player rewards [B, P], goals scored this step [B, 2], done [B] and the score
@@ -324,6 +358,7 @@ def step_kernel(state, formation, kp, actions, auto_reset, rewards, goals, done,
     bad = _first_non_finite(actions)
     if bad >= 0:
         return bad
+    kp = named(params)
     ball_pos, ball_vel, score, t = state[5], state[6], state[7], state[8]
     hl = kp.half_length
     for b in range(ball_pos.shape[0]):

@@ -13,12 +13,12 @@ import math
 import numpy as np
 from numba import njit
 
-from football_env.kernels import step_kernel
+from football_env.kernels import named, step_kernel
 from football_env.params import BALL_SPEED_SCALE, LENGTH_SCALE, PLAYER_SPEED_SCALE, WIDTH_SCALE
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def observe_kernel(state, kp, team, views):
+def observe_kernel(state, params, team, views):
     """Write `team`'s egocentric observations and its critic's global state into `views`
     (`OBS_KEYS` then `GLOBAL_KEYS` order: self, ball, teammates and mask, opponents and
     mask; ball, team, opponents).
@@ -32,6 +32,7 @@ def observe_kernel(state, kp, team, views):
     pos, heading, vel, last_action, start_pos, ball_pos, ball_vel = state[:7]
     t = state[8]
     o_self, o_ball, o_mates, m_mates, o_opps, m_opps, g_ball, g_team, g_opps = views
+    kp = named(params)
     n_home = kp.n_home
     n_players = pos.shape[1]
     own0 = 0 if team == 0 else n_home
@@ -124,14 +125,14 @@ def _entity(out, mask, slot, f_ent, w, last_action, b, q, x, y, c, sn, inv_len, 
 
 
 @njit(cache=True, error_model="numpy")
-def step_observe_kernel(state, formation, kp, actions, auto_reset, out, home_views, away_views):
+def step_observe_kernel(state, formation, params, actions, auto_reset, out, home_views, away_views):
     """`step_kernel`, then both teams' `observe_kernel`, in one call (one dispatch); `out` is
     (rewards, goals, done, final_score)."""
     rewards, goals, done, final_score = out
-    code = step_kernel(state, formation, kp, actions, auto_reset, rewards, goals, done,
+    code = step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done,
                        final_score)  # fmt: skip
     if code >= 0:
         return code
-    observe_kernel(state, kp, 0, home_views)
-    observe_kernel(state, kp, 1, away_views)
+    observe_kernel(state, params, 0, home_views)
+    observe_kernel(state, params, 1, away_views)
     return -1
