@@ -24,7 +24,7 @@ import dataclasses
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import torch
@@ -40,10 +40,8 @@ from mappo.config import NetworkConfig
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
 from mappo.players import BotPlayer, PolicyPlayer
 from mappo.simulator import SimulatorConfig, make_vector_env
+from mappo.spec import ExperimentSpec, check_chunks, check_sides
 from mappo.trajectory import Trajectory
-
-if TYPE_CHECKING:
-    from mappo.spec import ExperimentSpec
 
 SELF_PLAY = OpponentChoice(LATEST_ID, OpponentKind.LATEST)
 
@@ -74,13 +72,8 @@ class RolloutWorker:
         simulator: SimulatorConfig | None = None,
     ) -> None:
         """`simulator` picks where the games run (`mappo.simulator`; football_env when None)."""
-        if fragment_length % chunk_length != 0:
-            raise ValueError(
-                f"fragment_length ({fragment_length}) must be a multiple of "
-                f"chunk_length ({chunk_length})"
-            )
-        if both_sides and env_params.team_sizes[0] != env_params.team_sizes[1]:
-            raise ValueError("both_sides needs equal team sizes")
+        check_chunks(fragment_length, chunk_length)
+        check_sides(both_sides, env_params.team_sizes)
         self.env_params = env_params
         self.num_games = num_games
         self.fragment_length = fragment_length

@@ -38,6 +38,22 @@ from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
 WORKER_SEED_STRIDE = 1000  # worker i of a run with seed s plays seed s * 1000 + i
 
 
+def check_chunks(fragment_length: int, chunk_length: int) -> None:
+    """Recurrent chunks tile a fragment (`RolloutConfig`, `RolloutWorker`)."""
+    if fragment_length % chunk_length:
+        raise ValueError(
+            f"fragment_length ({fragment_length}) must be a multiple of "
+            f"chunk_length ({chunk_length})"
+        )
+
+
+def check_sides(both_sides: bool, team_sizes: tuple[int, int]) -> None:
+    """Learning from both sides needs the same team on both (`ExperimentSpec`,
+    `RolloutWorker`)."""
+    if both_sides and team_sizes[0] != team_sizes[1]:
+        raise ValueError(f"both_sides needs equal team sizes, got {team_sizes[0]}v{team_sizes[1]}")
+
+
 @dataclass(frozen=True)
 class RolloutConfig:
     """How experience is collected: the workers, their games and the fragments' shape."""
@@ -53,11 +69,7 @@ class RolloutConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
-        if self.fragment_length % self.chunk_length:
-            raise ValueError(
-                f"fragment_length ({self.fragment_length}) must be a multiple of "
-                f"chunk_length ({self.chunk_length})"
-            )
+        check_chunks(self.fragment_length, self.chunk_length)
 
 
 @dataclass(frozen=True)
@@ -92,9 +104,7 @@ class ExperimentSpec:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        sizes = self.env.team_sizes
-        if self.rollout.both_sides and sizes[0] != sizes[1]:
-            raise ValueError(f"both_sides needs equal team sizes, got {sizes[0]}v{sizes[1]}")
+        check_sides(self.rollout.both_sides, self.env.team_sizes)
 
     def worker_seed(self, index: int) -> int:
         """The seed of the run's `index`-th rollout worker (a replaced worker gets a new
