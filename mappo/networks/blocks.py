@@ -28,6 +28,7 @@ import torch
 from torch import nn
 
 from mappo.config import Activation, NetworkConfig
+from mappo.networks.linear import Linear
 
 HIDDEN_GAIN = math.sqrt(2.0)  # orthogonal-init gain of layers followed by ReLU (and SiLU)
 
@@ -41,7 +42,7 @@ def make_activation(name: Activation) -> nn.Module:
     raise ValueError(f"unknown activation {name!r}; expected 'relu' or 'silu'")
 
 
-def init_linear(layer: nn.Linear, *, gain: float) -> nn.Linear:
+def init_linear(layer: Linear, *, gain: float) -> Linear:
     """Orthogonal weights with `gain` and zero bias (as in MAPPO); returns `layer`."""
     nn.init.orthogonal_(layer.weight, gain=gain)
     nn.init.zeros_(layer.bias)
@@ -51,9 +52,9 @@ def init_linear(layer: nn.Linear, *, gain: float) -> nn.Linear:
 def mlp(in_size: int, hidden_size: int, out_size: int, activation: Activation) -> nn.Sequential:
     """A 2-layer block: Linear → activation → Linear → activation, `[..., in] -> [..., out]`."""
     return nn.Sequential(
-        init_linear(nn.Linear(in_size, hidden_size), gain=HIDDEN_GAIN),
+        init_linear(Linear(in_size, hidden_size), gain=HIDDEN_GAIN),
         make_activation(activation),
-        init_linear(nn.Linear(hidden_size, out_size), gain=HIDDEN_GAIN),
+        init_linear(Linear(hidden_size, out_size), gain=HIDDEN_GAIN),
         make_activation(activation),
     )
 
@@ -99,10 +100,10 @@ class EntityAttention(nn.Module):
         super().__init__()
         self.num_heads = num_heads
         self.head_size = embed_size // num_heads
-        self.q_proj = nn.Linear(embed_size, embed_size)
+        self.q_proj = Linear(embed_size, embed_size)
         self.k_weight = nn.Parameter(torch.empty(embed_size, embed_size))
-        self.v_proj = nn.Linear(embed_size, embed_size)
-        self.out_proj = init_linear(nn.Linear(embed_size, embed_size), gain=1.0)
+        self.v_proj = Linear(embed_size, embed_size)
+        self.out_proj = init_linear(Linear(embed_size, embed_size), gain=1.0)
         for weight in (self.q_proj.weight, self.k_weight, self.v_proj.weight):
             nn.init.xavier_uniform_(weight)
         nn.init.zeros_(self.q_proj.bias)

@@ -31,6 +31,7 @@ from football_env.observation import G_BALL, G_OPPONENTS, G_TEAM
 from football_env.params import F_GLOBAL_BALL, F_GLOBAL_ENTITY
 from mappo.config import NetworkConfig
 from mappo.networks.blocks import EntityEncoder, init_linear, mlp
+from mappo.networks.linear import Linear
 
 
 class Critic(nn.Module):
@@ -58,7 +59,7 @@ class Critic(nn.Module):
         hidden = config.hidden_size
         self.value_ff = mlp(self.encoder.out_size, hidden, hidden, config.activation)
         self.out_ff = mlp(hidden, hidden, hidden, config.activation)
-        self.value_head = init_linear(nn.Linear(hidden, 1), gain=1.0)
+        self.value_head = init_linear(Linear(hidden, 1), gain=1.0)
 
     def forward(self, global_state: Mapping[str, torch.Tensor]) -> torch.Tensor:
         ball = global_state[G_BALL]  # [..., 5]

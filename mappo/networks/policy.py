@@ -47,6 +47,7 @@ from football_env.params import F_BALL, F_ENTITY, F_SELF
 from mappo.config import NetworkConfig
 from mappo.networks import distributions as dist
 from mappo.networks.blocks import EntityEncoder, init_linear, mlp
+from mappo.networks.linear import Linear
 
 LSTMState = tuple[torch.Tensor, torch.Tensor]  # (h, c), each [NUM_LSTM_LAYERS, M, lstm_size]
 NUM_LSTM_LAYERS = 2
@@ -87,7 +88,7 @@ class Policy(nn.Module):
                 nn.init.orthogonal_(weight)
             else:
                 nn.init.zeros_(weight)
-        self.mean_head = init_linear(nn.Linear(config.lstm_size, ACTION_SIZE), gain=MEAN_HEAD_GAIN)
+        self.mean_head = init_linear(Linear(config.lstm_size, ACTION_SIZE), gain=MEAN_HEAD_GAIN)
         self.log_std = nn.Parameter(torch.full((ACTION_SIZE,), float(config.log_std_init)))
 
     def initial_state(self, num_players: int) -> LSTMState:
