@@ -26,6 +26,7 @@ POLICY_LAG: Final = "train/policy_lag"
 POLICY_LAG_MAX: Final = "train/policy_lag_max"  # largest lag in the update's batch
 DROPPED_FRAGMENTS: Final = "train/dropped_fragments"  # stale or surplus fragments dropped
 WORKER_RESTARTS: Final = "train/worker_restarts"  # dead rollout workers replaced so far
+LOST_FRAGMENTS: Final = "train/lost_fragments"  # fragments lost with their node so far
 LEARNER_BUSY: Final = "train/learner_busy_fraction"
 UPDATE_SECONDS: Final = "train/update_seconds"
 WORKER_SECONDS: Final = "train/worker_fragment_seconds"

@@ -71,7 +71,7 @@ class SystemConfig:
     `runner="ray"` runs them as Ray actors (`mappo.distributed.RayRunner`). The group also
     holds the worker fields of `RolloutConfig` (`ROLLOUT_SYSTEM_FIELDS`: `num_workers`,
     `games_per_worker`, `fragment_length`, `chunk_length`), declared there only; the Ray
-    fields (`address` .. `reserve_timeout_s`) go to `mappo.distributed.RaySystemConfig`, which
+    fields (`address` .. `worker_timeout_s`) go to `mappo.distributed.RaySystemConfig`, which
     checks them, and the local runner ignores them.
     """
 
@@ -84,6 +84,7 @@ class SystemConfig:
     max_policy_lag: int = 4  # Ray: older fragments (in learner versions) are dropped
     learner_gpu: str = "auto"  # Ray: "auto" (a GPU when the cluster has one), always, never
     reserve_timeout_s: float | None = None  # Ray: wait this long for free resources; None: ever
+    worker_timeout_s: float | None = 1800.0  # Ray: stop after this long with no fragment at all
 
     def __post_init__(self) -> None:
         if self.runner not in RUNNERS:
@@ -101,6 +102,7 @@ RAY_FIELDS = (
     "max_policy_lag",
     "learner_gpu",
     "reserve_timeout_s",
+    "worker_timeout_s",
 )
 # the `RolloutConfig` fields set in the `system` group, and the one set in `run`
 ROLLOUT_SYSTEM_FIELDS = ("num_workers", "games_per_worker", "fragment_length", "chunk_length")

@@ -15,5 +15,6 @@ batch_fragments: null  # fragments per learner update; null: num_workers
 max_policy_lag: 4  # fragments collected more than this many versions ago are dropped
 learner_gpu: auto  # auto: a GPU when the cluster has one; always; never
 reserve_timeout_s: null  # seconds to wait while other jobs hold the CPUs; null: wait
+worker_timeout_s: 1800  # stop when no worker delivers a fragment this long (lost nodes); null: wait
 device: null  # the learner's torch device; null: cuda with a GPU, else cpu
 torch_threads: null  # torch threads of the driver process; null: torch's default

@@ -38,10 +38,11 @@ from mappo.distributed.config import (
 )
 from mappo.distributed.runner import RayRunner
 from mappo.distributed.session import LearnerView, connect
-from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
+from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 
 __all__ = [
     "DROPPED_FRAGMENTS",
+    "LOST_FRAGMENTS",
     "POLICY_LAG_MAX",
     "WORKER_RESTARTS",
     "LearnerView",

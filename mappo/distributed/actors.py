@@ -174,6 +174,9 @@ class LearnerHost:
     def device(self) -> str:
         return str(self.learner.device)
 
+    def node(self) -> str:
+        return ray.get_runtime_context().get_node_id()
+
     def publish(self) -> Published:
         """Put the current weights in the object store (once per version) and describe them."""
         version = self.learner.version

@@ -35,6 +35,9 @@ class RaySystemConfig:
     - `reserve_timeout_s`: the learner's and workers' resources are reserved at once (one
       placement group, see `reservation`); while other jobs hold them this waits, for good
       when None, else up to this many seconds before failing with a clear error.
+    - `worker_timeout_s`: while no rollout worker delivers a fragment (their nodes were
+      lost, and no node has room for them), the run waits up to this many seconds, logging
+      every minute, then stops with an error (None: waits for good).
     """
 
     address: str | None = None
@@ -43,6 +46,7 @@ class RaySystemConfig:
     max_policy_lag: int = 4
     learner_gpu: str = "auto"
     reserve_timeout_s: float | None = None
+    worker_timeout_s: float | None = 1800.0
 
     def __post_init__(self) -> None:
         if self.address is not None and (not isinstance(self.address, str) or not self.address):
@@ -63,11 +67,10 @@ class RaySystemConfig:
             raise ValueError(
                 f"system.learner_gpu must be one of {LEARNER_GPU_MODES}, got {self.learner_gpu!r}"
             )
-        timeout = self.reserve_timeout_s
-        if timeout is not None and (isinstance(timeout, bool) or not timeout > 0):
-            raise ValueError(
-                f"system.reserve_timeout_s must be a number > 0 or null, got {timeout!r}"
-            )
+        for key in ("reserve_timeout_s", "worker_timeout_s"):
+            timeout = getattr(self, key)
+            if timeout is not None and (isinstance(timeout, bool) or not timeout > 0):
+                raise ValueError(f"system.{key} must be a number > 0 or null, got {timeout!r}")
 
     def fragments_per_update(self, num_workers: int) -> int:
         """Fragments the learner takes per update when `num_workers` workers collect."""

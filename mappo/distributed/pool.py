@@ -10,6 +10,12 @@ trajectories stay in the object store until the learner resolves their reference
 `capacity` fragments wait for the learner; a worker whose fragment arrives while they are
 that many waits (`idle`) until the learner takes a batch (backpressure). A worker that dies
 is replaced in its slot and collects again.
+
+Node loss. The objects a worker made live on its node, so when a node goes, the fragments
+and worker states kept there are forgotten (`drop_lost`) and its workers' replacements wait
+until Ray has placed their bundles again (on a node left with room, or on the node when it
+comes back); the other workers go on meanwhile. A pool whose workers all stay silent for
+`timeout_s` raises `WorkersLost`, after saying every `WAIT_LOG_SECONDS` what it waits for.
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ from mappo.distributed.actors import FragmentInfo, Published
 from mappo.distributed.config import select_batch
 
 log = logging.getLogger(__name__)
+
+WAIT_LOG_SECONDS = 60.0  # how often a pool that waits for fragments says so
 
 Spawn = Callable[[int, int], ActorHandle]  # (slot, index) -> a new worker actor
 
@@ -48,18 +56,30 @@ class Fragment:
     trajectories: ray.ObjectRef
 
 
+class WorkersLost(RuntimeError):
+    """No rollout worker delivered a fragment within the pool's timeout."""
+
+
 class WorkerPool:
     """Worker actors in `size` slots, their collect calls and the fragments that arrived.
 
     `spawn(slot, index)` starts the worker of `slot`; `index` counts the actors started
     (its seed: a replaced worker plays new games). `published()` is the driver's newest
-    `Published` weights, sent with every collect call.
+    `Published` weights, sent with every collect call. `timeout_s` bounds how long the pool
+    waits for any fragment (None: for ever).
     """
 
     def __init__(
-        self, *, size: int, capacity: int, spawn: Spawn, published: Callable[[], Published]
+        self,
+        *,
+        size: int,
+        capacity: int,
+        spawn: Spawn,
+        published: Callable[[], Published],
+        timeout_s: float | None = None,
     ) -> None:
         self.capacity = capacity
+        self.timeout_s = timeout_s
         self._spawn = spawn
         self._published = published
         self._spawned = 0
@@ -67,6 +87,8 @@ class WorkerPool:
         self.inflight: dict[ray.ObjectRef, InFlight] = {}
         # per slot, the state after the worker's newest fragment that arrived (None: none yet)
         self.states: list[ray.ObjectRef | None] = [None] * size
+        self.nodes: list[str | None] = [None] * size  # per slot, where its worker last ran
+        self.delivered = [False] * size  # per slot, whether its worker's fragments arrive
         self.buffer: list[Fragment] = []  # arrived, not yet used, of this generation
         self.idle: list[int] = []  # slots that wait for room in the buffer
         self.generation = 0
@@ -74,6 +96,7 @@ class WorkerPool:
         self.arrived_fragments = 0
         self.dropped_fragments = 0
         self.worker_restarts = 0
+        self.lost_fragments = 0  # arrived, then lost with their node before the learner read them
         for slot in range(size):
             self.workers.append(self._start(slot))
         for slot in range(size):
@@ -97,6 +120,7 @@ class WorkerPool:
             return
         self.collected_agent_steps += info.agent_steps
         self.arrived_fragments += 1
+        self.nodes[flight.slot], self.delivered[flight.slot] = info.node_id, True
         if flight.generation == self.generation:
             self.buffer.append(Fragment(info, flight.trajectories))
             self.states[flight.slot] = flight.worker_state
@@ -120,13 +144,56 @@ class WorkerPool:
         ray.kill(self.workers[slot], no_restart=True)
         self.workers[slot] = self._start(slot)
         self.states[slot] = None  # the new worker's games are new
+        self.delivered[slot] = False
         self.worker_restarts += 1
+        self.drop_lost()  # a dead worker may mean a lost node
         self._submit(slot)
 
+    def drop_lost(self) -> int:
+        """Forget the waiting fragments and worker states kept on nodes that are gone (their
+        objects went with them); returns how many fragments were dropped."""
+        alive = {node["NodeID"] for node in ray.nodes() if node["Alive"]}
+        kept = [f for f in self.buffer if f.info.node_id in alive]
+        lost = len(self.buffer) - len(kept)
+        self.buffer = kept
+        for slot, node in enumerate(self.nodes):
+            if node is not None and node not in alive:
+                self.states[slot], self.nodes[slot] = None, None
+        if lost:
+            log.warning("%d fragments were lost with their node; collecting others", lost)
+            self.lost_fragments += lost
+            self._refill()
+        return lost
+
     def wait(self, until: ray.ObjectRef | None = None) -> bool:
-        """Receive the next finished collect call(s); True once `until` is ready instead."""
+        """Receive the next finished collect call(s); True once `until` is ready instead.
+
+        Waiting for fragments alone (no `until`) is bounded by `timeout_s` (`WorkersLost`)."""
         refs = list(self.inflight) if until is None else [until, *self.inflight]
-        ready, _ = ray.wait(refs, num_returns=1)
+        waited = 0.0
+        while True:
+            ready, _ = ray.wait(refs, num_returns=1, timeout=WAIT_LOG_SECONDS)
+            if ready:
+                break
+            if until is not None:
+                continue  # the learner is busy, and the workers' time is not up to them
+            waited += WAIT_LOG_SECONDS
+            silent = self.delivered.count(False)
+            log.warning(
+                "no fragment arrived for %.0f s; %d of %d workers have delivered none since "
+                "they started (their bundles wait for a node with room, e.g. after a node "
+                "was lost)",
+                waited,
+                silent,
+                len(self.workers),
+            )
+            if self.timeout_s is not None and waited >= self.timeout_s:
+                raise WorkersLost(
+                    f"no rollout worker delivered a fragment for {waited:.0f} s "
+                    f"(system.worker_timeout_s={self.timeout_s:g}); the cluster lost the "
+                    "nodes they ran on, or has no room left for them: resume= the run's last "
+                    "checkpoint on a cluster with room"
+                )
         if until is not None and ready[0] == until:
             return True
         self._receive(ready[0])

@@ -1,8 +1,9 @@
 """All of a training system's resources reserved at once, as one Ray placement group.
 
-    bundles = system_bundles(learner_cpus=1, learner_gpus=0, worker_cpus=1, num_workers=2)
-    group = reserve(bundles, timeout_s=None)     # waits until every bundle fits
-    start_learner(..., scheduling=in_bundle(group, learner_bundle(bundles)))
+    plan = plan_resources(system, num_workers=2, cluster_resources=ray.cluster_resources())
+    group = reserve(plan.bundles, timeout_s=None, label_selectors=plan.label_selectors)
+    start_learner(..., scheduling=in_bundle(group, LEARNER_BUNDLE))
+    start_rollout_worker(..., scheduling=in_bundle(group, worker_bundle(slot)))
     release(group)                               # when the actors are gone
 
 Actors that each ask the cluster for their own CPUs can deadlock when two training jobs start
@@ -10,6 +11,12 @@ on a small cluster at once (two sweep jobs of hydra-ray-launcher): each job gets
 actors placed, and both wait for good for CPUs the other holds. A placement group is placed
 whole or not at all, so the second job simply waits until the first one ends (and says so
 in the log), or gives up after `timeout_s` with an error that says why.
+
+Node loss. Without a GPU the learner's bundle is pinned to the driver's node (the head, for a
+`ray job submit` job), where the league actor lives too: losing any other node costs rollout
+workers only, whose bundles Ray places again on the nodes left when they have room (or when
+the node comes back), and `WorkerPool` starts their replacements there. A GPU learner goes
+where the GPU is; losing that node, or the driver's, ends the run (`resume=` continues it).
 """
 
 from __future__ import annotations
@@ -37,26 +44,45 @@ class ReservationTimeout(RuntimeError):
     """The cluster did not have the system's resources free within the timeout."""
 
 
+LEARNER_BUNDLE = 0  # the learner's bundle comes first, then one per rollout worker
+NODE_ID_LABEL = "ray.io/node-id"  # the label every Ray node carries with its node id
+
+
+def worker_bundle(slot: int) -> int:
+    """The bundle index of rollout worker `slot`."""
+    return LEARNER_BUNDLE + 1 + slot
+
+
 @dataclass(frozen=True)
 class ResourcePlan:
-    """What the learner and each worker ask for, and the bundles that reserve it all."""
+    """What the learner and each worker ask for, the bundles that reserve it all, and the
+    node the learner is pinned to (None: anywhere its bundle fits)."""
 
     learner_cpus: float
     learner_gpus: int
     worker_cpus: float
     bundles: list[Bundle]
+    learner_node: str | None = None
 
     @property
-    def learner_bundle(self) -> int:
-        return learner_bundle(self.bundles)
+    def label_selectors(self) -> list[dict[str, str]]:
+        """Per bundle, the node labels it must be placed on (`placement_group`'s
+        `bundle_label_selector`): the learner's node, nothing for the workers."""
+        pinned = {} if self.learner_node is None else {NODE_ID_LABEL: self.learner_node}
+        return [pinned] + [{} for _ in self.bundles[1:]]
 
 
 def plan_resources(
-    system: RaySystemConfig, *, num_workers: int, cluster_resources: Mapping[str, float]
+    system: RaySystemConfig,
+    *,
+    num_workers: int,
+    cluster_resources: Mapping[str, float],
+    driver_node: tuple[str, float] | None = None,
 ) -> ResourcePlan:
     """The learner's GPU (`learner_num_gpus`) and CPUs fitted into the cluster's total
     beside `num_workers` rollout workers (`split_cpus`, with a warning when workers get less
-    than a CPU each)."""
+    than a CPU each). A CPU learner is pinned to `driver_node` (its id and CPUs, see
+    `driver_node`) when that node has the CPUs for it (see the module docstring)."""
     total = cluster_resources.get("CPU", 0.0)
     gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=cluster_resources)
     learner_cpus, worker_cpus = split_cpus(total=total, num_workers=num_workers)
@@ -74,38 +100,61 @@ def plan_resources(
         worker_cpus=worker_cpus,
         num_workers=num_workers,
     )
-    return ResourcePlan(learner_cpus, gpus, worker_cpus, bundles)
+    pin = None
+    if not gpus and driver_node is not None:
+        node, node_cpus = driver_node
+        if node_cpus >= learner_cpus:
+            pin = node
+        else:
+            log.warning(
+                "the driver's node has %g CPUs, too few for the learner's %g: the learner "
+                "goes wherever its bundle fits, and losing that node ends the run",
+                node_cpus,
+                learner_cpus,
+            )
+    return ResourcePlan(learner_cpus, gpus, worker_cpus, bundles, learner_node=pin)
+
+
+def driver_node() -> tuple[str, float]:
+    """This process' Ray node: its id and its CPUs (0 for a head started with 0 CPUs)."""
+    me = ray.get_runtime_context().get_node_id()
+    cpus = next((n["Resources"].get("CPU", 0.0) for n in ray.nodes() if n["NodeID"] == me), 0.0)
+    return me, float(cpus)
 
 
 def system_bundles(
     *, learner_cpus: float, learner_gpus: int, worker_cpus: float, num_workers: int
 ) -> list[Bundle]:
-    """One bundle per rollout worker, then the learner's (see `learner_bundle`).
+    """The learner's bundle (`LEARNER_BUNDLE`), then one per rollout worker (`worker_bundle`).
 
-    Workers come first because the group's SPREAD strategy places bundles in order, each on
-    the node holding fewest of the group so far: that spreads the workers over the nodes
-    before the learner (whose GPU, when it asks for one, picks its node anyway) is placed.
+    The group's SPREAD strategy places bundles in order, each on the node holding fewest of
+    the group so far: the learner's node (pinned, or the GPU's) is taken first, and the
+    workers spread over the nodes from there.
     """
     learner: Bundle = {"CPU": learner_cpus}
     if learner_gpus:
         learner["GPU"] = float(learner_gpus)
-    return [{"CPU": worker_cpus} for _ in range(num_workers)] + [learner]
+    return [learner] + [{"CPU": worker_cpus} for _ in range(num_workers)]
 
 
-def learner_bundle(bundles: list[Bundle]) -> int:
-    """The learner's bundle index in `system_bundles`' list (the last)."""
-    return len(bundles) - 1
-
-
-def reserve(bundles: list[Bundle], *, timeout_s: float | None, name: str = "") -> PlacementGroup:
-    """A placement group holding `bundles`, once the cluster has them all free.
+def reserve(
+    bundles: list[Bundle],
+    *,
+    timeout_s: float | None,
+    name: str = "",
+    label_selectors: list[dict[str, str]] | None = None,
+) -> PlacementGroup:
+    """A placement group holding `bundles` (each on a node with the labels of its
+    `label_selectors` entry, when given), once the cluster has them all free.
 
     `timeout_s=None` waits as long as it takes (logging every `WAIT_LOG_SECONDS`); otherwise
     a `ReservationTimeout` after `timeout_s`, with nothing left reserved. Waiting goes
     through `ray.get`, so a Ray task that calls this (a launcher job) gives its own CPU back
     meanwhile, and that CPU can be part of the reservation.
     """
-    group = placement_group(bundles, strategy="SPREAD", name=name)
+    group = placement_group(
+        bundles, strategy="SPREAD", name=name, bundle_label_selector=label_selectors
+    )
     begin = time.monotonic()
     while True:
         waited = time.monotonic() - begin

@@ -18,6 +18,7 @@ from typing import Any
 
 import ray
 from ray.actor import ActorHandle
+from ray.exceptions import ObjectLostError
 from ray.util.placement_group import PlacementGroup
 
 from league import make_scheme
@@ -31,10 +32,18 @@ from mappo.distributed.actors import (
     submit_evaluation,
 )
 from mappo.distributed.config import RaySystemConfig
-from mappo.distributed.pool import WorkerPool
-from mappo.distributed.reservation import in_bundle, plan_resources, release, reserve
+from mappo.distributed.pool import Fragment, WorkerPool
+from mappo.distributed.reservation import (
+    LEARNER_BUNDLE,
+    driver_node,
+    in_bundle,
+    plan_resources,
+    release,
+    reserve,
+    worker_bundle,
+)
 from mappo.distributed.session import LearnerView, connect
-from mappo.metrics import DROPPED_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
+from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 from mappo.runner import (
     CLOCK_KEY,
     LEAGUE_KEY,
@@ -50,6 +59,8 @@ from mappo.runner import (
 from mappo.spec import ExperimentSpec
 
 log = logging.getLogger(__name__)
+
+CLOSE_TIMEOUT_S = 60.0  # how long `close` lets the workers stop their simulators
 
 
 class RayRunner:
@@ -81,7 +92,10 @@ class RayRunner:
         self._closed = False
         num_workers = spec.rollout.num_workers
         plan = plan_resources(
-            system, num_workers=num_workers, cluster_resources=ray.cluster_resources()
+            system,
+            num_workers=num_workers,
+            cluster_resources=ray.cluster_resources(),
+            driver_node=driver_node(),
         )
         self.worker_cpus = plan.worker_cpus
         self._reservation: PlacementGroup | None = None
@@ -91,7 +105,11 @@ class RayRunner:
         self._last_end: float | None = None  # when the previous iteration ended
         self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
         try:  # anything that fails on the way leaves no actor, reservation or cluster behind
-            self._reservation = group = reserve(plan.bundles, timeout_s=system.reserve_timeout_s)
+            self._reservation = group = reserve(
+                plan.bundles,
+                timeout_s=system.reserve_timeout_s,
+                label_selectors=plan.label_selectors,
+            )
             scheme = make_scheme(
                 spec.opponent, seed=spec.seed, snapshot_dir=self.checkpoints.snapshot_dir
             )
@@ -100,7 +118,7 @@ class RayRunner:
             self.learner_actor = start_learner(
                 num_cpus=plan.learner_cpus,
                 num_gpus=plan.learner_gpus,
-                scheduling=in_bundle(group, plan.learner_bundle),
+                scheduling=in_bundle(group, LEARNER_BUNDLE),
                 spec=spec,
                 device=device or ("cuda" if plan.learner_gpus else "cpu"),
                 num_threads=max(1, int(plan.learner_cpus)),
@@ -115,6 +133,7 @@ class RayRunner:
                 capacity=system.fragments_per_update(num_workers),
                 spawn=self._spawn,
                 published=lambda: self._published,
+                timeout_s=system.worker_timeout_s,
             )
         except BaseException:
             self.close()
@@ -138,11 +157,11 @@ class RayRunner:
         return self.pool.workers if self.pool is not None else []
 
     def _spawn(self, slot: int, index: int) -> ActorHandle:
-        """Worker actor `index` in the reservation's bundle of `slot` (bundle i is worker i's)."""
+        """Worker actor `index` in the reservation's bundle of `slot`."""
         assert self._reservation is not None, "the runner reserved its resources at start"
         return start_rollout_worker(
             num_cpus=self.worker_cpus,
-            scheduling=in_bundle(self._reservation, slot),
+            scheduling=in_bundle(self._reservation, worker_bundle(slot)),
             league=self.league,
             spec=self.spec,
             index=index,
@@ -160,11 +179,7 @@ class RayRunner:
         pool = self._pool
         begin = self._last_end if self._last_end is not None else time.perf_counter()
         collected_before = pool.collected_agent_steps
-        batch = pool.gather(learner_version=self.version, max_policy_lag=self.system.max_policy_lag)
-        update = self.learner_actor.update.remote([f.trajectories for f in batch])
-        while not pool.wait(until=update):
-            pass
-        result: UpdateResult = ray.get(update)
+        batch, result = self._update(pool)
         self._published = result.published
         self.learner_seconds += result.seconds
         self.league.on_learner_update.remote(result.published.weights, self.version)
@@ -184,6 +199,7 @@ class RayRunner:
         metrics[POLICY_LAG_MAX] = float(max(lags))
         metrics[DROPPED_FRAGMENTS] = float(pool.dropped_fragments)
         metrics[WORKER_RESTARTS] = float(pool.worker_restarts)
+        metrics[LOST_FRAGMENTS] = float(pool.lost_fragments)
         metrics[M.AGENT_STEPS_PER_S] = (pool.collected_agent_steps - collected_before) / (
             end - begin
         )
@@ -199,6 +215,30 @@ class RayRunner:
             metrics[M.POLICY_LAG],
         )
         return metrics
+
+    def _update(self, pool: WorkerPool) -> tuple[list[Fragment], UpdateResult]:
+        """A batch and the learner's update on it, the workers collecting meanwhile. A batch
+        with a fragment lost with its node fails before the learner changes anything: the
+        batch is dropped whole (a node that is going may not be marked dead yet), the pool
+        forgets what lost nodes held, and the update is made on the next batch."""
+        while True:
+            batch = pool.gather(
+                learner_version=self.version, max_policy_lag=self.system.max_policy_lag
+            )
+            update = self.learner_actor.update.remote([f.trajectories for f in batch])
+            while not pool.wait(until=update):
+                pass
+            try:
+                return batch, ray.get(update)
+            except ObjectLostError as error:  # the learner's error, as an instance of its cause
+                log.warning(
+                    "an update's fragments were lost with their node (%s); dropping its "
+                    "batch of %d fragments",
+                    type(error).__name__,
+                    len(batch),
+                )
+                pool.lost_fragments += len(batch)
+                pool.drop_lost()
 
     def run(self, iterations: int) -> list[dict[str, float]]:
         """Iterate until the learner reaches `iterations` updates (resumed runs continue) or
@@ -272,7 +312,8 @@ class RayRunner:
         learner, league = ray.get(
             [self.learner_actor.state_dict.remote(), self.league.state_dict.remote()]
         )
-        workers = [None if ref is None else ray.get(ref) for ref in self._pool.states]
+        self._pool.drop_lost()
+        workers = [_saved_state(ref) for ref in self._pool.states]
         return {
             LEARNER_KEY: learner,
             LEAGUE_KEY: league,
@@ -319,8 +360,13 @@ class RayRunner:
         if self.pool is not None:
             if self.spec.simulator.name != "football_env":
                 # the workers stop their servers first (after the collect each may be in)
+                # (bounded: a replacement waiting for a lost node's room never answers)
                 workers = self.pool.workers
-                ray.wait([w.close.remote() for w in workers], num_returns=len(workers))
+                ray.wait(
+                    [w.close.remote() for w in workers],
+                    num_returns=len(workers),
+                    timeout=CLOSE_TIMEOUT_S,
+                )
             self.pool.close()
         for actor in self._services:
             ray.kill(actor, no_restart=True)
@@ -335,3 +381,14 @@ class RayRunner:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _saved_state(ref: ray.ObjectRef | None) -> Any:
+    """A worker's state for a checkpoint; None (new games on resume) when there is none or
+    it was lost with its node after `drop_lost` looked."""
+    if ref is None:
+        return None
+    try:
+        return ray.get(ref)
+    except ObjectLostError:
+        return None

@@ -1,7 +1,8 @@
 """The Ray system: resource decisions, batch selection, and real actors end to end.
 
 Ray tests share the session cluster of `tests/conftest.py` (4 logical CPUs). The multi-node
-test needs a cluster of its own: it runs this file as a script in a subprocess (`--multinode`).
+tests need a cluster of their own: they run this file as a script in a subprocess
+(`--multinode`, `--node-loss`).
 Sizes are tiny (2v2, 4 games per worker, 50-step fragments) so that the file stays fast.
 """
 
@@ -91,6 +92,7 @@ def make_runner(
         ({"max_policy_lag": -1}, "max_policy_lag must be an integer >= 0"),
         ({"learner_gpu": "yes"}, "learner_gpu must be one of"),
         ({"reserve_timeout_s": 0}, "reserve_timeout_s must be a number > 0 or null"),
+        ({"worker_timeout_s": -5}, "worker_timeout_s must be a number > 0 or null"),
     ],
 )
 def test_config_rejects_bad_values(kwargs: dict[str, Any], message: str) -> None:
@@ -401,5 +403,84 @@ def multinode_main() -> None:
     print(json.dumps(report))
 
 
+def test_a_run_survives_losing_a_worker_node(tmp_path) -> None:
+    done = subprocess.run(
+        [sys.executable, __file__, "--node-loss", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr[-4000:]
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    assert report["learner_node"] == report["driver_node"]  # pinned: a worker node may go
+    assert report["lost_node"] != report["driver_node"]
+    assert report["lost_node"] in report["nodes_before"]
+    assert report["versions"] == [1, 2, 3, 4, 5]  # no update lost, none repeated
+    assert report["agent_steps"] == 5 * 2 * FRAGMENT_STEPS
+    assert report["restarts"] >= 1
+    assert report["lost_node"] not in report["nodes_after"]  # the replacement runs elsewhere
+    assert report["league_games_after"] > report["league_games_before"]
+    assert report["checkpoint_version"] == 5  # a checkpoint after the loss is written
+    assert report["resumed_version"] == 5  # and it resumes
+
+
+def league_games(runner: RayRunner) -> int:
+    return sum(ray.get(runner.league.state_dict.remote())["games"].values())
+
+
+def node_loss_main(out_dir: str) -> None:
+    """A head (the driver's node, 2 CPUs) and two worker nodes of 1 CPU; two rollout workers.
+
+    The learner takes 1 CPU on the head, a worker each worker node. After two updates the
+    node of worker 0 is removed (its raylet and object store killed); its replacement's
+    bundle fits in the head's free CPU. Prints a JSON report.
+    """
+    from ray.cluster_utils import Cluster
+
+    torch.set_num_threads(1)
+    store = 128 * 1024**2
+    cluster = Cluster(
+        initialize_head=True,
+        head_node_args={"num_cpus": 2, "object_store_memory": store, "include_dashboard": False},
+    )
+    worker_nodes = [cluster.add_node(num_cpus=1, object_store_memory=store) for _ in range(2)]
+    cluster.wait_for_nodes()
+    report: dict[str, Any] = {}
+    try:
+        spec = make_spec(run=RunConfig(eval_every=0, checkpoint_every=0))
+        runner = make_runner(RaySystemConfig(address=cluster.address), spec=spec, out_dir=out_dir)
+        try:
+            report["driver_node"] = ray.get_runtime_context().get_node_id()
+            report["learner_node"] = ray.get(runner.learner_actor.node.remote())
+            runner.run(iterations=2)
+            report["nodes_before"] = ray.get([w.node.remote() for w in runner.workers])
+            report["league_games_before"] = league_games(runner)
+            lost = next(n for n in worker_nodes if n.node_id == report["nodes_before"][0])
+            report["lost_node"] = lost.node_id
+            cluster.remove_node(lost)
+            history = runner.run(iterations=5)
+            report["versions"] = [1, 2] + [int(m[M.ITERATION]) for m in history]
+            report["restarts"] = int(history[-1][WORKER_RESTARTS])
+            report["nodes_after"] = ray.get([w.node.remote() for w in runner.workers])
+            report["league_games_after"] = league_games(runner)
+            report["agent_steps"] = runner.learner.state_dict()["agent_steps"]
+            saved = runner.save()
+        finally:
+            runner.close()
+        report["checkpoint_version"] = load_checkpoint(saved)["learner"]["version"]
+        resumed = make_runner(RaySystemConfig(address=cluster.address), spec=spec)
+        try:
+            resumed.resume(saved)
+            report["resumed_version"] = resumed.version
+        finally:
+            resumed.close()
+    finally:
+        cluster.shutdown()
+    print(json.dumps(report))
+
+
 if __name__ == "__main__" and "--multinode" in sys.argv:
     multinode_main()
+if __name__ == "__main__" and "--node-loss" in sys.argv:
+    node_loss_main(sys.argv[-1])

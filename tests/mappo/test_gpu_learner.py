@@ -60,6 +60,7 @@ def fake_gpu_main() -> None:
     from mappo import metrics as M
     from mappo.config import NetworkConfig
     from mappo.distributed import RayRunner, RaySystemConfig
+    from mappo.distributed.reservation import LEARNER_BUNDLE
     from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
     torch.set_num_threads(1)
@@ -73,7 +74,7 @@ def fake_gpu_main() -> None:
 
     def learner_bundles() -> list[dict[str, float]]:
         return [
-            list(group["bundles"].values())[-1]
+            group["bundles"][LEARNER_BUNDLE]
             for group in placement_group_table().values()
             if group["state"] != "REMOVED"
         ]
@@ -93,7 +94,7 @@ def fake_gpu_main() -> None:
     real_reserve = sys.modules["mappo.distributed.runner"].reserve
 
     def spying_reserve(bundles, **kw):
-        seen.append(bundles[-1])
+        seen.append(bundles[LEARNER_BUNDLE])
         return real_reserve(bundles, **kw)
 
     sys.modules["mappo.distributed.runner"].reserve = spying_reserve

@@ -16,11 +16,14 @@ from football_env.params import EnvParams
 from mappo.config import NetworkConfig
 from mappo.distributed import RayRunner, RaySystemConfig
 from mappo.distributed.reservation import (
+    LEARNER_BUNDLE,
+    NODE_ID_LABEL,
     ReservationTimeout,
-    learner_bundle,
+    plan_resources,
     release,
     reserve,
     system_bundles,
+    worker_bundle,
 )
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
@@ -45,12 +48,41 @@ def all_cpus_held(ray_cluster):
     remove_placement_group(blocker)
 
 
-def test_system_bundles_put_the_workers_first_and_the_learner_last() -> None:
+def test_system_bundles_put_the_learner_first_and_then_the_workers() -> None:
     bundles = system_bundles(learner_cpus=1.0, learner_gpus=0, worker_cpus=0.3, num_workers=3)
-    assert bundles == [{"CPU": 0.3}, {"CPU": 0.3}, {"CPU": 0.3}, {"CPU": 1.0}]
-    assert learner_bundle(bundles) == 3
+    assert bundles == [{"CPU": 1.0}, {"CPU": 0.3}, {"CPU": 0.3}, {"CPU": 0.3}]
+    assert bundles[LEARNER_BUNDLE] == {"CPU": 1.0}
+    assert [worker_bundle(slot) for slot in range(3)] == [1, 2, 3]
     with_gpu = system_bundles(learner_cpus=1.0, learner_gpus=1, worker_cpus=1.0, num_workers=1)
-    assert with_gpu == [{"CPU": 1.0}, {"CPU": 1.0, "GPU": 1.0}]
+    assert with_gpu == [{"CPU": 1.0, "GPU": 1.0}, {"CPU": 1.0}]
+
+
+def test_a_cpu_learner_is_pinned_to_the_drivers_node_and_a_gpu_learner_is_not() -> None:
+    system = RaySystemConfig(address="auto")
+    cpu = plan_resources(
+        system, num_workers=2, cluster_resources={"CPU": 6.0}, driver_node=("head", 2.0)
+    )
+    assert cpu.learner_node == "head"
+    assert cpu.label_selectors == [{NODE_ID_LABEL: "head"}, {}, {}]
+    gpu = plan_resources(
+        system,
+        num_workers=2,
+        cluster_resources={"CPU": 6.0, "GPU": 1.0},
+        driver_node=("head", 2.0),
+    )
+    assert gpu.learner_node is None
+    assert gpu.label_selectors == [{}, {}, {}]
+
+
+def test_a_driver_node_without_cpus_for_the_learner_pins_nothing(caplog) -> None:
+    plan = plan_resources(
+        RaySystemConfig(address="auto"),
+        num_workers=2,
+        cluster_resources={"CPU": 4.0},
+        driver_node=("head", 0.0),  # a head started with --num-cpus=0
+    )
+    assert plan.learner_node is None
+    assert "too few for the learner" in caplog.text
 
 
 def test_a_reservation_that_cannot_be_had_fails_and_leaves_nothing_reserved(
