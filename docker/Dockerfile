@@ -32,9 +32,10 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PATH=/home/football/.local/bin:$PATH
 
 # the app folder exists, owned by the user, before USER: the classic builder's WORKDIR would
-# otherwise create it root-owned and `pip install` could not write the egg-info there
+# otherwise create it root-owned and `pip install` could not write the egg-info there. ~/.ray
+# too: a named volume mounted there (compose.yaml's Ray token) takes the folder's owner.
 RUN useradd --create-home --uid 1000 --shell /bin/bash football \
-    && install -d -o football -g football /home/football/app
+    && install -d -o football -g football -m 700 /home/football/app /home/football/.ray
 USER 1000
 # conf/ is read from the source tree (mappo/train.py), so runs start from this folder
 WORKDIR /home/football/app
@@ -53,7 +54,14 @@ COPY --chown=football:football conf conf
 
 # constraints.txt pins torch; the CPU index serves that version as +cpu (no CUDA libraries).
 # The `cluster` extra brings ray[default] (dashboard, `ray job submit`) and the Hydra launcher.
-RUN pip install --user --extra-index-url https://download.pytorch.org/whl/cpu \
+# For a build that cannot reach that index (docker/check_cluster.sh passes both on):
+# TORCH_INDEX_URL= (empty) leaves it out, TORCH_FIND_LINKS=<folder URL> is where pip also
+# looks for wheels (the torch CPU wheel).
+ARG TORCH_INDEX_URL=https://download.pytorch.org/whl/cpu
+ARG TORCH_FIND_LINKS=
+RUN pip install --user \
+        ${TORCH_INDEX_URL:+--extra-index-url "$TORCH_INDEX_URL"} \
+        ${TORCH_FIND_LINKS:+--find-links "$TORCH_FIND_LINKS"} \
         -c constraints.txt ".[cluster]" \
     && ray --version
 

@@ -8,6 +8,11 @@
 #   ray down docker/cluster.yaml
 cluster_name: football-marl
 max_workers: 4
+# Ray 2.61 authenticates every node and client with one token per cluster. `ray up` ships this
+# machine's token (~/.ray/auth_token, or $RAY_AUTH_TOKEN_PATH, made by the first `ray up` when
+# there is none) to the head, which hands it to every worker it starts; `ray dashboard` and
+# `ray job submit` from this machine then use the same file. Nothing here holds the token.
+auth_mode: token
 
 docker:
   head_image: PLACEHOLDER.dkr.ecr.us-west-2.amazonaws.com/football-marl:cuda  # docker/Dockerfile.cuda
