@@ -4,10 +4,13 @@ size and network, on this machine (no Ray).
     python benchmarks/learner_throughput.py                          # 1v1, 2v2, 11v11 x both
     python benchmarks/learner_throughput.py --team-sizes 2 --networks laptop --threads 2
     python benchmarks/learner_throughput.py --device cuda            # the learner on a GPU
+    python benchmarks/learner_throughput.py --epochs 5 --plain-linear   # as before issue 13
 
 Per row: one `RolloutWorker` plays `--games` games of self-play for `--fragment` steps
 (the laptop presets' 32 x 100), then `Learner.update` trains on that fragment (the PPO
-settings of the laptop presets: 5 epochs, 8 minibatches, 25-step chunks). After a warm-up
+settings of the laptop presets: `--epochs` (2, laptop_2v2's; the paper's 5), 8 minibatches,
+25-step chunks). `--plain-linear` makes every layer `nn.Linear`'s `F.linear` (the networks
+before `mappo.networks.linear`). After a warm-up
 fragment and update (numba and torch warm up), `--repeats` of each are timed:
 
 - collected: agent-steps per second of `collect` (the learning team's players, inference
@@ -28,13 +31,14 @@ import os
 import statistics
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import torch
 
 from football_env.params import EnvParams
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.learner import Learner
+from mappo.networks import linear
 from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker
 
@@ -91,10 +95,17 @@ def timed(fn: Callable[[], object]) -> tuple[float, float]:
 
 
 def measure(
-    team_size: int, network: str, *, games: int, fragment: int, repeats: int, device: str
+    team_size: int,
+    network: str,
+    *,
+    games: int,
+    fragment: int,
+    repeats: int,
+    device: str,
+    ppo: PPOConfig = LAPTOP_PPO,
 ) -> Row:
     worker = self_play_worker(team_size, network, games=games, fragment=fragment)
-    learner = Learner(network=NETWORKS[network], ppo=LAPTOP_PPO, device=device, seed=0)
+    learner = Learner(network=NETWORKS[network], ppo=ppo, device=device, seed=0)
     worker.set_weights(learner.weights(), learner.version)
     fragment_, _ = worker.collect()  # warm-up: numba compiles, torch allocates
     learner.update(fragment_)
@@ -153,8 +164,15 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="timed fragments and updates")
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--device", default="cpu", help="the learner's device")
+    parser.add_argument("--epochs", type=int, default=2, help="PPO epochs per update")
+    parser.add_argument(
+        "--plain-linear", action="store_true", help="every layer through F.linear (as before)"
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    if args.plain_linear:
+        linear.NARROW_INPUT = 0  # no layer takes the tall weight-gradient product
+    ppo = replace(LAPTOP_PPO, epochs=args.epochs)
     rows = []
     for team_size in args.team_sizes:
         for network in args.networks:
@@ -166,13 +184,15 @@ def main() -> None:
                     fragment=args.fragment,
                     repeats=args.repeats,
                     device=args.device,
+                    ppo=ppo,
                 )
             )
             print(table(rows[-1:]).splitlines()[-1], flush=True)
+    layers = "nn.Linear" if args.plain_linear else "Linear"
     print(
-        f"\n{args.games} games x {args.fragment} steps per fragment, self-play, 5 epochs x 8 "
-        f"minibatches; torch {torch.__version__}, {args.threads} thread(s), "
-        f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}\n"
+        f"\n{args.games} games x {args.fragment} steps per fragment, self-play, {args.epochs} "
+        f"epochs x 8 minibatches, {layers} layers; torch {torch.__version__}, "
+        f"{args.threads} thread(s), {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}\n"
     )
     print(table(rows))
 

@@ -18,6 +18,11 @@
 #   and 0.973 against naive, 0.900 and 0.980 against teamwork (seed 0 with league_mixed: 0.968
 #   and 0.955). An iteration takes 4.6 s instead of 2.0 s, but learns from four times the
 #   games. README, Learning.
+# - 2 PPO epochs over each batch (the paper: 5). The learner was ~80 % of the wall time; with
+#   2 epochs an update takes 1.65 s instead of 3.5 s (median learned agent-steps/s 15.5k
+#   against 7.3k) and learns as much per update or more: the two seeds reached >= 0.9
+#   against naive and >= 0.8 against teamwork after 10.8 and 11.5 minutes (5 epochs: 23.0
+#   and 17.5), and 0.99 against naive, 0.95 against teamwork after 35 minutes.
 # - A small attention network, one process, one torch thread.
 defaults:
   - override /env: 2v2  # spawn: random
@@ -37,6 +42,7 @@ network:
 
 ppo:
   lr: 1.0e-3
+  epochs: 2  # the paper's 5 learned no more per update here, at 2.1x the learner's time
   num_minibatches: 8
   entropy_coef: 0.0
 

@@ -14,7 +14,7 @@ from typing import Literal
 LearnerGpu = Literal["auto", "always", "never"]
 LEARNER_GPU_MODES: tuple[LearnerGpu, ...] = ("auto", "always", "never")
 
-_RESOURCE_STEP = 1e-4  # Ray keeps fractional resources to 4 decimal places
+RESOURCE_STEP = 1e-4  # Ray keeps fractional resources to 4 decimal places
 
 
 @dataclass(frozen=True)
@@ -118,7 +118,7 @@ def split_cpus(*, total: float, num_workers: int) -> tuple[float, float]:
 
 def _round_down(value: float) -> float:
     # the small epsilon keeps exact quotients (3 / 10 = 0.29999...) at their decimal value
-    return math.floor(value / _RESOURCE_STEP + 1e-6) * _RESOURCE_STEP
+    return math.floor(value / RESOURCE_STEP + 1e-6) * RESOURCE_STEP
 
 
 def select_batch(

@@ -22,8 +22,9 @@ where the GPU is; losing that node, or the driver's, ends the run (`resume=` con
 from __future__ import annotations
 
 import logging
+import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import ray
@@ -31,7 +32,12 @@ from ray.exceptions import GetTimeoutError
 from ray.util.placement_group import PlacementGroup, placement_group, remove_placement_group
 from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
 
-from mappo.distributed.config import RaySystemConfig, learner_num_gpus, split_cpus
+from mappo.distributed.config import (
+    RESOURCE_STEP,
+    RaySystemConfig,
+    learner_num_gpus,
+    split_cpus,
+)
 
 log = logging.getLogger(__name__)
 
@@ -77,15 +83,36 @@ def plan_resources(
     *,
     num_workers: int,
     cluster_resources: Mapping[str, float],
-    driver_node: tuple[str, float] | None = None,
+    node_cpus: Mapping[str, float] | None = None,
+    driver_node: str | None = None,
 ) -> ResourcePlan:
     """The learner's GPU (`learner_num_gpus`) and CPUs fitted into the cluster's total
     beside `num_workers` rollout workers (`split_cpus`, with a warning when workers get less
-    than a CPU each). A CPU learner is pinned to `driver_node` (its id and CPUs, see
-    `driver_node`) when that node has the CPUs for it (see the module docstring)."""
+    than a CPU each).
+
+    With the alive nodes' CPUs (`node_cpus`, see `alive_node_cpus`) the workers' share also
+    fits node by node: 4 CPUs on two nodes of 2 hold a learner of 1 and three workers of
+    0.75, not four (`packed_share`). A CPU learner is pinned to `driver_node` when that node
+    has the CPUs for it (see the module docstring)."""
     total = cluster_resources.get("CPU", 0.0)
     gpus = learner_num_gpus(mode=system.learner_gpu, cluster_resources=cluster_resources)
     learner_cpus, worker_cpus = split_cpus(total=total, num_workers=num_workers)
+    pin = None
+    if not gpus and driver_node is not None and node_cpus is not None:
+        if node_cpus.get(driver_node, 0.0) >= learner_cpus:
+            pin = driver_node
+        else:
+            log.warning(
+                "the driver's node has %g CPUs, too few for the learner's %g: the learner "
+                "goes wherever its bundle fits, and losing that node ends the run",
+                node_cpus.get(driver_node, 0.0),
+                learner_cpus,
+            )
+    if node_cpus:
+        free = dict(node_cpus)
+        learner_node = pin or max(free, key=lambda node: free[node])  # GPU: a guess
+        free[learner_node] = max(0.0, free[learner_node] - learner_cpus)
+        worker_cpus = packed_share(worker_cpus, free=list(free.values()), count=num_workers)
     if worker_cpus < 1:
         log.warning(
             "the cluster has %g CPUs for the learner and %d rollout workers: each worker "
@@ -100,26 +127,34 @@ def plan_resources(
         worker_cpus=worker_cpus,
         num_workers=num_workers,
     )
-    pin = None
-    if not gpus and driver_node is not None:
-        node, node_cpus = driver_node
-        if node_cpus >= learner_cpus:
-            pin = node
-        else:
-            log.warning(
-                "the driver's node has %g CPUs, too few for the learner's %g: the learner "
-                "goes wherever its bundle fits, and losing that node ends the run",
-                node_cpus,
-                learner_cpus,
-            )
     return ResourcePlan(learner_cpus, gpus, worker_cpus, bundles, learner_node=pin)
 
 
-def driver_node() -> tuple[str, float]:
-    """This process' Ray node: its id and its CPUs (0 for a head started with 0 CPUs)."""
-    me = ray.get_runtime_context().get_node_id()
-    cpus = next((n["Resources"].get("CPU", 0.0) for n in ray.nodes() if n["NodeID"] == me), 0.0)
-    return me, float(cpus)
+def packed_share(share: float, *, free: Sequence[float], count: int) -> float:
+    """The largest CPU share up to `share` (in Ray's 0.0001 steps) of which `count` bundles
+    fit into nodes with `free` CPUs, each node holding whole bundles (0.0 if none does)."""
+
+    def fits(steps: int) -> bool:
+        size = steps * RESOURCE_STEP
+        return sum(math.floor(cpus / size + 1e-6) for cpus in free) >= count
+
+    high = round(share / RESOURCE_STEP)
+    if fits(high):
+        return share
+    low = 0  # fits(low) stands for "no share is too small"; fits(high) is False
+    while high - low > 1:
+        middle = (low + high) // 2
+        low, high = (middle, high) if fits(middle) else (low, middle)
+    return low * RESOURCE_STEP
+
+
+def alive_node_cpus() -> dict[str, float]:
+    """The CPUs of every alive node of the cluster, by node id."""
+    return {
+        node["NodeID"]: float(node["Resources"].get("CPU", 0.0))
+        for node in ray.nodes()
+        if node["Alive"]
+    }
 
 
 def system_bundles(

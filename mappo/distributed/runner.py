@@ -35,7 +35,7 @@ from mappo.distributed.config import RaySystemConfig
 from mappo.distributed.pool import Fragment, WorkerPool
 from mappo.distributed.reservation import (
     LEARNER_BUNDLE,
-    driver_node,
+    alive_node_cpus,
     in_bundle,
     plan_resources,
     release,
@@ -95,7 +95,8 @@ class RayRunner:
             system,
             num_workers=num_workers,
             cluster_resources=ray.cluster_resources(),
-            driver_node=driver_node(),
+            node_cpus=alive_node_cpus(),
+            driver_node=ray.get_runtime_context().get_node_id(),
         )
         self.worker_cpus = plan.worker_cpus
         self._reservation: PlacementGroup | None = None

@@ -1,12 +1,16 @@
 """Every mappo test module runs torch on one thread: the networks under test are small, and
 one thread is both the fastest for them and what rollout workers use (`torch.set_num_threads(1)`
-in each Ray actor). `cut_short` stands in for a server fault on football_env's games."""
+in each Ray actor). `cut_short` stands in for a server fault on football_env's games;
+`script_report` runs a test file as a script (the tests that need a Ray cluster of their own)."""
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator
-from typing import Any
+import json
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -40,6 +44,25 @@ class CutShort:
         done, truncated = out.done.copy(), out.truncated.copy()
         done[0] = truncated[0] = True
         return dataclasses.replace(out, done=done, truncated=truncated)
+
+
+@pytest.fixture
+def script_report() -> Callable[..., dict[str, Any]]:
+    """`script_report(script, *args, timeout=)`: run a test file as a script (a Ray cluster of
+    its own) and return the JSON report its last line prints (its stderr's end if it fails)."""
+
+    def run(script: str, *args: str, timeout: float) -> dict[str, Any]:
+        done = subprocess.run(
+            [sys.executable, script, *args],
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            check=False,
+        )
+        assert done.returncode == 0, done.stderr[-4000:]
+        return cast(dict[str, Any], json.loads(done.stdout.strip().splitlines()[-1]))
+
+    return run
 
 
 @pytest.fixture

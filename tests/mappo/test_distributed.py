@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import logging
-import subprocess
 import sys
 from dataclasses import fields, is_dataclass, replace
 from pathlib import Path
@@ -352,16 +351,8 @@ def test_a_slow_learner_holds_back_the_workers(ray_cluster) -> None:
         runner.close()
 
 
-def test_workers_spread_over_two_nodes() -> None:
-    done = subprocess.run(
-        [sys.executable, __file__, "--multinode"],
-        capture_output=True,
-        text=True,
-        timeout=180,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr[-4000:]
-    report = json.loads(done.stdout.strip().splitlines()[-1])
+def test_workers_spread_over_two_nodes(script_report) -> None:
+    report = script_report(__file__, "--multinode", timeout=180)
     assert len(report["cluster_nodes"]) == 2
     assert set(report["worker_nodes"]) == set(report["cluster_nodes"])  # both nodes host one
     assert report["versions"] == [1, 2]
@@ -403,16 +394,8 @@ def multinode_main() -> None:
     print(json.dumps(report))
 
 
-def test_a_run_survives_losing_a_worker_node(tmp_path) -> None:
-    done = subprocess.run(
-        [sys.executable, __file__, "--node-loss", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr[-4000:]
-    report = json.loads(done.stdout.strip().splitlines()[-1])
+def test_a_run_survives_losing_a_worker_node(script_report, tmp_path) -> None:
+    report = script_report(__file__, "--node-loss", str(tmp_path), timeout=300)
     assert report["learner_node"] == report["driver_node"]  # pinned: a worker node may go
     assert report["lost_node"] != report["driver_node"]
     assert report["lost_node"] in report["nodes_before"]

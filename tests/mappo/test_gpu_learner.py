@@ -11,7 +11,6 @@ The cluster is the script's own, in a subprocess: the session cluster has no GPU
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 import time
 
@@ -30,16 +29,8 @@ def test_a_cuda_learner_without_cuda_says_how_to_fix_it() -> None:
         Learner(device="cuda")
 
 
-def test_the_learner_gets_the_clusters_gpu_only_when_asked() -> None:
-    done = subprocess.run(
-        [sys.executable, __file__, "--fake-gpu"],
-        capture_output=True,
-        text=True,
-        timeout=240,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr[-4000:]
-    report = json.loads(done.stdout.strip().splitlines()[-1])
+def test_the_learner_gets_the_clusters_gpu_only_when_asked(script_report) -> None:
+    report = script_report(__file__, "--fake-gpu", timeout=240)
     auto = report["auto"]
     assert auto["learner_bundle"] == {"CPU": 1.0, "GPU": 1.0}
     assert "sees no CUDA device" in auto["error"]

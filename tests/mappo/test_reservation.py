@@ -19,6 +19,7 @@ from mappo.distributed.reservation import (
     LEARNER_BUNDLE,
     NODE_ID_LABEL,
     ReservationTimeout,
+    packed_share,
     plan_resources,
     release,
     reserve,
@@ -59,8 +60,9 @@ def test_system_bundles_put_the_learner_first_and_then_the_workers() -> None:
 
 def test_a_cpu_learner_is_pinned_to_the_drivers_node_and_a_gpu_learner_is_not() -> None:
     system = RaySystemConfig(address="auto")
+    nodes = {"head": 2.0, "a": 2.0, "b": 2.0}
     cpu = plan_resources(
-        system, num_workers=2, cluster_resources={"CPU": 6.0}, driver_node=("head", 2.0)
+        system, num_workers=2, cluster_resources={"CPU": 6.0}, node_cpus=nodes, driver_node="head"
     )
     assert cpu.learner_node == "head"
     assert cpu.label_selectors == [{NODE_ID_LABEL: "head"}, {}, {}]
@@ -68,7 +70,8 @@ def test_a_cpu_learner_is_pinned_to_the_drivers_node_and_a_gpu_learner_is_not() 
         system,
         num_workers=2,
         cluster_resources={"CPU": 6.0, "GPU": 1.0},
-        driver_node=("head", 2.0),
+        node_cpus=nodes,
+        driver_node="head",
     )
     assert gpu.learner_node is None
     assert gpu.label_selectors == [{}, {}, {}]
@@ -79,10 +82,28 @@ def test_a_driver_node_without_cpus_for_the_learner_pins_nothing(caplog) -> None
         RaySystemConfig(address="auto"),
         num_workers=2,
         cluster_resources={"CPU": 4.0},
-        driver_node=("head", 0.0),  # a head started with --num-cpus=0
+        node_cpus={"head": 0.0, "a": 4.0},  # a head started with --num-cpus=0
+        driver_node="head",
     )
     assert plan.learner_node is None
     assert "too few for the learner" in caplog.text
+
+
+def test_the_workers_share_fits_node_by_node() -> None:
+    # 4 CPUs on two nodes of 2 after losing a third: the learner takes 1 of the head's, and
+    # four workers of 0.75 (3 / 4) would not fit (1 + 2 bundles); of 0.6666 they do (1 + 3)
+    plan = plan_resources(
+        RaySystemConfig(address="auto"),
+        num_workers=4,
+        cluster_resources={"CPU": 4.0},
+        node_cpus={"head": 2.0, "b": 2.0},
+        driver_node="head",
+    )
+    assert plan.learner_cpus == 1.0
+    assert plan.worker_cpus == pytest.approx(0.6666)
+    assert packed_share(0.75, free=[1.0, 2.0], count=4) == pytest.approx(0.6666)
+    assert packed_share(1.0, free=[3.0, 2.0], count=5) == 1.0  # fits as it is
+    assert packed_share(0.5, free=[0.0], count=1) == 0.0  # nothing fits anywhere
 
 
 def test_a_reservation_that_cannot_be_had_fails_and_leaves_nothing_reserved(
