@@ -10,10 +10,11 @@
 # 1v1 and 2v2 more games per update was what decided learning per hour, issue 13). With 16
 # games, its first 20 minutes (250 updates) from a 32-game laptop_2v2 team gave 0.89 against
 # naive, 0.70 against teamwork and 0.43 against that 2v2 team (200 games each). From the
-# 128-game laptop_2v2 seed-0 team (which already scores 0.945 against naive and 0.868 against
-# teamwork at 11v11, 200 games): 60 of the 180 minutes run so far (276 updates), 0.94-0.96
-# against naive and 0.82-0.89 against teamwork in the in-training evaluations; not finished
-# (issue 13).
+# 128-game, 5-epoch laptop_2v2 seed-0 team (0.963 against naive and 0.858 against teamwork
+# at 11v11, 200 games), the whole 180 minutes (804 updates) made it worse, not better: 0.922
+# against naive, 0.835 against teamwork and 0.263 against the team it started from (200
+# games each; the paper's finding would be > 0.5, issue 13's goal 0.65). Not tried yet: 2
+# epochs (as laptop_2v2 now has), a lower learning rate, a critic warmed up first.
 defaults:
   - override /env: 11v11  # spawn: formation (the kick-off spots of FORMATION_11)
   - override /network: attention
