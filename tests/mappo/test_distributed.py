@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import sys
+import time
 from dataclasses import fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -37,8 +38,9 @@ from mappo.distributed import (
     select_batch,
     split_cpus,
 )
+from mappo.distributed import pool as pool_module
 from mappo.distributed.actors import UpdateResult
-from mappo.distributed.pool import WorkerPool
+from mappo.distributed.pool import WorkerPool, WorkersLost
 from mappo.rollout import RolloutWorker
 from mappo.runner import WORKERS_KEY, LocalRunner
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
@@ -349,6 +351,34 @@ def test_a_slow_learner_holds_back_the_workers(ray_cluster) -> None:
         assert pool.arrived_fragments <= 3 * (3 + 1)  # a round at start and per update
     finally:
         runner.close()
+
+
+@ray.remote(num_cpus=0)
+class SilentWorker:
+    """A rollout worker whose collect calls never finish (a bundle that is never placed)."""
+
+    @ray.method(num_returns=3)
+    def collect(self, published: Any) -> tuple[Any, Any, Any]:
+        time.sleep(3600)
+        return None, None, None
+
+
+def test_a_pool_whose_workers_stay_silent_says_so_and_gives_up(ray_cluster, monkeypatch, caplog):
+    monkeypatch.setattr(pool_module, "WAIT_LOG_SECONDS", 0.2)
+    silent = WorkerPool(
+        size=2,
+        capacity=2,
+        spawn=lambda slot, index: SilentWorker.remote(),
+        published=lambda: None,
+        timeout_s=0.5,
+    )
+    try:
+        message = r"delivered a fragment for \d+ s \(system.worker_timeout_s=0.5\)"
+        with pytest.raises(WorkersLost, match=message):
+            silent.gather(learner_version=0, max_policy_lag=4)
+        assert "2 of 2 workers have delivered none" in caplog.text
+    finally:
+        silent.close()
 
 
 def test_workers_spread_over_two_nodes(script_report) -> None:
