@@ -381,19 +381,21 @@ def test_a_pool_whose_workers_stay_silent_says_so_and_gives_up(ray_cluster, monk
         silent.close()
 
 
-def test_workers_spread_over_two_nodes(script_report) -> None:
+def test_the_system_spreads_over_two_nodes(script_report) -> None:
     report = script_report(__file__, "--multinode", timeout=180)
     assert len(report["cluster_nodes"]) == 2
-    assert set(report["worker_nodes"]) == set(report["cluster_nodes"])  # both nodes host one
+    assert report["learner_node"] == report["driver_node"]
+    # the head could hold the learner and both workers (3 CPUs), but SPREAD uses both nodes
+    assert {report["learner_node"], *report["worker_nodes"]} == set(report["cluster_nodes"])
     assert report["versions"] == [1, 2]
     assert report["ray_initialized_after_close"] is False  # the runner joined, so it left
 
 
 def multinode_main() -> None:
-    """Two simulated nodes of 2 CPUs on this machine; prints a JSON report.
+    """Two simulated nodes of 3 CPUs on this machine; prints a JSON report.
 
-    The learner takes 1 CPU on one of them, which leaves 1 on each for the two workers, and
-    the workers' SPREAD scheduling puts them on different nodes.
+    The learner (1 CPU) is pinned to the driver's node, the head; the group's SPREAD strategy
+    then places the two workers (1 CPU each) so that both nodes hold part of the system.
     """
     from ray.cluster_utils import Cluster
 
@@ -401,21 +403,25 @@ def multinode_main() -> None:
     store = 128 * 1024**2
     cluster = Cluster(
         initialize_head=True,
-        head_node_args={"num_cpus": 2, "object_store_memory": store, "include_dashboard": False},
+        head_node_args={"num_cpus": 3, "object_store_memory": store, "include_dashboard": False},
     )
-    cluster.add_node(num_cpus=2, object_store_memory=store)
+    cluster.add_node(num_cpus=3, object_store_memory=store)
     cluster.wait_for_nodes()
     try:
         runner = make_runner(RaySystemConfig(address=cluster.address))
         try:
             cluster_nodes = sorted(n["NodeID"] for n in ray.nodes() if n["Alive"])
             worker_nodes = ray.get([w.node.remote() for w in runner.workers])
+            learner_node = ray.get(runner.learner_actor.node.remote())
+            driver_node = ray.get_runtime_context().get_node_id()
             history = runner.run(iterations=2)
         finally:
             runner.close()
         report = {
             "cluster_nodes": cluster_nodes,
             "worker_nodes": worker_nodes,
+            "learner_node": learner_node,
+            "driver_node": driver_node,
             "versions": [int(m[M.ITERATION]) for m in history],
             "ray_initialized_after_close": ray.is_initialized(),
         }
