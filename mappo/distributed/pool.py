@@ -87,8 +87,9 @@ class WorkerPool:
         self.inflight: dict[ray.ObjectRef, InFlight] = {}
         # per slot, the state after the worker's newest fragment that arrived (None: none yet)
         self.states: list[ray.ObjectRef | None] = [None] * size
-        self.nodes: list[str | None] = [None] * size  # per slot, where its worker last ran
-        self.delivered = [False] * size  # per slot, whether its worker's fragments arrive
+        # per slot, the node of its worker's newest fragment (None: its worker, new or on a
+        # lost node, has delivered none)
+        self.nodes: list[str | None] = [None] * size
         self.buffer: list[Fragment] = []  # arrived, not yet used, of this generation
         self.idle: list[int] = []  # slots that wait for room in the buffer
         self.generation = 0
@@ -120,7 +121,7 @@ class WorkerPool:
             return
         self.collected_agent_steps += info.agent_steps
         self.arrived_fragments += 1
-        self.nodes[flight.slot], self.delivered[flight.slot] = info.node_id, True
+        self.nodes[flight.slot] = info.node_id
         if flight.generation == self.generation:
             self.buffer.append(Fragment(info, flight.trajectories))
             self.states[flight.slot] = flight.worker_state
@@ -143,8 +144,7 @@ class WorkerPool:
         log.warning("rollout worker in slot %d died (%s); starting a new one", slot, error)
         ray.kill(self.workers[slot], no_restart=True)
         self.workers[slot] = self._start(slot)
-        self.states[slot] = None  # the new worker's games are new
-        self.delivered[slot] = False
+        self.states[slot], self.nodes[slot] = None, None  # the new worker's games are new
         self.worker_restarts += 1
         self.drop_lost()  # a dead worker may mean a lost node
         self._submit(slot)
@@ -165,6 +165,13 @@ class WorkerPool:
             self._refill()
         return lost
 
+    def lose(self, batch: list[Fragment]) -> None:
+        """Count a batch whose update failed because some of its fragments were lost with
+        their node (all of it is dropped: a node that is going may not be marked dead yet),
+        and forget what lost nodes held."""
+        self.lost_fragments += len(batch)
+        self.drop_lost()
+
     def wait(self, until: ray.ObjectRef | None = None) -> bool:
         """Receive the next finished collect call(s); True once `until` is ready instead.
 
@@ -178,7 +185,7 @@ class WorkerPool:
             if until is not None:
                 continue  # the learner is busy, and the workers' time is not up to them
             waited += WAIT_LOG_SECONDS
-            silent = self.delivered.count(False)
+            silent = self.nodes.count(None)
             log.warning(
                 "no fragment arrived for %.0f s; %d of %d workers have delivered none since "
                 "they started (their bundles wait for a node with room, e.g. after a node "

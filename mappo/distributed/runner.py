@@ -220,8 +220,7 @@ class RayRunner:
     def _update(self, pool: WorkerPool) -> tuple[list[Fragment], UpdateResult]:
         """A batch and the learner's update on it, the workers collecting meanwhile. A batch
         with a fragment lost with its node fails before the learner changes anything: the
-        batch is dropped whole (a node that is going may not be marked dead yet), the pool
-        forgets what lost nodes held, and the update is made on the next batch."""
+        pool drops it (`WorkerPool.lose`) and the update is made on the next batch."""
         while True:
             batch = pool.gather(
                 learner_version=self.version, max_policy_lag=self.system.max_policy_lag
@@ -238,8 +237,7 @@ class RayRunner:
                     type(error).__name__,
                     len(batch),
                 )
-                pool.lost_fragments += len(batch)
-                pool.drop_lost()
+                pool.lose(batch)
 
     def run(self, iterations: int) -> list[dict[str, float]]:
         """Iterate until the learner reaches `iterations` updates (resumed runs continue) or
