@@ -40,10 +40,12 @@ from mappo.history import ITERATION_KEY, SECONDS_KEY, read_history
 TARGETS: dict[str, dict[str, float]] = {  # preset -> bot -> score to reach (issue 13)
     "laptop_1v1": {"naive": 0.85},
     "laptop_2v2": {"naive": 0.9, "teamwork": 0.8},
-    "laptop_11v11": {"naive": 0.95, "teamwork": 0.85},
+    "laptop_11v11": {"naive": 0.95, "teamwork": 0.85, "init": 0.65},
 }
-BOTS = ("random", "naive", "teamwork")
-BEATEN = 0.5  # a score above this beats the bot
+# the evaluation opponents reported where a run has them: the bots, and `init` (the team an
+# `init_from=` run started from, `run.eval_opponents`)
+TEAMS = ("random", "naive", "teamwork", "init")
+BEATEN = 0.5  # a score above this beats the team
 
 
 @dataclass(frozen=True)
@@ -51,10 +53,11 @@ class SeedReport:
     run: Path
     minutes: float  # the run's wall clock at its last logged row
     updates: int
-    first_beaten: dict[str, float | None]  # bot -> minutes, None: never
+    teams: tuple[str, ...]  # the `TEAMS` its evaluations played
+    first_beaten: dict[str, float | None]  # team -> minutes, None: never
     first_target: dict[str, float | None]
-    best: dict[str, float]  # bot -> best in-training evaluation score
-    final: dict[str, tuple[float, float]]  # bot -> (score, s.e.) of eval.csv
+    best: dict[str, float]  # team -> best in-training evaluation score
+    final: dict[str, tuple[float, float]]  # team -> (score, s.e.) of eval.csv
 
 
 def first_minutes(rows: Sequence[Mapping[str, Any]], metric: str, above: float, *, strict: bool):
@@ -73,18 +76,20 @@ def report_seed(run: Path, targets: Mapping[str, float]) -> SeedReport:
     if table.is_file():
         for line in csv.DictReader(table.open()):
             final[line["opponent"]] = (float(line["score"]), float(line["score_stderr"]))
-    scores = {bot: M.eval_metric(bot, "score") for bot in BOTS}
+    scores = {team: M.eval_metric(team, "score") for team in TEAMS}
+    teams = tuple(t for t in TEAMS if any(scores[t] in row for row in rows))
     return SeedReport(
         run=run,
         minutes=float(rows[-1][SECONDS_KEY]) / 60.0 if rows else 0.0,
         updates=int(rows[-1][ITERATION_KEY]) if rows else 0,
-        first_beaten={b: first_minutes(rows, scores[b], BEATEN, strict=True) for b in BOTS},
+        teams=teams,
+        first_beaten={t: first_minutes(rows, scores[t], BEATEN, strict=True) for t in teams},
         first_target={
-            b: first_minutes(rows, scores[b], t, strict=False) for b, t in targets.items()
+            t: first_minutes(rows, scores[t], v, strict=False)
+            for t, v in targets.items()
+            if t in teams
         },
-        best={
-            b: max((r[scores[b]] for r in rows if scores[b] in r), default=math.nan) for b in BOTS
-        },
+        best={t: max(r[scores[t]] for r in rows if scores[t] in r) for t in teams},
         final=final,
     )
 
@@ -93,39 +98,43 @@ def minutes_text(value: float | None) -> str:
     return "never" if value is None else f"{value:.1f}"
 
 
+def target_text(seed: SeedReport, team: str) -> str:
+    """When `seed` first reached its target against `team`, or its best score if never."""
+    reached = seed.first_target.get(team)
+    best = "" if reached is not None else f" (best {seed.best.get(team, math.nan):.2f})"
+    return minutes_text(reached) + best
+
+
 def format_report(preset: str, seeds: Sequence[SeedReport]) -> str:
-    targets = TARGETS.get(preset, {})
+    teams = [t for t in TEAMS if any(t in s.teams for s in seeds)]
+    targets = {t: v for t, v in TARGETS.get(preset, {}).items() if t in teams}
     head = ["run", "minutes", "updates"]
-    head += [f"beat {b} (min)" for b in BOTS]
-    head += [f"{b} ≥ {t:g} (min)" for b, t in targets.items()]
-    head += [f"final {b}" for b in BOTS]
+    head += [f"beat {t} (min)" for t in teams]
+    head += [f"{t} ≥ {v:g} (min)" for t, v in targets.items()]
+    head += [f"final {t}" for t in teams]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in seeds:
         cells = [s.run.name, f"{s.minutes:.1f}", str(s.updates)]
-        cells += [minutes_text(s.first_beaten[b]) for b in BOTS]
+        cells += [minutes_text(s.first_beaten.get(t)) for t in teams]
+        cells += [target_text(s, t) for t in targets]
         cells += [
-            minutes_text(s.first_target[b])
-            + ("" if s.first_target[b] is not None else f" (best {s.best[b]:.2f})")
-            for b in targets
-        ]
-        cells += [
-            f"{s.final[b][0]:.3f} ± {s.final[b][1]:.3f}" if b in s.final else "-" for b in BOTS
+            f"{s.final[t][0]:.3f} ± {s.final[t][1]:.3f}" if t in s.final else "-" for t in teams
         ]
         lines.append("| " + " | ".join(cells) + " |")
-    reached = {b: [s.first_target[b] for s in seeds] for b in targets}
+    reached = {t: [s.first_target.get(t) for s in seeds] for t in targets}
     summary = [
-        f"{b} ≥ {targets[b]:g}: {sum(t is not None for t in ts)} of {len(ts)} seeds"
+        f"{t} ≥ {targets[t]:g}: {sum(m is not None for m in ms)} of {len(ms)} seeds"
         + (
-            f", first at {min(t for t in ts if t is not None):.1f} min"
-            if any(t is not None for t in ts)
+            f", first at {min(m for m in ms if m is not None):.1f} min"
+            if any(m is not None for m in ms)
             else ""
         )
-        for b, ts in reached.items()
+        for t, ms in reached.items()
     ]
     finals = [
-        f"{b} {sum(s.final[b][0] for s in seeds) / len(seeds):.3f}"
-        for b in BOTS
-        if all(b in s.final for s in seeds)
+        f"{t} {sum(s.final[t][0] for s in seeds) / len(seeds):.3f}"
+        for t in teams
+        if all(t in s.final for s in seeds)
     ]
     if summary:
         lines += ["", "Targets: " + "; ".join(summary) + "."]
@@ -180,9 +189,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\n### {args.preset}: {len(seeds)} seed(s)\n")
     print(format_report(args.preset, seeds))
     histories = [read_history(run) for run in runs]
+    played = {t for s in seeds for t in s.teams}
     curves = [
-        curve(args.preset, histories, metric=M.eval_metric(bot, "score"), x="hours")
-        for bot in ("naive", "teamwork")
+        curve(args.preset, histories, metric=M.eval_metric(team, "score"), x="hours")
+        for team in ("naive", "teamwork", "init")
+        if team in played
     ]
     figure = plot_curves(curves, x="hours", path=args.out / f"learning_{args.preset}.png")
     table = write_csv(curves, figure.with_suffix(".csv"))

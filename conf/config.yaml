@@ -49,7 +49,8 @@ run:  # mappo.runner.RunConfig (the worker counts and lengths are in `system`)
   both_sides: false  # self-play: learn from both teams' experience
   eval_every: 10  # iterations between evaluations against eval_opponents; 0: never
   eval_games: 50  # per opponent, here and in the final evaluation
-  eval_opponents: [random, naive, teamwork]
+  eval_opponents: [random, naive, teamwork]  # bots, checkpoints (label:path, as in a
+                                             # tournament) and `init`: the init_from team
   checkpoint_every: 10  # iterations; the final iteration is always checkpointed
   keep_checkpoints: 3
   max_minutes: null  # a wall-clock budget: stop after this many minutes of training, then

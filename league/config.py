@@ -76,6 +76,8 @@ class LeagueConfig:
     window: int = 1000  # w_i is over each opponent's last `window` games
     min_games: int = 100  # w_i is held at 0.5 until the window holds this many games
     max_size: int | None = None  # most snapshots kept (the oldest leaves); None: no limit
+    keep_first: bool = False  # the first snapshot (the policy the run started from) never
+    # leaves: it counts towards max_size, and the oldest of the others leaves instead
     include_latest: bool = False  # the latest policy is a member too (self-play games)
     handcrafted: tuple[str, ...] = ()  # `football_env.teams` names, fixed members
 
@@ -88,9 +90,15 @@ class LeagueConfig:
         _check_min_games("LeagueConfig", self.min_games, self.window)
         if self.max_size is not None:
             _check_int("LeagueConfig", "max_size", self.max_size, low=1)
-        if not isinstance(self.include_latest, bool):
+        for key in ("keep_first", "include_latest"):
+            if not isinstance(getattr(self, key), bool):
+                raise ValueError(
+                    f"LeagueConfig.{key} must be true or false, got {getattr(self, key)!r}"
+                )
+        if self.keep_first and self.max_size == 1:
             raise ValueError(
-                f"LeagueConfig.include_latest must be true or false, got {self.include_latest!r}"
+                "LeagueConfig.max_size must be >= 2 with keep_first (the first snapshot and "
+                "the newest), got 1"
             )
         names = tuple(self.handcrafted)
         if any(not isinstance(n, str) or not n for n in names) or len(set(names)) < len(names):

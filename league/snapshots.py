@@ -59,7 +59,10 @@ class League:
       so does every update at least `snapshot_every` iterations after the last snapshot
       (iterations 0, 10, 20, ... when every iteration is published). A snapshot has id
       `snapshot_<iteration>` and version `iteration`. With `max_size`, the oldest snapshot
-      leaves when one too many is held; results that still arrive for it are dropped.
+      leaves when one too many is held; results that still arrive for it are dropped. With
+      `keep_first` the oldest snapshot held (the first, when the run had it from the start:
+      with `init_from`, the team the run started from) never leaves, so the learner keeps
+      playing the team it must stay ahead of while p_i says it still loses to it.
     - w_i is member i's win rate against the current policy over its last `window` games
       (1 − the learner's mean outcome; draws count 0.5), held at 0.5 until its window holds
       `min_games` games. A member the learner always beats has w_i = 0 and is no longer drawn.
@@ -73,6 +76,7 @@ class League:
         window: int = 1000,
         min_games: int = 100,
         max_size: int | None = None,
+        keep_first: bool = False,
         include_latest: bool = False,
         handcrafted: Sequence[str] = (),
         seed: int = 0,
@@ -87,6 +91,7 @@ class League:
             window=window,
             min_games=min_games,
             max_size=max_size,
+            keep_first=keep_first,
             include_latest=include_latest,
             handcrafted=tuple(handcrafted),
         )
@@ -111,6 +116,7 @@ class League:
             window=config.window,
             min_games=config.min_games,
             max_size=config.max_size,
+            keep_first=config.keep_first,
             include_latest=config.include_latest,
             handcrafted=config.handcrafted,
             seed=seed,
@@ -283,7 +289,9 @@ class League:
         ]
         if max_size is None or len(snapshots) <= max_size:
             return
-        drop = set(snapshots[: len(snapshots) - max_size])  # the oldest
+        excess = len(snapshots) - max_size
+        leaving = snapshots[1:] if self.config.keep_first else snapshots
+        drop = set(leaving[:excess])  # the oldest (after the first, with keep_first)
         for i in sorted(drop):
             self._evicted.add(self._members[i].choice.opponent_id)
             logger.info("%s leaves the league", self._members[i].choice.opponent_id)

@@ -23,6 +23,7 @@ from league import LeagueManager
 from league.store import SnapshotError
 from mappo import metrics as M
 from mappo.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, with_config
+from mappo.evaluation.contestants import load_eval_opponents
 from mappo.evaluation.games import evaluate
 from mappo.learner import Learner
 from mappo.rollout import RolloutWorker, collect_fragment
@@ -202,6 +203,7 @@ class LocalRunner:
         )
         self.league.on_learner_update(self.learner.weights(), self.learner.version)
         self.workers = [RolloutWorker.from_spec(spec, i) for i in range(spec.rollout.num_workers)]
+        self.eval_opponents = load_eval_opponents(spec.run.eval_opponents, spec.simulator)
 
     @property
     def version(self) -> int:
@@ -265,16 +267,16 @@ class LocalRunner:
         metrics: dict[str, float] = {}
         eval_policy = self.workers[0].policy  # a CPU copy; the learner's stays on its device
         eval_policy.load_state_dict(self.learner.weights())
-        for opponent in self.run_config.eval_opponents:
+        for opponent in self.eval_opponents:
             result = evaluate(
                 eval_policy,
-                opponent,
+                opponent.who,
                 games=games or self.run_config.eval_games,
                 params=self.spec.env,
                 seed=self.spec.seed + self.learner.version,
                 simulator=self.spec.simulator,
             )
-            metrics.update(result.as_metrics(opponent))
+            metrics.update(result.as_metrics(opponent.label))
         return metrics
 
     # -- checkpoints ---------------------------------------------------------------------

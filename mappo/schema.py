@@ -48,6 +48,7 @@ from football_env.params import EnvParams
 from league.config import CONFIG_TYPES, NAME_KEY, SchemeConfig
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
+from mappo.evaluation.contestants import TeamError, eval_opponents, with_init_team
 from mappo.simulator import SimulatorConfig
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.wandb_logger import WandbConfig
@@ -256,6 +257,13 @@ def build(cfg: DictConfig) -> TrainSettings:
     run = make_config("run", RunConfig, run_values)
     simulator = make_config("simulator", SimulatorConfig, values["simulator"])
     check_server(simulator)
+    try:
+        run = dataclasses.replace(
+            run, eval_opponents=with_init_team(run.eval_opponents, init_from=init_from)
+        )
+        eval_opponents(run.eval_opponents, simulator)
+    except TeamError as error:
+        raise ConfigError(f"run.eval_opponents: {error}") from None
     try:
         spec = ExperimentSpec(
             env=env,

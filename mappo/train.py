@@ -43,6 +43,7 @@ from mappo import schema
 from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
 from mappo.cli import run_command
 from mappo.config import NetworkConfig
+from mappo.evaluation.contestants import Contestant
 from mappo.evaluation.games import EvalResult, evaluate
 from mappo.evaluation.video import record_policy_game, record_policy_match
 from mappo.history import METRICS_FILE, MetricsLog
@@ -86,6 +87,8 @@ class Runner(Protocol):
 
     @property
     def learner(self) -> LearnerHandle: ...
+
+    eval_opponents: list[Contestant]  # `run.eval_opponents`, loaded
 
     def run(self, iterations: int) -> list[dict[str, float]]: ...
 
@@ -195,15 +198,15 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
         policy = Policy(spec.network)
         policy.load_state_dict(runner.learner.weights())
         results = {
-            opponent: evaluate(
+            opponent.label: evaluate(
                 policy,
-                opponent,
+                opponent.who,
                 games=spec.run.eval_games,
                 params=spec.env,
                 seed=spec.seed + iteration,
                 simulator=spec.simulator,
             )
-            for opponent in spec.run.eval_opponents
+            for opponent in runner.eval_opponents
         }
         write_eval_tables(results, out)
         record(eval_metrics(results), iteration)

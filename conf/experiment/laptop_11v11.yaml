@@ -5,20 +5,24 @@
 #   python -m mappo.train experiment=laptop_11v11 init_from=outputs/laptop_2v2/<date>
 # The budget is the run's, resumes included (the checkpoint keeps its clock): a run stopped
 # after 100 minutes and resumed with `resume=<its folder>` trains 80 more.
-# The laptop_2v2 settings (see there for why) at 11 a side, with 48 games per fragment: an
-# update learns from 52,800 agent-steps of 48 games (laptop_2v2: 25,600 of 128 games; at
-# 1v1 and 2v2 more games per update was what decided learning per hour, issue 13). With 16
-# games, its first 20 minutes (250 updates) from a 32-game laptop_2v2 team gave 0.89 against
-# naive, 0.70 against teamwork and 0.43 against that 2v2 team (200 games each). From the
-# 128-game, 5-epoch laptop_2v2 seed-0 team (0.963 against naive and 0.858 against teamwork
-# at 11v11, 200 games), the whole 180 minutes (804 updates) made it worse, not better: 0.922
-# against naive, 0.835 against teamwork and 0.263 against the team it started from (200
-# games each; the paper's finding would be > 0.5, issue 13's goal 0.65). Not tried yet: 2
-# epochs (as laptop_2v2 now has), a lower learning rate, a critic warmed up first.
+# Why these settings (issue 13, measured on 2 cores):
+# - 48 games x 100 steps per update (52,800 agent-steps): at 1v1 and 2v2 more games per
+#   update was what decided learning per hour.
+# - The first try, laptop_2v2's settings as they were (5 epochs, lr 1e-3, both shaping
+#   terms, the team it started from leaving the league after 200 updates), made its 2v2
+#   team worse in 180 minutes (804 updates): 0.922 against naive, 0.835 against teamwork,
+#   0.263 against the team it started from (200 games each; from 0.963 and 0.858). Hence:
+#   - the team it started from stays in the league (league_keep_first), and is evaluated
+#     against (`init` in run.eval_opponents: the init_from team);
+#   - no reward for running at the ball (env.player_reward_weight=0): paid to all eleven
+#     players, it pays the swarm that 2v2 play taught; the ball term (towards the
+#     opponents' goal) stays on, shared by the team;
+#   - 2 PPO epochs (as laptop_2v2) and half its learning rate, for a network that already
+#     plays.
 defaults:
   - override /env: 11v11  # spawn: formation (the kick-off spots of FORMATION_11)
   - override /network: attention
-  - override /opponent: league_laptop  # 20 snapshots, the latest policy, the three bots
+  - override /opponent: league_keep_first  # league_laptop, the starting team kept
   - override /system: local
   - override /logger: wandb_offline
 
@@ -31,8 +35,12 @@ network:
   num_heads: 2
   lstm_size: 64
 
+env:
+  player_reward_weight: 0.0
+
 ppo:
-  lr: 1.0e-3
+  lr: 5.0e-4
+  epochs: 2
   num_minibatches: 8
   entropy_coef: 0.0
 
@@ -49,7 +57,8 @@ system:
 
 run:
   max_minutes: 180
-  eval_every: 25
+  eval_every: 40
   eval_games: 100
+  eval_opponents: [naive, teamwork, init]  # init: the init_from team, when there is one
   checkpoint_every: 25
   keep_checkpoints: 5

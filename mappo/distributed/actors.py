@@ -222,18 +222,24 @@ def evaluate_weights(
     weights: Weights,
     *,
     network: NetworkConfig,
-    opponent: str,
+    opponent: Policy | str,
+    label: str | None = None,
     games: int,
     params: EnvParams,
     seed: int,
     simulator: SimulatorConfig | None = None,
 ) -> dict[str, float]:
-    """`eval/<opponent>/*` of a policy with `weights` (a task: weights come resolved)."""
+    """`eval/<label>/*` of a policy with `weights` against `opponent`, a bot name (its own
+    label by default) or a policy (a task: weights and policies come resolved)."""
     torch.set_num_threads(1)
     policy = Policy(network).eval()
     policy.load_state_dict(weights)
     result = evaluate(policy, opponent, games=games, params=params, seed=seed, simulator=simulator)
-    return result.as_metrics(opponent)
+    if label is None:
+        if not isinstance(opponent, str):
+            raise ValueError("a policy opponent needs a label")
+        label = opponent
+    return result.as_metrics(label)
 
 
 Scheduling = str | PlacementGroupSchedulingStrategy  # a Ray `scheduling_strategy`

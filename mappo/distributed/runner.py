@@ -43,6 +43,7 @@ from mappo.distributed.reservation import (
     worker_bundle,
 )
 from mappo.distributed.session import LearnerView, connect
+from mappo.evaluation.contestants import load_eval_opponents
 from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 from mappo.runner import (
     CLOCK_KEY,
@@ -88,6 +89,9 @@ class RayRunner:
         self.checkpoints = Checkpointer(out_dir, keep=spec.run.keep_checkpoints, config=config)
         self.clock = clock or RunClock()
         self.log_fn = log_fn
+        self.eval_opponents = eval_teams = load_eval_opponents(
+            spec.run.eval_opponents, spec.simulator
+        )
         self._owns_ray = connect(system)
         self._closed = False
         num_workers = spec.rollout.num_workers
@@ -103,6 +107,7 @@ class RayRunner:
         self._services: list[ActorHandle] = []  # the league and learner actors once started
         self.pool: WorkerPool | None = None
         self._pending_eval: list[ray.ObjectRef] = []
+        self._eval_opponents: list[tuple[str, str | ray.ObjectRef]] = []
         self._last_end: float | None = None  # when the previous iteration ended
         self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
         try:  # anything that fails on the way leaves no actor, reservation or cluster behind
@@ -111,6 +116,11 @@ class RayRunner:
                 timeout_s=system.reserve_timeout_s,
                 label_selectors=plan.label_selectors,
             )
+            # bots by name, checkpoint teams put once into the object store for every evaluation
+            self._eval_opponents = [
+                (team.label, team.who if isinstance(team.who, str) else ray.put(team.who))
+                for team in eval_teams
+            ]
             scheme = make_scheme(
                 spec.opponent, seed=spec.seed, snapshot_dir=self.checkpoints.snapshot_dir
             )
@@ -265,12 +275,13 @@ class RayRunner:
                 self._published.weights,
                 network=self.spec.network,
                 opponent=opponent,
+                label=label,
                 games=games or self.run_config.eval_games,
                 params=self.spec.env,
                 seed=self.spec.seed + self.version,
                 simulator=self.spec.simulator,
             )
-            for opponent in self.run_config.eval_opponents
+            for label, opponent in self._eval_opponents
         ]
 
     def _finished_evaluation(self, *, wait: bool) -> dict[str, float]:

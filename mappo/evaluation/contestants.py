@@ -10,7 +10,8 @@ means its `checkpoints/`); the label names the team in every table (default: the
 `@nearestK` shows the team only the K other players nearest the ball
 (`mappo.evaluation.filters`). On the Hydra command line `=` inside a list needs quotes, so
 `label:source` means the same. A checkpoint plays at the tournament's team size whatever size
-it was trained at (the attention networks take any number of players).
+it was trained at (the attention networks take any number of players). A training run's
+`run.eval_opponents` takes the same entries, and `init`: the team of its `init_from=`.
 
 Bad entries raise `TeamError` (a `ValueError`) with one message naming the entry.
 """
@@ -97,6 +98,51 @@ def load_contestant(spec: TeamSpec) -> Contestant:
             *trained.env.team_sizes,
         )
     return Contestant(spec.label, trained.policy, spec.nearest, trained.env)
+
+
+INIT_TEAM = "init"  # an evaluation opponent: the team of the run's `init_from=`
+
+
+def with_init_team(entries: Sequence[str], *, init_from: str | Path | None) -> tuple[str, ...]:
+    """`entries` with each `[label=]init` made the checkpoint the run started from
+    (`label=<init_from>`, label `init` by default), or left out when it starts from scratch:
+    a preset can evaluate against its starting team and still run without one."""
+    out = []
+    for entry in entries:
+        spec = parse_team(entry)
+        if spec.source != INIT_TEAM:
+            out.append(entry)
+        elif init_from is not None:
+            out.append(f"{spec.label}={init_from}")
+        else:
+            log.info("evaluation opponent %r left out: the run has no init_from", spec.label)
+    return tuple(out)
+
+
+def eval_opponents(
+    entries: Sequence[str], simulator: SimulatorConfig | None = None
+) -> list[TeamSpec]:
+    """The checked specs of a run's `run.eval_opponents`: entries as in a tournament (a bot,
+    or `label=checkpoint`, e.g. the team an `init_from=` run started from), each label once,
+    no `@nearestK` (a training run's evaluation plays full information); `TeamError`."""
+    specs = [parse_team(entry) for entry in entries]
+    for spec in specs:
+        if spec.nearest is not None:
+            raise TeamError(f"team {spec.label!r}: @nearest{spec.nearest} is for tournaments")
+        check_source(spec)
+        check_simulator(spec, simulator)
+    labels = [spec.label for spec in specs]
+    for label in labels:
+        if labels.count(label) > 1:
+            raise TeamError(f"team label {label!r} appears twice; give each team its own label")
+    return specs
+
+
+def load_eval_opponents(
+    entries: Sequence[str], simulator: SimulatorConfig | None = None
+) -> list[Contestant]:
+    """`eval_opponents` loaded: bots by name, checkpoints as their policies."""
+    return [load_contestant(spec) for spec in eval_opponents(entries, simulator)]
 
 
 def check_source(spec: TeamSpec) -> None:

@@ -33,6 +33,16 @@ from league.snapshots import League
         ),
         (
             LeagueConfig,
+            {"keep_first": 1},
+            r"LeagueConfig\.keep_first must be true or false",
+        ),
+        (
+            LeagueConfig,
+            {"keep_first": True, "max_size": 1},
+            r"LeagueConfig\.max_size must be >= 2 with keep_first",
+        ),
+        (
+            LeagueConfig,
             {"handcrafted": ("naive", "naive")},
             r"LeagueConfig\.handcrafted must be distinct",
         ),

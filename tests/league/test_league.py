@@ -157,6 +157,24 @@ def test_max_size_evicts_the_oldest_snapshot_but_keeps_fixed_members() -> None:
         league.describe(snapshot_id(0))
 
 
+def test_keep_first_keeps_the_first_snapshot_and_evicts_the_next_oldest() -> None:
+    league = League(snapshot_every=1, max_size=3, keep_first=True, handcrafted=("naive",))
+    for it in range(6):
+        league.on_learner_update(weights(float(it)), iteration=it)
+    assert league.member_ids == [
+        handcrafted_id("naive"),
+        snapshot_id(0),
+        snapshot_id(4),
+        snapshot_id(5),
+    ]
+    assert torch.equal(league.opponent_weights(snapshot_id(0))["w"], weights(0.0)["w"])
+    # the first snapshot stays drawable, and a restored league still keeps it
+    restored = League(snapshot_every=1, max_size=3, keep_first=True, handcrafted=("naive",))
+    restored.load_state_dict(league.state_dict())
+    restored.on_learner_update(weights(6.0), iteration=6)
+    assert restored.member_ids[1:] == [snapshot_id(0), snapshot_id(5), snapshot_id(6)]
+
+
 def test_empty_league_fails_clearly() -> None:
     with pytest.raises(RuntimeError, match="league is empty"):
         League().sample()

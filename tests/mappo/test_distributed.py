@@ -12,7 +12,7 @@ import json
 import logging
 import sys
 import time
-from dataclasses import fields, is_dataclass, replace
+from dataclasses import asdict, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,13 @@ from football_env.params import EnvParams
 from league import LeagueConfig
 from league.core import METRIC_GAMES_TOTAL, METRIC_SIZE
 from mappo import metrics as M
-from mappo.checkpoint import latest_checkpoint, load_checkpoint
+from mappo.checkpoint import (
+    latest_checkpoint,
+    load_checkpoint,
+    load_policy,
+    save_checkpoint,
+    with_config,
+)
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.distributed import (
     DROPPED_FRAGMENTS,
@@ -41,6 +47,9 @@ from mappo.distributed import (
 from mappo.distributed import pool as pool_module
 from mappo.distributed.actors import UpdateResult
 from mappo.distributed.pool import WorkerPool, WorkersLost
+from mappo.evaluation.games import evaluate
+from mappo.learner import Learner
+from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker
 from mappo.runner import WORKERS_KEY, LocalRunner
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
@@ -287,6 +296,30 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
     local.resume(checkpoints)
     assert local.learner.version == 2
     assert local.league.state_dict()["games"] == saved_games
+
+
+def test_a_checkpoint_team_is_evaluated_on_the_cluster(ray_cluster, tmp_path) -> None:
+    """A `label=checkpoint` evaluation opponent travels to the evaluation task as a policy
+    and plays the games `evaluate` plays here."""
+    torch.manual_seed(1)
+    start = Learner(network=TINY, device="cpu")
+    state = with_config({"learner": start.state_dict()}, {"network": asdict(TINY)})
+    save_checkpoint(tmp_path / "checkpoints", 1, state)
+    run = RunConfig(eval_every=0, checkpoint_every=0, eval_opponents=("naive", f"start={tmp_path}"))
+    spec = make_spec(1, run=run)
+    with make_runner(RaySystemConfig(), 1, spec=spec) as runner:
+        metrics = runner.evaluate(games=2)
+        weights = ray.get(runner._published.weights)
+    policy = Policy(TINY)
+    policy.load_state_dict(weights)
+    expected = {}
+    for label, opponent in (
+        ("naive", "naive"),
+        ("start", load_policy(tmp_path / "checkpoints").policy),
+    ):
+        result = evaluate(policy, opponent, games=2, params=PARAMS, seed=spec.seed)
+        expected.update(result.as_metrics(label))
+    assert metrics == expected
 
 
 def test_killed_worker_is_replaced_and_training_continues(ray_cluster) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from dataclasses import asdict
 from pathlib import Path
 
 import pytest
@@ -12,8 +13,16 @@ from football_env.params import EnvParams
 from league import FixedConfig, SelfPlayConfig, handcrafted_id
 from league.core import METRIC_GAMES_TOTAL, metric_games
 from mappo import metrics as M
-from mappo.checkpoint import checkpoint_name, list_checkpoints
+from mappo.checkpoint import (
+    checkpoint_name,
+    list_checkpoints,
+    load_policy,
+    save_checkpoint,
+    with_config,
+)
 from mappo.config import NetworkConfig, PPOConfig
+from mappo.evaluation.games import evaluate
+from mappo.networks.policy import Policy
 from mappo.runner import CLOCK_KEY, Deadline, LocalRunner, RunClock
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
@@ -84,6 +93,28 @@ def test_evaluation_runs_on_its_schedule(trained) -> None:
         assert M.eval_metric("random", stat) in history[1]
     fractions = sum(history[1][M.eval_metric("random", s)] for s in ("win", "draw", "loss"))
     assert fractions == pytest.approx(1.0)
+
+
+def test_a_checkpoint_team_is_an_evaluation_opponent(trained, tmp_path: Path) -> None:
+    """`label=checkpoint` in `eval_opponents` (the team an `init_from` run started from)
+    plays like a bot: its games under its label, in every evaluation."""
+    learner_state = {"learner": trained[0].learner.state_dict()}
+    out = tmp_path / "start"  # a run folder as mappo.train writes it
+    save_checkpoint(out / "checkpoints", 2, with_config(learner_state, {"network": asdict(NET)}))
+    runner = make_runner(None, eval_opponents=("random", f"start={out}"))
+    assert [team.label for team in runner.eval_opponents] == ["random", "start"]
+    assert not isinstance(runner.eval_opponents[1].who, str)  # the checkpoint's policy
+    metrics = runner.evaluate(games=3)
+    for label in ("random", "start"):
+        win, draw, loss = (metrics[M.eval_metric(label, k)] for k in ("win", "draw", "loss"))
+        assert win + draw + loss == pytest.approx(1.0)
+    # the games are those of the learner's policy against the checkpoint's, seeded alike
+    policy = Policy(NET)
+    policy.load_state_dict(runner.learner.weights())
+    direct = evaluate(
+        policy, load_policy(out / "checkpoints").policy, games=3, params=runner.spec.env, seed=0
+    )
+    assert metrics == {**metrics, **direct.as_metrics("start")}
 
 
 def test_league_records_the_games_of_every_iteration(trained) -> None:

@@ -299,6 +299,18 @@ def test_ray_fields_default_like_the_ray_system_config():
         (["logger.mode=loud"], r"^logger\.mode: .*\('offline', 'online', 'disabled'\)"),
         (["iterations=0"], r"^iterations must be a positive integer"),
         (["resume=/nonexistent/run"], r"^resume: no checkpoint file or folder"),
+        (
+            ["run.eval_opponents=[naive,messi]"],
+            r"^run\.eval_opponents: team 'messi': 'messi' is not one of the handcrafted teams",
+        ),
+        (
+            ["run.eval_opponents=[naive,naive]"],
+            r"^run\.eval_opponents: team label 'naive' appears twice",
+        ),
+        (
+            ["run.eval_opponents=[naive,rcss_naive]"],
+            r"^run\.eval_opponents: team 'rcss_naive': ",
+        ),
         (["+foo=1"], r"^foo: unknown config key; the top level has the keys \['name', 'seed'"),
         (["+ppo.clipp=0.2"], r"^ppo\.clipp: unknown config key; ppo has the keys \['clip'"),
         (["+env.players=3"], r"^env\.players: unknown config key"),
@@ -379,3 +391,13 @@ def test_a_missing_server_is_one_config_error_line(tmp_path):
         "simulator needs rcssserver 19"
     )
     assert list((tmp_path / "cwd").iterdir()) == []
+
+
+def test_the_init_evaluation_opponent_is_the_init_from_team(hydra_context, tmp_path):
+    start = tmp_path / "run"
+    start.mkdir()
+    entries = "run.eval_opponents=[naive,init,origin:init]"
+    built = settings(entries, f"init_from={start}")
+    assert built.spec.run.eval_opponents == ("naive", f"init={start}", f"origin={start}")
+    # a run from scratch leaves it out, so a preset can name it and still run without one
+    assert settings(entries).spec.run.eval_opponents == ("naive",)
