@@ -75,6 +75,7 @@ def test_every_group_has_the_options_the_design_names():
     assert options("opponent") == [
         "fixed",
         "league",
+        "league_keep_first",
         "league_laptop",
         "league_mixed",
         "polyak",
@@ -116,7 +117,9 @@ def test_every_preset_composes_and_builds(hydra_context, preset):
         return
     built = schema.build(cfg)
     assert built.iterations >= 10
-    assert built.spec.run.eval_opponents == ("random", "naive", "teamwork")
+    # laptop_11v11 also names `init`, the init_from team, left out when there is none
+    bots = ("naive", "teamwork") if preset == "laptop_11v11" else ("random", "naive", "teamwork")
+    assert built.spec.run.eval_opponents == bots
 
 
 def test_the_defaults_are_the_code_defaults_and_the_papers(hydra_context):
@@ -201,7 +204,7 @@ def test_every_preset_takes_every_opponent(hydra_context, preset):
     # presets set no opponent keys, so `opponent=<any>` composes (the other groups' options
     # share one schema each)
     # options that are another scheme's settings
-    schemes = {"league_mixed": "league", "league_laptop": "league"}
+    schemes = {"league_mixed": "league", "league_laptop": "league", "league_keep_first": "league"}
     for option in options("opponent"):
         name = composed(f"experiment={preset}", f"opponent={option}").opponent.name
         assert name == schemes.get(option, option)
