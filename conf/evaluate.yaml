@@ -45,6 +45,7 @@ simulator:  # where the games run (mappo.simulator.SimulatorConfig)
   set_pieces: auto  # rcss: "auto" plays them here (evaluations have no shaping); "skip"
   kick_power: 100.0  # rcss: the kick of [move, rotate] actions when the ball is kickable
   step_timeout_s: 5.0  # rcss: how long one cycle may take before the game is given up
+  action_mode: simple  # rcss: "hybrid" for policies trained with the paper's 11 action values
 
 hydra:
   help:

@@ -136,7 +136,10 @@ def load_policy(path: str | Path) -> TrainedPolicy:
             "mappo.train (or predates configs in checkpoints), so its network sizes are unknown"
         )
     try:
-        network = NetworkConfig(**config["network"])
+        weights = content["learner"]["policy"]
+        # the action head's size is the simulator's (`action_mode`), not a network key
+        sizes = {**config["network"], "action_size": int(weights["mean_head.weight"].shape[0])}
+        network = NetworkConfig(**sizes)
         env_values = config.get("env")
         env = None
         if isinstance(env_values, dict):
@@ -145,7 +148,7 @@ def load_policy(path: str | Path) -> TrainedPolicy:
             }
             env = EnvParams(**kwargs)
         policy = Policy(network)
-        policy.load_state_dict(content["learner"]["policy"])
+        policy.load_state_dict(weights)
     except (KeyError, TypeError, ValueError, RuntimeError) as error:
         raise CheckpointError(f"{source}: policy cannot be restored: {error}") from error
     policy.eval()

@@ -36,6 +36,9 @@ class NetworkConfig:
     - `activation`: "relu" or "silu", used after both layers of every block.
     - `log_std_init`: initial value of the policy's state-independent log standard deviation
       of the pre-tanh Gaussian.
+    - `action_size`: values per player's action: 2, `[move, rotate]` (football_env, and the
+      RoboCup server's `simple` mode); 11 for the server's `hybrid` mode (the paper's Table
+      1). Set from `simulator.action_mode` by the trainer, not a config key.
     - `entropy`: "gaussian" returns the closed-form entropy of the pre-tanh Gaussian (an upper
       bound of the squashed entropy); "sample" returns -log π(ã) of one reparameterised sample
       ã per step (an unbiased estimate of the squashed entropy).
@@ -49,9 +52,10 @@ class NetworkConfig:
     activation: Activation = "relu"
     log_std_init: float = 0.0
     entropy: EntropyEstimate = "gaussian"
+    action_size: int = 2
 
     def __post_init__(self) -> None:
-        for name in ("hidden_size", "embed_size", "num_heads", "lstm_size"):
+        for name in ("hidden_size", "embed_size", "num_heads", "lstm_size", "action_size"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"NetworkConfig.{name} must be a positive int, got {value!r}")

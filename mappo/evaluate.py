@@ -53,6 +53,7 @@ from mappo.evaluation.analysis import report, tables
 from mappo.evaluation.contestants import (
     TeamError,
     TeamSpec,
+    check_contestant,
     check_labels,
     check_simulator,
     check_source,
@@ -193,6 +194,7 @@ def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> Tourna
     for spec in settings.teams:
         try:
             contestants.append(load_contestant(spec))
+            check_contestant(contestants[-1], settings.simulator)
         except TeamError as error:
             raise ConfigError(f"teams: {error}") from None
         except CheckpointError as error:

@@ -1,7 +1,8 @@
 """Players: whoever decides one team's actions in a batch of games — a policy or a bot.
 
 Both take the team's observation arrays `[B, N_team, ...]` and the episode-start flags `[B]`
-and return actions `[B, N_team, 2]`; a `PolicyPlayer` runs ONE forward pass for all players of
+and return actions `[B, N_team, A]` (A = 2, `[move, rotate]`; 11 for a policy of the RoboCup
+server's hybrid mode); a `PolicyPlayer` runs ONE forward pass for all players of
 all games and carries their LSTM states.
 
 `rcss_naive` (`RCSS_TEAMS`) is the rcss naive team (`rcss_bridge.naive`): it plays on the
@@ -19,7 +20,8 @@ import torch
 from football_env.observation import OBS_KEYS, Observation
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import Team, make_team
-from mappo.networks.policy import LSTMState, Policy
+from mappo.networks.policy import ACTION_SIZE, LSTMState, Policy
+from mappo.simulator import BOTS_PLAY_SIMPLE
 
 # Teams the RoboCup server env plays itself: evaluation name -> `RcssEnvConfig.scripted` name.
 RCSS_TEAMS: Final[dict[str, str]] = {"rcss_naive": "naive"}
@@ -38,7 +40,7 @@ def rcss_script(who: Policy | str) -> str | None:
 
 class Player(Protocol):
     def act(self, obs: Observation, starts: np.ndarray) -> np.ndarray:
-        """Actions [B, N_team, 2] for observations [B, N_team, ...] and starts [B]."""
+        """Actions [B, N_team, A] for observations [B, N_team, ...] and starts [B]."""
         ...
 
 
@@ -77,7 +79,7 @@ class PolicyPlayer:
             generator=self.generator,
         )
         self.log_prob = log_prob.numpy()
-        return action.numpy().reshape(self.num_games, self.team_size, 2)
+        return action.numpy().reshape(self.num_games, self.team_size, -1)
 
 
 class BotPlayer:
@@ -95,8 +97,8 @@ class BotPlayer:
 class ScriptedPlayer:
     """A side the server env plays itself (`RCSS_TEAMS`): zero actions, which it ignores."""
 
-    def __init__(self, *, num_games: int, team_size: int) -> None:
-        self.shape = (num_games, team_size, 2)
+    def __init__(self, *, num_games: int, team_size: int, action_size: int = 2) -> None:
+        self.shape = (num_games, team_size, action_size)
 
     def act(self, obs: Observation, starts: np.ndarray) -> np.ndarray:
         return np.zeros(self.shape, dtype=np.float32)
@@ -111,15 +113,23 @@ def make_player(
     seed: int = 0,
     deterministic: bool = False,
     on_server: bool = False,
+    action_size: int = 2,
 ) -> PolicyPlayer | BotPlayer | ScriptedPlayer:
     """A player for `team` from a policy, a handcrafted team name or, for games `on_server`
-    (the RoboCup server), an `RCSS_TEAMS` name."""
+    (the RoboCup server), an `RCSS_TEAMS` name, in games whose actions have `action_size`
+    values (2, `[move, rotate]`; 11 on the server's hybrid mode); a `ValueError` for a
+    team that cannot play them."""
     if rcss_script(who) is not None:
         if not on_server:
             raise ValueError(f"{who!r}: {SERVER_ONLY}")
-        return ScriptedPlayer(num_games=num_games, team_size=params.team_sizes[team])
+        return ScriptedPlayer(
+            num_games=num_games, team_size=params.team_sizes[team], action_size=action_size
+        )
     if isinstance(who, str):
+        if action_size != ACTION_SIZE:
+            raise ValueError(f"{who!r} {BOTS_PLAY_SIMPLE}")
         return BotPlayer(make_team(who, params, team, seed=seed))
+    check_action_size(who, action_size)
     return PolicyPlayer(
         who,
         num_games=num_games,
@@ -127,6 +137,15 @@ def make_player(
         generator=torch.Generator().manual_seed(seed),
         deterministic=deterministic,
     )
+
+
+def check_action_size(policy: Policy, action_size: int) -> None:
+    """A `ValueError` unless `policy` plays actions of `action_size` values."""
+    if policy.config.action_size != action_size:
+        raise ValueError(
+            f"a policy of {policy.config.action_size} action values cannot play games of "
+            f"{action_size} (it was trained with the other simulator.action_mode)"
+        )
 
 
 SIDE_SEED_STRIDE = 7  # the side `s` player of a match seeded `seed` draws from `seed + 7 s`
@@ -141,9 +160,11 @@ def make_players(
     seed: int = 0,
     deterministic: bool = False,
     on_server: bool = False,
+    action_size: int = 2,
 ) -> tuple[Player, Player]:
     """Both sides' players of a match seeded `seed` (how evaluations and videos seed them);
-    `on_server`: the games run on the RoboCup server (`RCSS_TEAMS` may play)."""
+    `on_server`: the games run on the RoboCup server (`RCSS_TEAMS` may play), with actions
+    of `action_size` values."""
     home_player, away_player = (
         make_player(
             who,
@@ -153,6 +174,7 @@ def make_players(
             seed=seed + SIDE_SEED_STRIDE * side,
             deterministic=deterministic,
             on_server=on_server,
+            action_size=action_size,
         )
         for side, who in ((HOME, home), (AWAY, away))
     )

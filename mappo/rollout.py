@@ -38,7 +38,7 @@ from mappo import metrics as M
 from mappo.checkpoint import to_arrays, to_tensors
 from mappo.config import NetworkConfig
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
-from mappo.players import BotPlayer, PolicyPlayer
+from mappo.players import BotPlayer, PolicyPlayer, check_action_size
 from mappo.simulator import SimulatorConfig, make_vector_env
 from mappo.spec import ExperimentSpec, check_chunks, check_sides
 from mappo.trajectory import Trajectory
@@ -88,6 +88,7 @@ class RolloutWorker:
         self.version = -1
         self._generator = torch.Generator().manual_seed(seed)
         self.env = make_vector_env(simulator, num_games, env_params, seed=seed)
+        check_action_size(self.policy, self.env.action_space.shape[0])
         self._out: VecStep = self.env.reset(seed=seed)
         self._starts = np.ones(num_games, dtype=bool)  # [B] the next step starts an episode
         self._pending: tuple[OpponentChoice, Weights | None] | None = None
@@ -263,7 +264,7 @@ class RolloutWorker:
             h, c = side.player.lstm
             buf.lstm_states[t // self.chunk_length] = torch.stack([h, c]).numpy()
         actions = side.player.act(obs, self._starts, flat=flat)
-        buf.actions[t] = actions.reshape(-1, 2)
+        buf.actions[t] = actions.reshape(buf.actions.shape[1:])
         buf.log_probs[t] = side.player.log_prob
         return actions
 
@@ -292,6 +293,7 @@ class RolloutWorker:
             global_shapes={k: v.shape[1:] for k, v in glob.items()},
             lstm=(NUM_LSTM_LAYERS, self.policy.config.lstm_size),
             chunk_length=self.chunk_length,
+            action_size=self.policy.config.action_size,
         )
 
     def _finish(self, buf: Trajectory, side: _Side, results: tuple[GameResult, ...]) -> Trajectory:

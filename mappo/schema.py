@@ -45,11 +45,12 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
 from football_env.params import EnvParams
-from league.config import CONFIG_TYPES, NAME_KEY, SchemeConfig
+from league.config import CONFIG_TYPES, NAME_KEY, FixedConfig, LeagueConfig, SchemeConfig
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.evaluation.contestants import TeamError, eval_opponents, with_init_team
-from mappo.simulator import SimulatorConfig
+from mappo.networks.policy import ACTION_SIZE
+from mappo.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.wandb_logger import WandbConfig
 
@@ -180,7 +181,7 @@ def _omegaconf_type(hint: Any) -> Any:
 
 
 EnvSchema = mirror(EnvParams)
-NetworkSchema = mirror(NetworkConfig)
+NetworkSchema = mirror(NetworkConfig, exclude=("action_size",))  # from simulator.action_mode
 PPOSchema = mirror(PPOConfig)
 CurriculumSchema = mirror(CurriculumConfig)
 RunSchema = mirror(RunConfig, first=defaults(RolloutConfig, ROLLOUT_RUN_FIELDS))
@@ -257,6 +258,8 @@ def build(cfg: DictConfig) -> TrainSettings:
     run = make_config("run", RunConfig, run_values)
     simulator = make_config("simulator", SimulatorConfig, values["simulator"])
     check_server(simulator)
+    network = dataclasses.replace(network, action_size=simulator.action_size)
+    check_action_mode(simulator, opponent)
     try:
         run = dataclasses.replace(
             run, eval_opponents=with_init_team(run.eval_opponents, init_from=init_from)
@@ -289,6 +292,20 @@ def build(cfg: DictConfig) -> TrainSettings:
         logger=make_config("logger", WandbConfig, values["logger"]),
         ray=_ray_config(system) if system.runner == "ray" else None,
     )
+
+
+def check_action_mode(simulator: SimulatorConfig, opponent: SchemeConfig) -> None:
+    """A `ConfigError` for handcrafted opponents in games of hybrid actions (they play
+    `[move, rotate]`)."""
+    if simulator.action_size == ACTION_SIZE:
+        return
+    if isinstance(opponent, FixedConfig):
+        raise ConfigError(f"opponent.team: {opponent.team!r} {BOTS_PLAY_SIMPLE}")
+    if isinstance(opponent, LeagueConfig) and opponent.handcrafted:
+        raise ConfigError(
+            f"opponent.handcrafted: {list(opponent.handcrafted)} {BOTS_PLAY_SIMPLE}; "
+            "set opponent.handcrafted=[]"
+        )
 
 
 def check_server(simulator: SimulatorConfig) -> None:

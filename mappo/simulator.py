@@ -7,7 +7,9 @@ RoboCup 2D server through `rcss_bridge`.
 Both implement football_env's `VectorEnv` contract (`reset`, `step`, `set_shaping`,
 `snapshot`, `played`, `state_dict`, `close`, ...) with football_env's observations and
 `[move, rotate]` actions, so rollout workers, evaluations and the trainer run on either
-unchanged. `params` (an `EnvParams`) holds
+unchanged. On the server `action_mode="hybrid"` gives the paper's actions instead (Table 1:
+five selectors and the powers and directions, 11 values a player); the trainer then sizes
+the policy's action head from `action_size`. `params` (an `EnvParams`) holds
 what the two share (team sizes, episode length, spawn, reward); on the server the physics
 are the server's own. Server games cannot be saved mid-episode: a resumed run starts new
 episodes there.
@@ -24,6 +26,11 @@ from football_env.vector_env import VectorEnv, VectorFootballEnv
 
 SimulatorName = Literal["football_env", "rcss"]
 SIMULATORS: Final[tuple[SimulatorName, ...]] = ("football_env", "rcss")
+ACTION_SIZES: Final[dict[str, int]] = {"simple": 2, "hybrid": 11}  # action_mode -> values
+BOTS_PLAY_SIMPLE: Final = (
+    "plays [move, rotate] actions; with simulator.action_mode=hybrid the teams are policies "
+    "trained in that mode and the server's own teams (rcss_naive)"
+)
 
 
 @dataclass(frozen=True)
@@ -38,10 +45,21 @@ class SimulatorConfig:
     set_pieces: str = "auto"  # "auto": skipped while shaping is on; "skip"; "play"
     kick_power: float = 100.0  # the kick of `[move, rotate]` actions when the ball is kickable
     step_timeout_s: float = 5.0  # how long one cycle may take before the game is given up
+    action_mode: str = "simple"  # "simple": [move, rotate]; "hybrid": the paper's 11 values
 
     def __post_init__(self) -> None:
         if self.name not in SIMULATORS:
             raise ValueError(f"SimulatorConfig.name must be one of {SIMULATORS}, got {self.name!r}")
+        if self.action_mode not in ACTION_SIZES:
+            raise ValueError(
+                f"SimulatorConfig.action_mode must be one of {tuple(ACTION_SIZES)}, "
+                f"got {self.action_mode!r}"
+            )
+        if self.action_mode != "simple" and self.name != "rcss":
+            raise ValueError(
+                f"SimulatorConfig.action_mode {self.action_mode!r} is the RoboCup server's "
+                "(simulator.name=rcss); football_env plays [move, rotate] actions"
+            )
         if self.name == "rcss":
             self.rcss_config(EnvParams())  # the bridge checks its own fields
 
@@ -63,6 +81,11 @@ class SimulatorConfig:
                 "found through LD_LIBRARY_PATH"
             ) from None
 
+    @property
+    def action_size(self) -> int:
+        """Values in one player's action: 2 (`simple`) or 11 (`hybrid`)."""
+        return ACTION_SIZES[self.action_mode]
+
     def rcss_config(self, params: EnvParams) -> Any:
         """The `rcss_bridge.RcssEnvConfig` of these settings for games of `params`."""
         from rcss_bridge.env.config import RcssEnvConfig
@@ -70,7 +93,7 @@ class SimulatorConfig:
 
         return RcssEnvConfig(
             params=params,
-            action_mode="simple",
+            action_mode=self.action_mode,  # type: ignore[arg-type]
             vision=self.vision,  # type: ignore[arg-type]
             view_width=self.view_width,  # type: ignore[arg-type]
             set_pieces=self.set_pieces,  # type: ignore[arg-type]

@@ -105,6 +105,12 @@ class ExperimentSpec:
 
     def __post_init__(self) -> None:
         check_sides(self.rollout.both_sides, self.env.team_sizes)
+        if self.network.action_size != self.simulator.action_size:
+            raise ValueError(
+                f"network.action_size {self.network.action_size} differs from the "
+                f"{self.simulator.action_size} values of simulator.action_mode="
+                f"{self.simulator.action_mode!r} (build the spec's network with that size)"
+            )
 
     def worker_seed(self, index: int) -> int:
         """The seed of the run's `index`-th rollout worker (a replaced worker gets a new

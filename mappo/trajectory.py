@@ -24,7 +24,7 @@ from league.core import GameResult
 class Trajectory:
     obs: dict[str, np.ndarray]  # [T, M, ...] per observation key, float32
     global_state: dict[str, np.ndarray]  # [T + 1, B, ...] per global-state key, float32
-    actions: np.ndarray  # [T, M, 2] float32, squashed actions as returned by `Policy.act`
+    actions: np.ndarray  # [T, M, A] float32, squashed actions as returned by `Policy.act`
     log_probs: np.ndarray  # [T, M] float32, log-probs under the behaviour policy
     rewards: np.ndarray  # [T, M] float32
     dones: np.ndarray  # [T, B] bool, the episode ended with step t
@@ -49,6 +49,7 @@ class Trajectory:
         global_shapes: Mapping[str, tuple[int, ...]],
         lstm: tuple[int, int],
         chunk_length: int,
+        action_size: int = 2,
     ) -> Trajectory:
         """Uninitialised arrays for a fragment of `length` steps of `num_games` games that a
         worker fills in step by step (`obs_shapes`: one player's, `global_shapes`: one
@@ -61,7 +62,7 @@ class Trajectory:
             global_state={
                 k: np.empty((t + 1, b, *shape), np.float32) for k, shape in global_shapes.items()
             },
-            actions=np.empty((t, m, 2), np.float32),
+            actions=np.empty((t, m, action_size), np.float32),
             log_probs=np.empty((t, m), np.float32),
             rewards=np.empty((t, m), np.float32),
             dones=np.empty((t, b), bool),

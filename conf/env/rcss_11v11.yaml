@@ -26,3 +26,5 @@ simulator:
   set_pieces: auto  # skipped while shaping is on, played after; "skip"; "play"
   kick_power: 100.0
   step_timeout_s: 5.0
+  action_mode: simple  # [move, rotate] as in football_env; "hybrid": the paper's 11 values
+  #                     (Table 1), with opponent.handcrafted=[] (the bots play [move, rotate])

@@ -27,9 +27,9 @@ from pathlib import Path
 from football_env.params import EnvParams
 from football_env.teams import TEAM_REGISTRY
 from mappo.checkpoint import load_policy
-from mappo.networks.policy import Policy
-from mappo.players import RCSS_TEAMS, SERVER_ONLY, rcss_script
-from mappo.simulator import SimulatorConfig
+from mappo.networks.policy import ACTION_SIZE, Policy
+from mappo.players import RCSS_TEAMS, SERVER_ONLY, check_action_size, rcss_script
+from mappo.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
 
 log = logging.getLogger(__name__)
 
@@ -142,7 +142,24 @@ def load_eval_opponents(
     entries: Sequence[str], simulator: SimulatorConfig | None = None
 ) -> list[Contestant]:
     """`eval_opponents` loaded: bots by name, checkpoints as their policies."""
-    return [load_contestant(spec) for spec in eval_opponents(entries, simulator)]
+    teams = [load_contestant(spec) for spec in eval_opponents(entries, simulator)]
+    for team in teams:
+        check_contestant(team, simulator)
+    return teams
+
+
+def check_contestant(contestant: Contestant, simulator: SimulatorConfig | None) -> None:
+    """`TeamError` for a team that cannot play on `simulator`: a bot as `check_simulator`
+    says, a policy whose actions are not the simulator's (`action_mode`)."""
+    who = contestant.who
+    if isinstance(who, str):
+        check_simulator(TeamSpec(contestant.label, who), simulator)
+        return
+    size = ACTION_SIZE if simulator is None else simulator.action_size
+    try:
+        check_action_size(who, size)
+    except ValueError as error:
+        raise TeamError(f"team {contestant.label!r}: {error}") from None
 
 
 def check_source(spec: TeamSpec) -> None:
@@ -156,9 +173,13 @@ def check_source(spec: TeamSpec) -> None:
 
 
 def check_simulator(spec: TeamSpec, simulator: SimulatorConfig | None) -> None:
-    """`TeamError` for a server-only team (`rcss_naive`) off the server."""
+    """`TeamError` for a server-only team (`rcss_naive`) off the server, and for a
+    football_env bot in games of hybrid actions."""
     if rcss_script(spec.source) is not None and not _on_server(simulator):
         raise TeamError(f"team {spec.label!r}: {SERVER_ONLY}")
+    hybrid = simulator is not None and simulator.action_mode != "simple"
+    if hybrid and spec.source in TEAM_REGISTRY:
+        raise TeamError(f"team {spec.label!r}: {spec.source!r} {BOTS_PLAY_SIMPLE}")
 
 
 def _on_server(simulator: SimulatorConfig | None) -> bool:

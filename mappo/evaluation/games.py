@@ -173,6 +173,7 @@ def play_match(
         seed=seed,
         deterministic=deterministic,
         on_server=simulator is not None and simulator.name == "rcss",
+        action_size=2 if simulator is None else simulator.action_size,
     )  # before any server starts: `rcss_naive` off the server fails here
     env = make_vector_env(
         simulator, games, params, seed=seed, scripted=(rcss_script(home), rcss_script(away))

@@ -37,7 +37,7 @@ from tqdm import tqdm
 from football_env import core
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
-from mappo.evaluation.contestants import Contestant, TeamSpec, check_labels, check_simulator
+from mappo.evaluation.contestants import Contestant, check_contestant, check_labels
 from mappo.evaluation.filters import ObservationFilter, nearest_to_ball
 from mappo.evaluation.games import MAX_REPLAYS, ServerFaultError, play_match, replay_seed
 from mappo.evaluation.positions import PositionCounts
@@ -289,8 +289,7 @@ def run_tournament(
     labels = tuple(c.label for c in contestants)
     check_labels(labels)
     for c in contestants:
-        if isinstance(c.who, str):
-            check_simulator(TeamSpec(c.label, c.who), simulator)
+        check_contestant(c, simulator)
     if games < 1 or batch < 1:
         raise ValueError(f"games and batch must be >= 1, got {games} and {batch}")
     if params.team_sizes[HOME] != params.team_sizes[AWAY]:

@@ -51,7 +51,7 @@ from mappo.networks.linear import Linear
 
 LSTMState = tuple[torch.Tensor, torch.Tensor]  # (h, c), each [NUM_LSTM_LAYERS, M, lstm_size]
 NUM_LSTM_LAYERS = 2
-ACTION_SIZE = 2  # [move, rotate]
+ACTION_SIZE = 2  # [move, rotate]: NetworkConfig.action_size's default (football_env)
 MEAN_HEAD_GAIN = 0.01  # small initial means: actions start near 0 and unsaturated
 
 
@@ -88,8 +88,9 @@ class Policy(nn.Module):
                 nn.init.orthogonal_(weight)
             else:
                 nn.init.zeros_(weight)
-        self.mean_head = init_linear(Linear(config.lstm_size, ACTION_SIZE), gain=MEAN_HEAD_GAIN)
-        self.log_std = nn.Parameter(torch.full((ACTION_SIZE,), float(config.log_std_init)))
+        size = config.action_size
+        self.mean_head = init_linear(Linear(config.lstm_size, size), gain=MEAN_HEAD_GAIN)
+        self.log_std = nn.Parameter(torch.full((size,), float(config.log_std_init)))
 
     def initial_state(self, num_players: int) -> LSTMState:
         """Zero (h, c), each `[2, num_players, lstm_size]`, on the module's device."""
@@ -123,7 +124,7 @@ class Policy(nn.Module):
         obs_seq     # [T, M, ...] per key
         lstm_state  # (h, c), each [2, M, lstm_size]: the state before step 0
         starts      # [T, M]  1 where step t starts an episode (state zeroed before step t)
-        returns     # (mean [T, M, 2], (h, c) each [2, M, lstm_size])
+        returns     # (mean [T, M, A], (h, c) each [2, M, lstm_size])
 
         The sequence is cut only where some player starts an episode, so the usual case (all
         fragments start at t = 0) is a single LSTM call.
@@ -150,7 +151,7 @@ class Policy(nn.Module):
         deterministic: bool = False,
         generator: torch.Generator | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, LSTMState]:
-        """One step for M players: `(action [M, 2], log_prob [M], new_lstm_state)`.
+        """One step for M players: `(action [M, A], log_prob [M], new_lstm_state)`.
 
         obs         # [M, ...] per key
         lstm_state  # (h, c), each [2, M, lstm_size]
@@ -162,7 +163,7 @@ class Policy(nn.Module):
         if starts is None:
             starts = torch.zeros(lstm_state[0].shape[1], device=lstm_state[0].device)
         mean_seq, new_state = self(obs_seq, lstm_state, starts.unsqueeze(0))
-        mean = mean_seq[0]  # [M, 2]
+        mean = mean_seq[0]  # [M, A]
         log_std = self.action_log_std()
         if deterministic:
             pre_tanh = mean
@@ -182,7 +183,7 @@ class Policy(nn.Module):
         """Log-probs and entropies of stored actions along sequences, with gradients.
 
         obs_seq     # [T, M, ...] per key
-        actions     # [T, M, 2]  as returned by `act`
+        actions     # [T, M, A]  as returned by `act`
         lstm_state  # (h, c), each [2, M, lstm_size]: the state before step 0
         starts      # [T, M]  1 where step t starts an episode (state zeroed before step t)
         returns     # (log_probs [T, M], entropy [T, M])
@@ -190,7 +191,7 @@ class Policy(nn.Module):
         Entropy per `NetworkConfig.entropy`: "gaussian" is the pre-tanh Gaussian entropy,
         "sample" is −log π(ã) of one reparameterised sample ã (see `distributions`).
         """
-        mean, _ = self(obs_seq, lstm_state, starts)  # [T, M, 2]
+        mean, _ = self(obs_seq, lstm_state, starts)  # [T, M, A]
         log_std = self.action_log_std()
         log_probs = dist.squashed_log_prob(action=actions, mean=mean, log_std=log_std)
         if self.config.entropy == "sample":

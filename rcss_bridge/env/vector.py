@@ -10,14 +10,16 @@ workers and evaluations run on the real server with football_env policies and bo
 
 One server per game, each started by the first `reset` (a few seconds each) and stopped by
 `close`; the games step one after another (each step waits for its server's cycle). Actions
-are football_env's `[move, rotate]` (`action_mode="simple"`); `params` (an `EnvParams`) is
-what the games share with football_env (`rcss_bridge.env.config`), so `env.params.episode_length`
-and `env.params.team_sizes` mean what they mean there. Finished games restart inside `step`
-(one kick-off cycle): where `out.done` is set, `out.obs` shows the new episode and
-`out.final_score` the one that ended. A game whose server broke off is done too (its
-`final_score` the score so far) and `truncated` (cut short: learners must not take its end
-for a real one); its server restarts at once, `failures` counts these and a warning is
-logged.
+are football_env's `[move, rotate]` (`action_mode="simple"`, the default) or the paper's 11
+hybrid values (`action_mode="hybrid"`: five selectors, then powers and directions;
+`rcss_bridge.contract.actions`), `[B, N_team, action_space.shape[0]]` per team. `params`
+(an `EnvParams`) is what the games share with football_env (`rcss_bridge.env.config`), so
+`env.params.episode_length` and `env.params.team_sizes` mean what they mean there. Finished
+games restart inside `step` (one kick-off cycle): where `out.done` is set, `out.obs` shows
+the new episode and `out.final_score` the one that ended. A game whose server broke off is
+done too (its `final_score` the score so far) and `truncated` (cut short: learners must not
+take its end for a real one); its server restarts at once, `failures` counts these and a
+warning is logged.
 
 `state` is the true state of every game (the trainer's see_global) as football_env's
 `EnvState`, on football_env's pitch (`football_frame`), and `played` what every player did in
@@ -37,12 +39,13 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 
 from football_env.core import non_finite_error
 from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
 from football_env.state import EnvState, make_state
 from football_env.vector_env import BatchedEnv, VecStep
-from rcss_bridge.contract.actions import SIMPLE_SIZE
+from rcss_bridge.contract.actions import action_space
 from rcss_bridge.contract.frames import Scales, canonical_xy
 from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.env.game import GameStep, RcssGame
@@ -69,8 +72,6 @@ class RCSSVectorEnv(BatchedEnv):
         config = config or RcssEnvConfig(action_mode="simple")
         if params is not None:
             config = dataclasses.replace(config, params=params)
-        if config.action_mode != "simple":
-            raise ValueError("RCSSVectorEnv plays football_env's actions: action_mode='simple'")
         self.config = config
         self.params = config.params
         self.num_games = num_games
@@ -102,12 +103,17 @@ class RCSSVectorEnv(BatchedEnv):
         """The true state of every game now (`state`, already a fresh copy)."""
         return self.state
 
+    @property
+    def action_space(self) -> spaces.Box:
+        """One player's action: `[move, rotate]`, or the 11 values of `hybrid` mode."""
+        return action_space(self.config.action_mode)
+
     def step(self, home_actions: np.ndarray, away_actions: np.ndarray) -> VecStep:
-        """Step every game with `[B, N_team, 2]` actions per team."""
-        b = self.num_games
+        """Step every game with `[B, N_team, A]` actions per team (A: `action_space`)."""
+        b, size = self.num_games, self.action_space.shape[0]
         n_home, n_away = self.team_sizes
-        home = _checked(home_actions, (b, n_home, SIMPLE_SIZE), TEAM_NAMES[HOME])
-        away = _checked(away_actions, (b, n_away, SIMPLE_SIZE), TEAM_NAMES[AWAY])
+        home = _checked(home_actions, (b, n_home, size), TEAM_NAMES[HOME])
+        away = _checked(away_actions, (b, n_away, size), TEAM_NAMES[AWAY])
         outs, rewards, goals = [], [], np.zeros((b, 2), dtype=np.int64)
         done = np.zeros(b, dtype=bool)
         truncated = np.zeros(b, dtype=bool)

@@ -15,7 +15,7 @@ import pytest
 from football_env.params import EnvParams
 from league import FixedConfig, SchemeConfig, SelfPlayConfig
 from mappo import metrics as M
-from mappo.checkpoint import load_checkpoint
+from mappo.checkpoint import load_checkpoint, load_policy
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.distributed import RayRunner, RaySystemConfig
 from mappo.runner import LocalRunner
@@ -122,3 +122,38 @@ def test_the_trainer_runs_on_the_server_from_the_command_line(tmp_path) -> None:
     assert (out / "eval.csv").is_file()
     assert not (out / "match.mp4").exists()  # no football_env video of a server run
     assert "no match videos" in (out / "train.log").read_text()
+
+
+def test_hybrid_actions_train_and_evaluate_on_the_server(tmp_path) -> None:
+    """`simulator.action_mode=hybrid` (the paper's 11 action values) from the command line:
+    the policy's head has 11 outputs, it learns from server games against its Polyak copy
+    and is evaluated against the server's naive team."""
+    out = tmp_path / "run"
+    overrides = [
+        "env=rcss_2v2",
+        "experiment=smoke",
+        "simulator.action_mode=hybrid",
+        "opponent=polyak",
+        "system=local",
+        "iterations=2",
+        "system.games_per_worker=1",
+        "system.fragment_length=25",
+        "env.episode_length=25",
+        "run.eval_games=1",
+        "run.eval_opponents=[rcss_naive]",
+        "logger=disabled",
+        f"hydra.run.dir={out}",
+    ]
+    done = subprocess.run(
+        [sys.executable, "-m", "mappo.train", *overrides],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "WANDB_MODE": "disabled"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    trained = load_policy(out / "checkpoints")
+    assert trained.network.action_size == 11
+    assert trained.iteration == 2
+    assert "rcss_naive" in (out / "eval.csv").read_text()

@@ -404,3 +404,23 @@ def test_the_init_evaluation_opponent_is_the_init_from_team(hydra_context, tmp_p
     assert built.spec.run.eval_opponents == ("naive", f"init={start}", f"origin={start}")
     # a run from scratch leaves it out, so a preset can name it and still run without one
     assert settings(entries).spec.run.eval_opponents == ("naive",)
+
+
+def test_hybrid_actions_size_the_head_and_leave_out_the_bots(hydra_context, fake_server):
+    server = ("env=rcss_2v2", f"simulator.binary={fake_server}", "simulator.action_mode=hybrid")
+    built = settings(*server, "opponent=polyak", "run.eval_opponents=[rcss_naive]")
+    assert built.spec.network.action_size == 11
+    assert built.spec.simulator.action_size == 11
+    assert settings("env=rcss_2v2", f"simulator.binary={fake_server}").spec.network.action_size == 2
+    with pytest.raises(ConfigError, match=r"^run\.eval_opponents: team 'random': 'random' plays"):
+        settings(*server, "opponent=polyak")
+    with pytest.raises(ConfigError, match=r"^opponent\.handcrafted: \['random', 'naive', 'team"):
+        settings(*server, "opponent=league_laptop", "run.eval_opponents=[rcss_naive]")
+    with pytest.raises(ConfigError, match=r"^opponent\.team: 'random' plays \[move, rotate\]"):
+        settings(*server, "opponent=fixed", "run.eval_opponents=[rcss_naive]")
+    with pytest.raises(
+        ConfigError, match=r"^simulator\.name, simulator\.action_mode: .*'hybrid' is the"
+    ):
+        settings("simulator.action_mode=hybrid")
+    with pytest.raises(ConfigError, match=r"^network\.action_size: unknown config key"):
+        settings("+network.action_size=11")

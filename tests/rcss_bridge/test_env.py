@@ -56,9 +56,9 @@ def test_agents_and_spaces_match_football_env():
 
 
 @needs_server
-def test_vector_env_plays_simple_actions_only():
-    with pytest.raises(ValueError, match="simple"):
-        RCSSVectorEnv(1, config=RcssEnvConfig(action_mode="hybrid"))
+def test_vector_env_spaces_and_shaping():
+    hybrid = RCSSVectorEnv(1, config=RcssEnvConfig(action_mode="hybrid"))
+    assert hybrid.action_space.shape == (11,)
     env = RCSSVectorEnv(3, EnvParams.for_team_size(2, episode_length=50))
     assert env.team_sizes == (2, 2)
     assert env.params.episode_length == 50

@@ -8,58 +8,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
+from rcss_stand_in import StandInGame
 
 from football_env.parallel_env import OUTCOME, SCORE
-from football_env.params import AWAY, HOME, EnvParams
-from football_env.vector_env import VecStep, VectorFootballEnv
+from football_env.params import HOME, EnvParams
 from rcss_bridge.env import parallel as rcss_env
 from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.env.game import GameStep
 from rcss_bridge.env.parallel import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
-
-
-class StandInGame:
-    """`RcssGame`'s surface over one football_env game; `fail_at`: the step at which the
-    "server" breaks off the episode, as a dead rcssserver does."""
-
-    fail_at: int | None = None
-
-    def __init__(self, config: RcssEnvConfig) -> None:
-        self.params = config.params
-        self.env = VectorFootballEnv(1, config.params)
-        self.t = 0
-        self.closed = False
-
-    def reset(self, rng: np.random.Generator) -> GameStep:
-        self.t = 0
-        out = self.env.reset(seed=int(rng.integers(2**31)))
-        return self._step(out, done=False, failed=None)
-
-    def step(self, actions: np.ndarray, rng: np.random.Generator) -> GameStep:
-        self.t += 1
-        n_home = self.params.team_sizes[HOME]
-        out = self.env.step(actions[None, :n_home], actions[None, n_home:])
-        failed = "RcssServerDied: the server exited" if self.t == self.fail_at else None
-        return self._step(out, done=bool(out.done[0]) or failed is not None, failed=failed)
-
-    def _step(self, out: VecStep, *, done: bool, failed: str | None) -> GameStep:
-        team = (HOME, AWAY)
-        return GameStep(
-            obs=tuple({k: v[0] for k, v in out.obs[t].items()} for t in team),  # type: ignore[arg-type]
-            global_state=tuple({k: v[0] for k, v in out.global_state[t].items()} for t in team),  # type: ignore[arg-type]
-            reward=np.concatenate([out.reward[HOME][0], out.reward[AWAY][0]]),
-            goals=out.goals[0],
-            score=out.final_score[0] if done else out.score[0],
-            done=done,
-            failed=failed,
-            missed_cycles=1 if self.t == 3 else 0,
-        )
-
-    def set_shaping(self, enabled: bool) -> None:
-        self.env.set_shaping(enabled)
-
-    def close(self) -> None:
-        self.closed = True
 
 
 @pytest.fixture
