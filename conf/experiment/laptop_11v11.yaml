@@ -19,6 +19,10 @@
 #     opponents' goal) stays on, shared by the team;
 #   - 2 PPO epochs (as laptop_2v2) and half its learning rate, for a network that already
 #     plays.
+#   With these, 100 minutes (1,174 and 1,264 updates) from two 22-minute laptop_2v2 teams
+#   gave teams that beat both 2v2 teams at 11v11: 0.573 and 0.542 against the team each
+#   started from, 0.595 and 0.590 against the other (200 games each; the goal is 0.65),
+#   0.958 and 0.955 against naive, 0.897 and 0.850 against teamwork (README, Learning).
 defaults:
   - override /env: 11v11  # spawn: formation (the kick-off spots of FORMATION_11)
   - override /network: attention
