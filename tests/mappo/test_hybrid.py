@@ -1,7 +1,7 @@
 """The hybrid action head (issue 11): with `simulator.action_mode=hybrid` the policy's head has
 the server's 11 action values (the paper's Table 1), and training, checkpoints and
 evaluation carry that size through; teams that cannot play such games fail with one message.
-The games here are stand-ins for server games (`tests/rcss_stand_in.py`); the same run on a
+The games here are stand-ins for server games (`tests/support/rcss_stand_in.py`); the same run on a
 live rcssserver is in `test_rcss_training.py`."""
 
 from __future__ import annotations
