@@ -181,7 +181,9 @@ def _omegaconf_type(hint: Any) -> Any:
 
 
 EnvSchema = mirror(EnvParams)
-NetworkSchema = mirror(NetworkConfig, exclude=("action_size",))  # from simulator.action_mode
+# fields the trainer sets from other keys, not config keys themselves
+DERIVED_FIELDS: dict[type, tuple[str, ...]] = {NetworkConfig: ("action_size",)}  # simulator's
+NetworkSchema = mirror(NetworkConfig, exclude=DERIVED_FIELDS[NetworkConfig])
 PPOSchema = mirror(PPOConfig)
 CurriculumSchema = mirror(CurriculumConfig)
 RunSchema = mirror(RunConfig, first=defaults(RolloutConfig, ROLLOUT_RUN_FIELDS))

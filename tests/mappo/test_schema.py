@@ -228,7 +228,8 @@ def test_every_preset_takes_every_opponent(hydra_context, preset):
     ],
 )
 def test_schema_has_every_field_and_default_of_its_dataclass(real, schema_type, also):
-    """Every field of `real`, and the `RolloutConfig` fields its group also holds."""
+    """Every field of `real` but those set from other keys, and the `RolloutConfig` fields
+    its group also holds."""
 
     def defaults(cls: type, names: tuple[str, ...] | None = None) -> dict:
         return {
@@ -238,6 +239,8 @@ def test_schema_has_every_field_and_default_of_its_dataclass(real, schema_type, 
         }
 
     expected = {**defaults(real), **defaults(RolloutConfig, also)}
+    for derived in schema.DERIVED_FIELDS.get(real, ()):
+        del expected[derived]
     got = {f.name: f.default for f in dataclasses.fields(schema_type) if f.name != "name"}
     assert got == expected
 
