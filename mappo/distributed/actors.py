@@ -223,22 +223,18 @@ def evaluate_weights(
     *,
     network: NetworkConfig,
     opponent: Policy | str,
-    label: str | None = None,
+    label: str,
     games: int,
     params: EnvParams,
     seed: int,
     simulator: SimulatorConfig | None = None,
 ) -> dict[str, float]:
-    """`eval/<label>/*` of a policy with `weights` against `opponent`, a bot name (its own
-    label by default) or a policy (a task: weights and policies come resolved)."""
+    """`eval/<label>/*` of a policy with `weights` against `opponent`, a bot name or a
+    policy (a task: weights and policies come resolved)."""
     torch.set_num_threads(1)
     policy = Policy(network).eval()
     policy.load_state_dict(weights)
     result = evaluate(policy, opponent, games=games, params=params, seed=seed, simulator=simulator)
-    if label is None:
-        if not isinstance(opponent, str):
-            raise ValueError("a policy opponent needs a label")
-        label = opponent
     return result.as_metrics(label)
 
 

@@ -29,7 +29,7 @@ from football_env.teams import TEAM_REGISTRY
 from mappo.checkpoint import load_policy
 from mappo.networks.policy import ACTION_SIZE, Policy
 from mappo.players import RCSS_TEAMS, SERVER_ONLY, check_action_size, rcss_script
-from mappo.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
+from mappo.simulator import BOTS_PLAY_SIMPLE, FOOTBALL_ENV, SimulatorConfig
 
 log = logging.getLogger(__name__)
 
@@ -131,10 +131,7 @@ def eval_opponents(
             raise TeamError(f"team {spec.label!r}: @nearest{spec.nearest} is for tournaments")
         check_source(spec)
         check_simulator(spec, simulator)
-    labels = [spec.label for spec in specs]
-    for label in labels:
-        if labels.count(label) > 1:
-            raise TeamError(f"team label {label!r} appears twice; give each team its own label")
+    check_unique_labels([spec.label for spec in specs])
     return specs
 
 
@@ -155,9 +152,8 @@ def check_contestant(contestant: Contestant, simulator: SimulatorConfig | None) 
     if isinstance(who, str):
         check_simulator(TeamSpec(contestant.label, who), simulator)
         return
-    size = ACTION_SIZE if simulator is None else simulator.action_size
     try:
-        check_action_size(who, size)
+        check_action_size(who, (simulator or FOOTBALL_ENV).action_size)
     except ValueError as error:
         raise TeamError(f"team {contestant.label!r}: {error}") from None
 
@@ -177,7 +173,7 @@ def check_simulator(spec: TeamSpec, simulator: SimulatorConfig | None) -> None:
     football_env bot in games of hybrid actions."""
     if rcss_script(spec.source) is not None and not _on_server(simulator):
         raise TeamError(f"team {spec.label!r}: {SERVER_ONLY}")
-    hybrid = simulator is not None and simulator.action_mode != "simple"
+    hybrid = (simulator or FOOTBALL_ENV).action_size != ACTION_SIZE
     if hybrid and spec.source in TEAM_REGISTRY:
         raise TeamError(f"team {spec.label!r}: {spec.source!r} {BOTS_PLAY_SIMPLE}")
 
@@ -190,6 +186,11 @@ def check_labels(labels: Sequence[str]) -> None:
     """At least two teams, each label once."""
     if len(labels) < 2:
         raise TeamError(f"a tournament needs at least two teams, got {list(labels)}")
+    check_unique_labels(labels)
+
+
+def check_unique_labels(labels: Sequence[str]) -> None:
+    """Each label once."""
     seen = set()
     for label in labels:
         if label in seen:

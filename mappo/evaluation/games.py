@@ -35,7 +35,7 @@ from mappo import metrics as M
 from mappo.evaluation.filters import ObservationFilter
 from mappo.networks.policy import Policy
 from mappo.players import Player, make_players, rcss_script
-from mappo.simulator import SimulatorConfig, make_vector_env
+from mappo.simulator import FOOTBALL_ENV, SimulatorConfig, make_vector_env
 
 # Called once per step with the state the actions were chosen in (`VectorEnv.snapshot`:
 # world frame, football_env's pitch; the server's true state mapped onto it) and the actions
@@ -173,7 +173,7 @@ def play_match(
         seed=seed,
         deterministic=deterministic,
         on_server=simulator is not None and simulator.name == "rcss",
-        action_size=2 if simulator is None else simulator.action_size,
+        action_size=(simulator or FOOTBALL_ENV).action_size,
     )  # before any server starts: `rcss_naive` off the server fails here
     env = make_vector_env(
         simulator, games, params, seed=seed, scripted=(rcss_script(home), rcss_script(away))

@@ -92,23 +92,24 @@ def test_ray_workers_each_own_a_server(ray_cluster) -> None:
     assert servers() == before
 
 
-def test_the_trainer_runs_on_the_server_from_the_command_line(tmp_path) -> None:
+def train_on_the_server(tmp_path: Path, *overrides: str) -> Path:
+    """`python -m mappo.train` of the smoke preset at 2v2 on the server, in tiny episodes
+    (25 cycles, one game, one evaluation game), with `overrides`; its output folder."""
     out = tmp_path / "run"
-    overrides = [
+    command = [
         "env=rcss_2v2",
         "experiment=smoke",
         "system=local",
-        "iterations=1",
         "system.games_per_worker=1",
         "system.fragment_length=25",
         "env.episode_length=25",
         "run.eval_games=1",
-        "run.eval_opponents=[naive]",
         "logger=disabled",
         f"hydra.run.dir={out}",
+        *overrides,
     ]
     done = subprocess.run(
-        [sys.executable, "-m", "mappo.train", *overrides],
+        [sys.executable, "-m", "mappo.train", *command],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -116,6 +117,11 @@ def test_the_trainer_runs_on_the_server_from_the_command_line(tmp_path) -> None:
         env={**os.environ, "WANDB_MODE": "disabled"},
     )
     assert done.returncode == 0, done.stderr[-3000:]
+    return out
+
+
+def test_the_trainer_runs_on_the_server_from_the_command_line(tmp_path) -> None:
+    out = train_on_the_server(tmp_path, "iterations=1", "run.eval_opponents=[naive]")
     checkpoint = load_checkpoint(out / "checkpoints")
     assert checkpoint["config"]["simulator"]["name"] == "rcss"
     assert checkpoint["config"]["env"]["team_sizes"] == [2, 2]
@@ -128,31 +134,13 @@ def test_hybrid_actions_train_and_evaluate_on_the_server(tmp_path) -> None:
     """`simulator.action_mode=hybrid` (the paper's 11 action values) from the command line:
     the policy's head has 11 outputs, it learns from server games against its Polyak copy
     and is evaluated against the server's naive team."""
-    out = tmp_path / "run"
-    overrides = [
-        "env=rcss_2v2",
-        "experiment=smoke",
+    out = train_on_the_server(
+        tmp_path,
         "simulator.action_mode=hybrid",
         "opponent=polyak",
-        "system=local",
         "iterations=2",
-        "system.games_per_worker=1",
-        "system.fragment_length=25",
-        "env.episode_length=25",
-        "run.eval_games=1",
         "run.eval_opponents=[rcss_naive]",
-        "logger=disabled",
-        f"hydra.run.dir={out}",
-    ]
-    done = subprocess.run(
-        [sys.executable, "-m", "mappo.train", *overrides],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "WANDB_MODE": "disabled"},
     )
-    assert done.returncode == 0, done.stderr[-3000:]
     trained = load_policy(out / "checkpoints")
     assert trained.network.action_size == 11
     assert trained.iteration == 2
