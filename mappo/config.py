@@ -15,10 +15,12 @@ from typing import Literal
 Activation = Literal["relu", "silu"]
 EncoderKind = Literal["attention", "feedforward"]
 EntropyEstimate = Literal["gaussian", "sample"]
+LRSchedule = Literal["constant", "linear"]
 
 ACTIVATIONS: tuple[Activation, ...] = ("relu", "silu")
 ENCODERS: tuple[EncoderKind, ...] = ("attention", "feedforward")
 ENTROPY_ESTIMATES: tuple[EntropyEstimate, ...] = ("gaussian", "sample")
+LR_SCHEDULES: tuple[LRSchedule, ...] = ("constant", "linear")
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,10 @@ class PPOConfig:
     - `clip`, `epochs`: the paper's values (0.1, 5).
     - `gamma`, `gae_lambda`: discount and GAE λ.
     - `lr`, `adam_eps`: Adam step size and epsilon (for policy and critic alike).
+    - `lr_schedule`, `lr_end_factor`: "constant" keeps `lr`; "linear" lowers it in a straight
+      line from `lr` at the start of the run to `lr * lr_end_factor` when the run is spent:
+      by updates (`iterations`) or by its wall-clock budget (`run.max_minutes`), whichever is
+      further on (`lr_at`).
     - `entropy_coef`, `value_coef`: weights of the entropy bonus and the value loss.
     - `max_grad_norm`: global gradient-norm clip per network.
     - `value_clip`: half-width of MAPPO's clipped value loss in normalised-value units (MAPPO
@@ -101,6 +107,8 @@ class PPOConfig:
     gamma: float = 0.99
     gae_lambda: float = 0.95
     lr: float = 5e-4
+    lr_schedule: LRSchedule = "constant"
+    lr_end_factor: float = 0.0
     adam_eps: float = 1e-5
     entropy_coef: float = 0.01
     value_coef: float = 1.0
@@ -126,6 +134,12 @@ class PPOConfig:
             value = getattr(self, name)
             if not value > 0:
                 raise ValueError(f"PPOConfig.{name} must be > 0, got {value}")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(
+                f"PPOConfig.lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}"
+            )
+        if not 0.0 <= self.lr_end_factor <= 1.0:
+            raise ValueError(f"PPOConfig.lr_end_factor must be in [0, 1], got {self.lr_end_factor}")
         for name in ("entropy_coef", "value_coef"):
             value = getattr(self, name)
             if value < 0:
@@ -134,3 +148,13 @@ class PPOConfig:
             value = getattr(self, name)
             if value is not None and not value > 0:
                 raise ValueError(f"PPOConfig.{name} must be > 0 or None, got {value}")
+
+    def lr_at(self, progress: float) -> float:
+        """The step size when a fraction `progress` of the run is spent (clamped to [0, 1]).
+
+            PPOConfig(lr=1e-3, lr_schedule="linear", lr_end_factor=0.1).lr_at(0.5)  # 5.5e-4
+        """
+        if self.lr_schedule == "constant":
+            return self.lr
+        spent = min(max(progress, 0.0), 1.0)
+        return self.lr * (1.0 - spent * (1.0 - self.lr_end_factor))

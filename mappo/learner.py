@@ -41,6 +41,7 @@ from mappo.metrics import (
     GRAD_NORM_POLICY,
     ITERATION,
     LEARN_AGENT_STEPS_PER_S,
+    LEARNING_RATE,
     POLICY_LAG,
     POLICY_LOSS,
     UPDATE_SECONDS,
@@ -131,9 +132,16 @@ class Learner:
 
     # -- update --------------------------------------------------------------------------
 
-    def update(self, trajectories: Sequence[Trajectory]) -> dict[str, float]:
-        """One PPO update (epochs × minibatches) on `trajectories`; returns metrics."""
+    def update(self, trajectories: Sequence[Trajectory], progress: float = 0.0) -> dict[str, float]:
+        """One PPO update (epochs × minibatches) on `trajectories`; returns metrics.
+
+        `progress`: the fraction of the run spent (`run_progress`), which sets the step size
+        of a scheduled learning rate (`PPOConfig.lr_at`)."""
         begin = time.perf_counter()
+        lr = self.ppo.lr_at(progress)
+        for optimizer in (self.policy_opt, self.critic_opt):
+            for group in optimizer.param_groups:
+                group["lr"] = lr
         batch = stack(trajectories, self.device)
         advantages, returns, values, raw_values = self._advantages(batch)
         stats: dict[str, list[float]] = {}
@@ -163,6 +171,7 @@ class Learner:
                 POLICY_LAG: float(np.mean(lag)),
                 UPDATE_SECONDS: elapsed,
                 LEARN_AGENT_STEPS_PER_S: steps / elapsed,
+                LEARNING_RATE: lr,
                 ENV_SHAPING: float(self.curriculum.shaping),
                 ENV_SCORING_RATE: self.curriculum.scoring_fraction,
                 ENV_RETURN: float(batch.rewards.mean()),

@@ -22,6 +22,7 @@ AGENT_STEPS: Final = "train/agent_steps"
 AGENT_STEPS_PER_S: Final = "train/agent_steps_per_s"
 LEARN_AGENT_STEPS_PER_S: Final = "train/learn_agent_steps_per_s"
 EPISODES: Final = "train/episodes"
+LEARNING_RATE: Final = "train/lr"  # the update's step size (PPOConfig.lr_schedule)
 POLICY_LAG: Final = "train/policy_lag"
 POLICY_LAG_MAX: Final = "train/policy_lag_max"  # largest lag in the update's batch
 DROPPED_FRAGMENTS: Final = "train/dropped_fragments"  # stale or surplus fragments dropped

@@ -90,6 +90,24 @@ class Deadline:
             )
 
 
+def run_progress(
+    version: int, iterations: int | None, seconds: float, max_minutes: float | None
+) -> float:
+    """The fraction of a run spent, in [0, 1]: by updates (`version` of `iterations`) or by
+    wall clock (`seconds` of `max_minutes`), whichever is further on; 0 with neither bound.
+    It drives the learning-rate schedule (`PPOConfig.lr_at`), so a resumed run, whose
+    version and clock come from its checkpoint, goes on where it stopped.
+
+        run_progress(50, 100, 600.0, 60.0)   # 0.5: half the updates, a sixth of the hour
+    """
+    spent = 0.0
+    if iterations:
+        spent = version / iterations
+    if max_minutes:
+        spent = max(spent, seconds / (60.0 * max_minutes))
+    return min(spent, 1.0)
+
+
 class Checkpointed(Protocol):
     """A runner as its `Checkpointer` sees it."""
 
@@ -204,6 +222,7 @@ class LocalRunner:
         self.league.on_learner_update(self.learner.weights(), self.learner.version)
         self.workers = [RolloutWorker.from_spec(spec, i) for i in range(spec.rollout.num_workers)]
         self.eval_opponents = load_eval_opponents(spec.run.eval_opponents, spec.simulator)
+        self.iterations: int | None = None  # the run's updates, once `run` is called
 
     @property
     def version(self) -> int:
@@ -229,7 +248,10 @@ class LocalRunner:
         begin = time.perf_counter()
         trajectories, metrics = self.collect()
         collected = time.perf_counter()
-        metrics.update(self.learner.update(trajectories))
+        progress = run_progress(
+            self.learner.version, self.iterations, self.clock.seconds(), self.run_config.max_minutes
+        )
+        metrics.update(self.learner.update(trajectories, progress))
         self.league.on_learner_update(self.learner.weights(), self.learner.version)
         metrics.update(self.league.metrics())
         steps = sum(t.agent_steps for t in trajectories)
@@ -256,6 +278,7 @@ class LocalRunner:
         """Iterate until the learner reaches `iterations` updates (resumed runs continue) or
         the run's clock passes `run.max_minutes`, whichever comes first."""
         history = []
+        self.iterations = iterations
         deadline = Deadline(self.run_config.max_minutes, self.clock.seconds)
         while self.learner.version < iterations and not deadline.expired():
             history.append(self.iterate())

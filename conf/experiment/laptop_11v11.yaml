@@ -44,6 +44,8 @@ env:
 
 ppo:
   lr: 5.0e-4
+  lr_schedule: linear  # to lr_end_factor x lr when run.max_minutes is spent
+  lr_end_factor: 0.1
   epochs: 2
   num_minibatches: 8
   entropy_coef: 0.0
@@ -52,8 +54,8 @@ curriculum:
   threshold: 1.0  # shaping stays on for the whole run (see laptop_2v2)
 
 system:
-  num_workers: 1
-  games_per_worker: 48
+  num_workers: 2  # one after the other in one process: two opponents per update
+  games_per_worker: 24
   fragment_length: 100
   chunk_length: 25
   device: cpu

@@ -185,11 +185,12 @@ class LearnerHost:
             self._published = Published(version, self.learner.shaping, ref)
         return self._published
 
-    def update(self, fragments: list[ray.ObjectRef]) -> UpdateResult:
-        """One PPO update on fragments given by reference (each a list of trajectories)."""
+    def update(self, fragments: list[ray.ObjectRef], progress: float = 0.0) -> UpdateResult:
+        """One PPO update on fragments given by reference (each a list of trajectories);
+        `progress`: the fraction of the run spent (`Learner.update`)."""
         begin = time.perf_counter()
         trajectories = [t for fragment in ray.get(fragments) for t in fragment]
-        metrics = self.learner.update(trajectories)
+        metrics = self.learner.update(trajectories, progress)
         published = self.publish()
         return UpdateResult(
             metrics=metrics,

@@ -56,6 +56,7 @@ from mappo.runner import (
     RunClock,
     load_worker_states,
     merge_worker_metrics,
+    run_progress,
 )
 from mappo.spec import ExperimentSpec
 
@@ -88,6 +89,7 @@ class RayRunner:
         self.system = system = system or RaySystemConfig()
         self.checkpoints = Checkpointer(out_dir, keep=spec.run.keep_checkpoints, config=config)
         self.clock = clock or RunClock()
+        self.iterations: int | None = None  # the run's updates, once `run` is called
         self.log_fn = log_fn
         self.eval_opponents = eval_teams = load_eval_opponents(
             spec.run.eval_opponents, spec.simulator
@@ -235,7 +237,10 @@ class RayRunner:
             batch = pool.gather(
                 learner_version=self.version, max_policy_lag=self.system.max_policy_lag
             )
-            update = self.learner_actor.update.remote([f.trajectories for f in batch])
+            progress = run_progress(
+                self.version, self.iterations, self.clock.seconds(), self.run_config.max_minutes
+            )
+            update = self.learner_actor.update.remote([f.trajectories for f in batch], progress)
             while not pool.wait(until=update):
                 pass
             try:
@@ -256,6 +261,7 @@ class RayRunner:
         Evaluations still running at the end are waited for; their `eval/*` metrics join the
         last iteration's (and are logged with it once more)."""
         history = []
+        self.iterations = iterations
         deadline = Deadline(self.run_config.max_minutes, self.clock.seconds)
         while self.version < iterations and not deadline.expired():
             history.append(self.iterate())

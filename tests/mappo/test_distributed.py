@@ -201,7 +201,8 @@ def holds_experience(value: Any) -> bool:
 
 @pytest.fixture(scope="module")
 def trained(ray_cluster, tmp_path_factory):
-    """Two workers, three updates, checkpoints every two, with `ray.get` spied on."""
+    """Two workers, three updates, checkpoints every two, a linear learning-rate schedule,
+    with `ray.get` spied on."""
     out_dir = tmp_path_factory.mktemp("ray_run")
     spy = GetSpy(ray.get)
     batch: list[Any] = []  # the driver-side handles of the trajectories of every update
@@ -215,7 +216,8 @@ def trained(ray_cluster, tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(ray, "get", spy)
         patch.setattr(WorkerPool, "gather", recording_gather)
-        runner = make_runner(RaySystemConfig(), out_dir=out_dir)
+        spec = make_spec(ppo=PPOConfig(lr=6e-4, lr_schedule="linear"))
+        runner = make_runner(RaySystemConfig(), spec=spec, out_dir=out_dir)
         try:
             history = runner.run(iterations=3)
             nodes = [spy.real(w.node.remote()) for w in runner.workers]
@@ -240,6 +242,8 @@ def test_connect_uses_the_running_instance(ray_cluster) -> None:
 def test_run_end_to_end(trained) -> None:
     history = trained["history"]
     assert [m[M.ITERATION] for m in history] == [1.0, 2.0, 3.0]
+    # the driver gives the learner actor the run's progress: 0, 1/3, 2/3 of the updates
+    assert [m[M.LEARNING_RATE] for m in history] == pytest.approx([6e-4, 4e-4, 2e-4])
     assert history[-1][M.AGENT_STEPS] == 3 * 2 * FRAGMENT_STEPS  # 2 fragments per update
     for metrics in history:
         assert 0 <= metrics[M.POLICY_LAG] <= metrics[POLICY_LAG_MAX] <= 4

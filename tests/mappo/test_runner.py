@@ -23,14 +23,14 @@ from mappo.checkpoint import (
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.evaluation.games import evaluate
 from mappo.networks.policy import Policy
-from mappo.runner import CLOCK_KEY, Deadline, LocalRunner, RunClock
+from mappo.runner import CLOCK_KEY, Deadline, LocalRunner, RunClock, run_progress
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 BOT = handcrafted_id("random")
 
 
-def make_spec(**overrides) -> ExperimentSpec:
+def make_spec(ppo: PPOConfig | None = None, **overrides) -> ExperimentSpec:
     """1v1 against `random`, 2 games of 50 steps per iteration, evaluation every 2nd;
     `overrides` are fields of `RolloutConfig` or `RunConfig`."""
     rollout = {"games_per_worker": 2, "fragment_length": 50, "chunk_length": 25}
@@ -46,7 +46,7 @@ def make_spec(**overrides) -> ExperimentSpec:
     return ExperimentSpec(
         env=EnvParams.for_team_size(1).replace(episode_length=50),
         network=NET,
-        ppo=PPOConfig(epochs=2),
+        ppo=ppo or PPOConfig(epochs=2),
         opponent=FixedConfig(team="random"),
         rollout=RolloutConfig(**rollout),
         run=RunConfig(**run),
@@ -55,9 +55,13 @@ def make_spec(**overrides) -> ExperimentSpec:
 
 
 def make_runner(
-    out_dir: Path | None, device: str = "cpu", clock: RunClock | None = None, **overrides
+    out_dir: Path | None,
+    device: str = "cpu",
+    clock: RunClock | None = None,
+    ppo: PPOConfig | None = None,
+    **overrides,
 ) -> LocalRunner:
-    return LocalRunner(make_spec(**overrides), out_dir=out_dir, device=device, clock=clock)
+    return LocalRunner(make_spec(ppo, **overrides), out_dir=out_dir, device=device, clock=clock)
 
 
 @pytest.fixture(scope="module")
@@ -289,6 +293,52 @@ def test_the_budget_stops_a_run_between_iterations() -> None:
     history = runner.run(iterations=50)  # 40 s before the first iteration, 80 s after it
     assert len(history) == 1
     assert runner.learner.version == 1
+
+
+def test_run_progress_is_the_further_of_updates_and_wall_clock() -> None:
+    assert run_progress(50, 100, 600.0, 60.0) == 0.5  # half the updates, a sixth of the hour
+    assert run_progress(10, 100, 1800.0, 60.0) == 0.5  # half the hour, a tenth of the updates
+    assert run_progress(10, None, 0.0, None) == 0.0  # no bound: the schedule stays at its start
+    assert run_progress(120, 100, 0.0, None) == 1.0  # never past the end
+
+
+LINEAR = PPOConfig(epochs=1, lr=1e-3, lr_schedule="linear", lr_end_factor=0.2)
+
+
+def test_a_linear_schedule_lowers_the_step_size_by_updates() -> None:
+    """Update k (k - 1 done of 4) steps with lr * (1 - (k - 1) / 4 * (1 - 0.2))."""
+    runner = make_runner(None, ppo=LINEAR, eval_every=0, checkpoint_every=0)
+    history = runner.run(iterations=4)
+    assert [m[M.LEARNING_RATE] for m in history] == pytest.approx([1e-3, 8e-4, 6e-4, 4e-4])
+    for optimizer in (runner.learner.policy_opt, runner.learner.critic_opt):
+        assert optimizer.param_groups[0]["lr"] == pytest.approx(4e-4)
+
+
+def test_a_linear_schedule_follows_the_wall_clock_budget_across_a_resume(tmp_path: Path) -> None:
+    """With a 10-minute budget and many updates to go the clock sets the step size, and a
+    resumed run goes on from its checkpoint's clock, not from the start of the schedule."""
+    now = [0.0]
+    clock = RunClock(now=lambda: now[0])
+    first = make_runner(tmp_path, clock=clock, ppo=LINEAR, max_minutes=10.0, eval_every=0)
+    now[0] += 300.0  # half the budget spent before the first update
+    (metrics,) = first.run(iterations=1)
+    assert metrics[M.LEARNING_RATE] == pytest.approx(1e-3 * (1 - 0.5 * 0.8))
+    now[0] += 150.0
+    first.save()  # the clock at 450 s
+    resumed = make_runner(None, ppo=LINEAR, max_minutes=10.0, eval_every=0)
+    resumed.clock = RunClock(now=lambda: now[0])
+    resumed.resume(tmp_path / "checkpoints")
+    (metrics,) = resumed.run(iterations=2)
+    assert metrics[M.LEARNING_RATE] == pytest.approx(1e-3 * (1 - 0.75 * 0.8))
+
+
+@pytest.mark.parametrize(
+    "field, value, match",
+    [("lr_schedule", "cosine", "lr_schedule"), ("lr_end_factor", 1.5, "lr_end_factor")],
+)
+def test_a_bad_schedule_is_one_error(field: str, value: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        PPOConfig(**{field: value})
 
 
 @pytest.mark.parametrize("minutes", [0.0, -1.0])
