@@ -42,9 +42,9 @@ TARGETS: dict[str, dict[str, float]] = {  # preset -> bot -> score to reach (iss
     "laptop_2v2": {"naive": 0.9, "teamwork": 0.8},
     "laptop_11v11": {"naive": 0.95, "teamwork": 0.85, "init": 0.65},
 }
-# the evaluation opponents reported where a run has them: the bots, and `init` (the team an
-# `init_from=` run started from, `run.eval_opponents`)
-TEAMS = ("random", "naive", "teamwork", "init")
+# the evaluation opponents reported where a run has them: the bots, `init` (the team an
+# `init_from=` run started from, `run.eval_opponents`) and the RoboCup server's naive team
+TEAMS = ("random", "naive", "teamwork", "init", "rcss_naive")
 BEATEN = 0.5  # a score above this beats the team
 
 
@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     played = {t for s in seeds for t in s.teams}
     curves = [
         curve(args.preset, histories, metric=M.eval_metric(team, "score"), x="hours")
-        for team in ("naive", "teamwork", "init")
+        for team in ("naive", "teamwork", "init", "rcss_naive")
         if team in played
     ]
     figure = plot_curves(curves, x="hours", path=args.out / f"learning_{args.preset}.png")

@@ -19,6 +19,9 @@ What happens in a step, in order:
    football_env does
 4. the observations (`rcss_bridge.contract.policy_io`) of both teams and the critic's global states
 
+`step` is `send` then `receive`: `RCSSVectorEnv` sends every game's commands before it waits
+for any, so the servers run their cycles at the same time.
+
 A side that `RcssEnvConfig.scripted` names is played by that scripted team (`NaivePlayer`,
 deciding from its own messages of the last cycle): its rows of `actions` are ignored.
 `played [P, 2]` holds the football_env `[move, rotate]` equivalents of every command the
@@ -69,6 +72,15 @@ logger = logging.getLogger(__name__)
 
 SIDES: tuple[Side, Side] = ("l", "r")
 FAILURES = (RcssError, OSError)  # RcssServerDied, RcssTimeout, RcssDisconnected, socket errors
+
+
+@dataclass(frozen=True)
+class _Sent:
+    """A cycle between `RcssGame.send` and `receive`."""
+
+    before: Truth  # the true state the actions were chosen in
+    turned: np.ndarray  # [P] the turn each command asked for, degrees
+    error: BaseException | None  # why sending failed (the episode ends in receive)
 
 
 @dataclass(frozen=True)
@@ -125,6 +137,7 @@ class RcssGame:
         self._started = False  # the server clock runs
         self._pending: list[str] = []  # trainer commands for the next cycle
         self._last: GameStep | None = None
+        self._sent: _Sent | None = None  # a cycle sent and not yet received
 
     # -- episode -------------------------------------------------------------------------
 
@@ -143,9 +156,20 @@ class RcssGame:
         return self._last
 
     def step(self, actions: np.ndarray, rng: np.random.Generator) -> GameStep:
-        """One cycle with `actions [P, A]` (A = 11 hybrid, 2 simple), home then away."""
+        """One cycle with `actions [P, A]` (A = 11 hybrid, 2 simple), home then away:
+        `send`, then `receive`."""
+        self.send(actions)
+        return self.receive(rng)
+
+    def send(self, actions: np.ndarray) -> None:
+        """The first half of `step`: check `actions [P, A]` and send their commands; the
+        server runs the cycle while the caller sends to other games' servers. A bad action
+        raises ValueError before anything is sent; a failure to send ends the episode in
+        `receive`."""
         if self.clients is None or self.truth is None or self._last is None:
             raise RuntimeError("step() before reset(), or after a failure without reset()")
+        if self._sent is not None:
+            raise RuntimeError("send() twice without receive()")
         size = A.HYBRID_SIZE if self.config.action_mode == "hybrid" else A.SIMPLE_SIZE
         actions = np.asarray(actions, dtype=np.float64)
         if actions.shape != (self.n_players, size):
@@ -154,13 +178,27 @@ class RcssGame:
             )
         if not np.isfinite(actions).all():
             raise ValueError("actions contain NaN or inf; nothing was sent")
-        before = self.truth
         turned = np.zeros(self.n_players)
         texts = [self._command(p, actions[p], turned) for p in range(self.n_players)]
         self.played = self.last_action.copy()
         trainer, self._pending = self._pending, []
+        error: BaseException | None = None
         try:
-            calls, missed = self._cycle(texts, trainer, turned)
+            self.clients.send(texts, trainer)
+        except FAILURES as failure:
+            error = failure
+        self._sent = _Sent(before=self.truth, turned=turned, error=error)
+
+    def receive(self, rng: np.random.Generator) -> GameStep:
+        """The second half of `step`: wait for the cycle `send` started and score it."""
+        sent, self._sent = self._sent, None
+        if sent is None:
+            raise RuntimeError("receive() without send()")
+        if sent.error is not None:
+            return self._fail(sent.error)
+        before = sent.before
+        try:
+            calls, missed = self._receive(sent.turned)
             goals = np.array(calls.goals, dtype=np.int64)
             reward = goal_rewards(
                 goals=calls.goals,
@@ -249,6 +287,7 @@ class RcssGame:
             self.clients.close()
         self.clients = None
         self.truth = None
+        self._sent = None
 
     def _fail(self, error: BaseException) -> GameStep:
         self._drop(error)
@@ -306,9 +345,15 @@ class RcssGame:
         """Run one server cycle and take in what it showed: the referee's calls and how
         many cycles the server ran without some client's commands."""
         assert self.clients is not None
+        self.clients.send(texts, trainer)
+        return self._receive(turned)
+
+    def _receive(self, turned: np.ndarray) -> tuple[RefereeCalls, int]:
+        """Wait for the cycle the clients sent and take it in (`_cycle`)."""
+        assert self.clients is not None
         missed = 0
         try:
-            cycle = self.clients.step(texts, trainer, timeout_s=self.config.step_timeout_s)
+            cycle = self.clients.receive(timeout_s=self.config.step_timeout_s)
         except RcssMissedCycle as skipped:
             cycle, missed = skipped.cycle, skipped.cycles
             logger.debug("rcss game: %s", skipped)

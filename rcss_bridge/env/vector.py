@@ -9,7 +9,8 @@ workers and evaluations run on the real server with football_env policies and bo
     env.close()
 
 One server per game, each started by the first `reset` (a few seconds each) and stopped by
-`close`; the games step one after another (each step waits for its server's cycle). Actions
+`close`; a step sends every game's commands, then waits for each game's cycle, so the servers
+run their cycles at the same time. Actions
 are football_env's `[move, rotate]` (`action_mode="simple"`, the default) or the paper's 11
 hybrid values (`action_mode="hybrid"`: five selectors, then powers and directions;
 `rcss_bridge.contract.actions`), `[B, N_team, action_space.shape[0]]` per team. `params`
@@ -118,8 +119,10 @@ class RCSSVectorEnv(BatchedEnv):
         done = np.zeros(b, dtype=bool)
         truncated = np.zeros(b, dtype=bool)
         final_score = np.zeros((b, 2), dtype=np.int64)
+        for g, game in enumerate(self.games):  # every server runs its cycle meanwhile
+            game.send(np.concatenate([home[g], away[g]]))
         for g, (game, rng) in enumerate(zip(self.games, self._rngs, strict=True)):
-            out = game.step(np.concatenate([home[g], away[g]]), rng)
+            out = game.receive(rng)
             rewards.append(out.reward)
             goals[g], final_score[g], done[g] = out.goals, out.score, out.done
             if out.failed is not None:

@@ -6,6 +6,8 @@
         cycle = clients.step([""] * 22, trainer=[commands.start()])
         cycle = clients.step([commands.dash(80)] * 22)
         latest(cycle.players[0], SenseBody)   # player 0's body state this cycle
+        clients.send([commands.dash(80)] * 22)  # step in two halves: the server runs its
+        cycle = clients.receive()               # cycle while the caller does other work
 
 One `step` sends every player's commands plus `(done)` (the trainer's commands one per datagram,
 then its `(done)`: with the eye on the server waits for it too), then waits until every client
@@ -130,6 +132,7 @@ class SyncClients:
         for client in self._all:
             self._selector.register(client.sock, selectors.EVENT_READ, client)
         self._current: Cycle | None = None
+        self._behind: list[int] | None = None  # between send and receive: (think)s before
         self._closed = False
 
     @classmethod
@@ -185,7 +188,14 @@ class SyncClients:
         timeout_s: float = STEP_TIMEOUT_S,
     ) -> Cycle:
         """Send each player's commands (e.g. `"(dash 80)"`, `""` for none) with `(done)`,
-        the trainer's commands, and wait for the next cycle."""
+        the trainer's commands, and wait for the next cycle: `send`, then `receive`."""
+        self.send(player_commands, trainer)
+        return self.receive(timeout_s=timeout_s)
+
+    def send(self, player_commands: Sequence[str], trainer: Sequence[str] = ()) -> None:
+        """The first half of `step`: send this cycle's commands and return at once, so that
+        several servers run their cycles while the caller sends to the others (`receive`
+        waits for the cycle)."""
         if len(player_commands) != len(self.players):
             raise ValueError(
                 f"{len(self.players)} player commands needed, got {len(player_commands)}"
@@ -194,10 +204,12 @@ class SyncClients:
             raise RcssError("the clients are closed")
         if self.trainer is None and trainer:
             raise ValueError("trainer commands given but no trainer is connected")
+        if self._behind is not None:
+            raise RcssError("send() twice without receive(): the cycle is still running")
         # (think)s already here mean the server ran cycles without us: those cycles' messages
         # are merged into this one and the step reports them as missed.
         self._pump(0.0)
-        behind = [len(client.batches) for client in self._stepped]
+        self._behind = [len(client.batches) for client in self._stepped]
         if self.trainer is not None:
             for command in trainer:
                 self._send(self.trainer, command)
@@ -205,6 +217,13 @@ class SyncClients:
                 self._send(self.trainer, commands.done())
         for player, command in zip(self.players, player_commands, strict=True):
             self._send(player, command + commands.done())
+
+    def receive(self, *, timeout_s: float = STEP_TIMEOUT_S) -> Cycle:
+        """The second half of `step`: wait (at most `timeout_s`) for the cycle that `send`
+        started and return what every client received in it."""
+        behind, self._behind = self._behind, None
+        if behind is None:
+            raise RcssError("receive() without send(): no cycle is running")
         deadline = time.monotonic() + timeout_s
         while True:
             waiting = [

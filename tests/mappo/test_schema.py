@@ -108,8 +108,9 @@ def test_every_group_option_composes_and_builds(hydra_context, override, fake_se
 
 
 @pytest.mark.parametrize("preset", options("experiment"))
-def test_every_preset_composes_and_builds(hydra_context, preset):
-    cfg = composed(f"experiment={preset}")
+def test_every_preset_composes_and_builds(hydra_context, preset, fake_server):
+    server = [f"simulator.binary={fake_server}"] if preset.startswith("rcss_") else []
+    cfg = composed(f"experiment={preset}", *server)
     assert cfg.name == preset
     if cfg.system.runner == "ray" and not ray_available():
         with pytest.raises(ConfigError, match=r"system\.runner"):
@@ -118,7 +119,13 @@ def test_every_preset_composes_and_builds(hydra_context, preset):
     built = schema.build(cfg)
     assert built.iterations >= 10
     # laptop_11v11 also names `init`, the init_from team, left out when there is none
-    bots = ("naive", "teamwork") if preset == "laptop_11v11" else ("random", "naive", "teamwork")
+    bots = {"laptop_11v11": ("naive", "teamwork")}.get(preset, ("random", "naive", "teamwork"))
+    if preset.startswith("rcss_"):  # the paper's section 5.5: hybrid actions, the server's team
+        bots = ("rcss_naive",)
+        assert built.spec.simulator.action_mode == "hybrid"
+        assert built.spec.network.action_size == 11
+        assert built.spec.env.episode_length == 400
+        assert isinstance(built.spec.opponent, PolyakConfig)
     assert built.spec.run.eval_opponents == bots
 
 
@@ -178,7 +185,8 @@ def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context
     assert 10 <= smoke.iterations <= 30  # a few minutes on 2 cores
     assert smoke.spec.network.hidden_size <= 64
     assert smoke.system.runner == "ray"
-    for preset in ("paper_polyak", "paper_league", "ablation_self_play", "ablation_feedforward"):
+    paper = ("paper_polyak", "paper_league", "ablation_self_play", "ablation_feedforward")
+    for preset in (*paper, "rcss_11v11_polyak"):
         cfg = composed(f"experiment={preset}")
         assert list(cfg.env.team_sizes) == [11, 11]
         assert cfg.system.num_workers == 10

@@ -278,6 +278,39 @@ def test_step_sends_commands_and_waits_for_the_next_cycle(fake):
         assert clients.cycles == 5
 
 
+def test_two_servers_run_their_cycles_between_send_and_receive(transcripts):
+    """`send` returns once the commands are out: both servers have their commands (and
+    run their cycles) before the caller waits for either."""
+    fakes = [FakeRcss(transcripts), FakeRcss(transcripts)]
+    try:
+        clients = [connect(fake, sizes=(1, 1)) for fake in fakes]
+        for c in clients:
+            c.send([commands.dash(50), commands.dash(60)])
+        for fake in fakes:  # both servers got their commands before anyone waited
+            deadline = time.monotonic() + 5.0
+            while fake.client("home 1").received[-1:] != ["(dash 50)(done)"]:
+                assert time.monotonic() < deadline
+                time.sleep(0.01)
+            assert fake.client("away 1").received[-1] == "(dash 60)(done)"
+        assert [c.receive().index for c in clients] == [1, 1]
+        assert [c.step(["", ""]).index for c in clients] == [2, 2]  # step still both halves
+        for c in clients:
+            c.close()
+    finally:
+        for fake in fakes:
+            fake.close()
+
+
+def test_send_and_receive_pair_up(fake):
+    with connect(fake, sizes=(1, 0), trainer=False) as clients:
+        with pytest.raises(RcssError, match="receive\\(\\) without send\\(\\)"):
+            clients.receive()
+        clients.send([""])
+        with pytest.raises(RcssError, match="send\\(\\) twice"):
+            clients.send([""])
+        assert clients.receive().index == 1
+
+
 def test_malformed_messages_are_logged_and_skipped(fake, caplog):
     with connect(fake, sizes=(1, 0), trainer=False) as clients:
         fake.extra = ["(see 3 ((f c) 1", b"\xff\xfe(think\x00", '(hear 3 referee "x)', "(ok move)"]

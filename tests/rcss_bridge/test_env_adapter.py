@@ -85,9 +85,9 @@ def test_the_vector_env_checks_the_whole_batch_before_stepping_any_game(monkeypa
     stepped: list[int] = []
 
     class Counting(StandInGame):
-        def step(self, actions: np.ndarray, rng: np.random.Generator) -> GameStep:
+        def send(self, actions: np.ndarray) -> None:
             stepped.append(id(self))
-            return super().step(actions, rng)
+            super().send(actions)
 
     monkeypatch.setattr(vector, "RcssGame", Counting)
     params = EnvParams.for_team_size(1).replace(episode_length=10)
@@ -103,3 +103,20 @@ def test_the_vector_env_checks_the_whole_batch_before_stepping_any_game(monkeypa
     assert stepped == []
     env.step(home, np.zeros((2, 1, 2)))
     assert len(stepped) == 2
+
+
+def test_the_vector_env_sends_to_every_game_before_it_waits_for_any(monkeypatch) -> None:
+    """The servers run their cycles at the same time: a step is every game's `send`, then
+    every game's `receive`, in game order."""
+    from rcss_bridge.env import vector
+
+    monkeypatch.setattr(vector, "RcssGame", StandInGame)
+    monkeypatch.setattr(StandInGame, "events", [])
+    params = EnvParams.for_team_size(1).replace(episode_length=10)
+    env = vector.RCSSVectorEnv(3, params, config=RcssEnvConfig(action_mode="simple"))
+    env.reset(seed=0)
+    games = [id(game) for game in env.games]
+    for _ in range(2):
+        env.step(np.zeros((3, 1, 2)), np.zeros((3, 1, 2)))
+    step = [("send", g) for g in games] + [("receive", g) for g in games]
+    assert StandInGame.events == step + step

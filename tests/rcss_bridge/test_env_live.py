@@ -211,14 +211,14 @@ def test_simple_rotate_turns_0_4_rad_and_missed_cycles_are_counted():
         assert np.diff(np.unwrap(headings)).mean() == pytest.approx(-0.4, abs=0.04)
         # a cycle the server ran without some client's commands: its messages are merged
         # and the step goes on, counting it
-        step = game.clients.step
+        receive = game.clients.receive
 
         def skipped(*args, **kwargs):
-            raise RcssMissedCycle(step(*args, **kwargs), ["home 1"])
+            raise RcssMissedCycle(receive(*args, **kwargs), ["home 1"])
 
-        game.clients.step = skipped  # type: ignore[method-assign]
+        game.clients.receive = skipped  # type: ignore[method-assign]
         _, _, _, truncations, infos = env.step(spin)
-        game.clients.step = step  # type: ignore[method-assign]
+        game.clients.receive = receive  # type: ignore[method-assign]
         assert infos["home_0"][MISSED_CYCLES] == 1
         assert not any(truncations.values())
         _, _, _, _, infos = env.step(spin)

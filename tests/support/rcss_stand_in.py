@@ -22,12 +22,14 @@ class StandInGame:
 
     fail_at: int | None = None
     received: ClassVar[list[tuple[int, ...]]] = []  # the shape of every step's actions
+    events: ClassVar[list[tuple[str, int]]] = []  # ("send" | "receive", id(game)) in order
 
     def __init__(self, config: RcssEnvConfig) -> None:
         self.params = config.params
         self.hybrid = config.action_mode == "hybrid"
         self.env = VectorFootballEnv(1, config.params)
         self.t = 0
+        self.sent: np.ndarray | None = None
         self.closed = False
 
     def reset(self, rng: np.random.Generator) -> GameStep:
@@ -36,6 +38,17 @@ class StandInGame:
         return self._step(out, done=False, failed=None)
 
     def step(self, actions: np.ndarray, rng: np.random.Generator) -> GameStep:
+        self.send(actions)
+        return self.receive(rng)
+
+    def send(self, actions: np.ndarray) -> None:
+        StandInGame.events.append(("send", id(self)))
+        self.sent = actions
+
+    def receive(self, rng: np.random.Generator) -> GameStep:
+        StandInGame.events.append(("receive", id(self)))
+        actions, self.sent = self.sent, None
+        assert actions is not None, "receive() without send()"
         self.t += 1
         StandInGame.received.append(actions.shape)
         if self.hybrid:  # [P, 11] -> [move, rotate]: the dash power and the turn moment
