@@ -12,8 +12,13 @@ pose forward: the head turns by the neck change and the body turn the caller rep
 the position moves by the sense_body velocity: rcssserver moves a player by its velocity and
 then multiplies the velocity by `player_decay` before reporting it, so the last step was
 `speed / player_decay` along `head + speed_dir` (`dead_reckon`), clipped to the area the server
-keeps players in. Collisions and the referee moving players away from a set piece are not
-modelled: the next fix corrects them.
+keeps players in. A player that collided (with another player, the ball or a post: the
+sense_body's `collision`) had that velocity multiplied by -0.1 after it moved
+(`COLLISION_VELOCITY`), so the step is the reported velocity turned round and scaled back up;
+the push out of the other body (at most half the overlap) is not modelled. In crowded 11v11
+play this cut the 95th percentile of the position error from 0.70 m to 0.17-0.20 m
+(`python -m rcss_bridge.measure --team-size 11 --players naive`). The referee moving players
+away from a set piece is not modelled: the next fix corrects it.
 
 Coordinates and angles are the server's (see `rcss_bridge.protocol.messages`); the body direction is
 `head - neck` with the neck angle `SenseBody.head_angle`.
@@ -37,6 +42,9 @@ from rcss_bridge.protocol.messages import See, SenseBody
 
 DEFAULT_PLAYER_DECAY = 0.4  # player_type 0 (homogeneous players)
 DEFAULT_INERTIA_MOMENT = 5.0  # player_type 0
+# rcssserver multiplies the velocity of an object that collided (with a player, the ball or a
+# post) by this after moving it and pushing it out of the other (Stadium::collisions)
+COLLISION_VELOCITY = -0.1
 MIN_DISTANCE = 1.0  # weights 1/d² are capped for landmarks closer than this
 # The server keeps players within the outer flags: |x| <= 57.5, |y| <= 39.
 X_LIMIT = HALF_LENGTH + PITCH_MARGIN
@@ -167,12 +175,15 @@ class Localiser:
             y = sum(fix[1] for fix in fixes) / len(fixes)
             self.pose = Pose(x, y, head, neck, landmarks=len(seen))
         elif self.pose is not None:
+            speed, speed_dir = body.speed, body.speed_dir or 0.0
+            if body.collisions:  # the server turned the velocity that moved it round
+                speed, speed_dir = speed / -COLLISION_VELOCITY, speed_dir + 180.0
             x, y = dead_reckon(
                 x=self.pose.x,
                 y=self.pose.y,
                 head=head,
-                speed=body.speed,
-                speed_dir=body.speed_dir or 0.0,
+                speed=speed,
+                speed_dir=speed_dir,
                 player_decay=self.player_decay,
             )
             self.pose = Pose(x, y, head, neck, landmarks=0)

@@ -130,7 +130,7 @@ def see_with(landmarks=(), lines=()) -> See:
     return See(time=1, landmarks=tuple(landmarks), lines=tuple(lines), ball=None, players=())
 
 
-def body_with(speed=0.0, speed_dir=0.0, neck=0.0) -> SenseBody:
+def body_with(speed=0.0, speed_dir=0.0, neck=0.0, collisions=()) -> SenseBody:
     return SenseBody(
         time=1,
         view_quality="high",
@@ -141,6 +141,7 @@ def body_with(speed=0.0, speed_dir=0.0, neck=0.0) -> SenseBody:
         speed=speed,
         speed_dir=speed_dir,
         head_angle=neck,
+        collisions=collisions,
     )
 
 
@@ -166,6 +167,23 @@ def test_no_pose_before_a_fix_then_reckoning():
     assert pose.body == pytest.approx(100.0)
     # moved 0.2 / 0.4 = 0.5 along head + speed_dir = 0, i.e. +x
     assert (pose.x, pose.y) == pytest.approx((1.5, 2.0))
+
+
+@pytest.mark.parametrize("hit", [("player",), ("ball",), ("post",), ("ball", "player")])
+def test_a_collision_reckons_with_the_velocity_the_server_turned_round(hit) -> None:
+    """rcssserver moved the player by v, pushed it out of what it hit and then multiplied
+    v by player_decay and by -0.1: a reported 0.02 backwards (head 0, speed_dir 180) means
+    it had moved 0.02 / 0.4 / 0.1 = 0.5 forwards."""
+    localiser = Localiser()
+    localiser.reset(x=1.0, y=2.0, body=0.0)
+    pose = localiser.update(body_with(speed=0.02, speed_dir=180.0, collisions=hit))
+    assert pose is not None
+    assert (pose.x, pose.y) == pytest.approx((1.5, 2.0))
+    # without a collision the same report is a step of 0.05 backwards
+    localiser.reset(x=1.0, y=2.0, body=0.0)
+    pose = localiser.update(body_with(speed=0.02, speed_dir=180.0))
+    assert pose is not None
+    assert (pose.x, pose.y) == pytest.approx((0.95, 2.0))
 
 
 def test_min_landmarks():
