@@ -152,7 +152,7 @@ class PPOConfig:
     def lr_at(self, progress: float) -> float:
         """The step size when a fraction `progress` of the run is spent (clamped to [0, 1]).
 
-            PPOConfig(lr=1e-3, lr_schedule="linear", lr_end_factor=0.1).lr_at(0.5)  # 5.5e-4
+        PPOConfig(lr=1e-3, lr_schedule="linear", lr_end_factor=0.1).lr_at(0.5)  # 5.5e-4
         """
         if self.lr_schedule == "constant":
             return self.lr

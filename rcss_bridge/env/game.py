@@ -199,6 +199,7 @@ class RcssGame:
         before = sent.before
         try:
             calls, missed = self._receive(sent.turned)
+            assert self.truth is not None  # _receive sets it or raises
             goals = np.array(calls.goals, dtype=np.int64)
             reward = goal_rewards(
                 goals=calls.goals,

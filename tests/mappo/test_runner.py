@@ -333,7 +333,7 @@ def test_a_linear_schedule_follows_the_wall_clock_budget_across_a_resume(tmp_pat
 
 
 @pytest.mark.parametrize(
-    "field, value, match",
+    ("field", "value", "match"),
     [("lr_schedule", "cosine", "lr_schedule"), ("lr_end_factor", 1.5, "lr_end_factor")],
 )
 def test_a_bad_schedule_is_one_error(field: str, value: object, match: str) -> None:

@@ -14,7 +14,6 @@ from football_env.parallel_env import OUTCOME, SCORE
 from football_env.params import HOME, EnvParams
 from rcss_bridge.env import parallel as rcss_env
 from rcss_bridge.env.config import RcssEnvConfig
-from rcss_bridge.env.game import GameStep
 from rcss_bridge.env.parallel import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEnv
 
 
