@@ -74,6 +74,8 @@ class VectorEnv(Protocol):
 
     params: EnvParams
     num_games: int
+    failures: int  # episodes a simulator fault cut short so far (0 in football_env)
+    missed_cycles: int  # server cycles run without some player's commands (0 here)
 
     @property
     def team_sizes(self) -> tuple[int, int]: ...
@@ -118,6 +120,8 @@ class BatchedEnv:
 
     params: EnvParams
     num_games: int
+    failures: int = 0  # episodes a simulator fault cut short so far: none in football_env
+    missed_cycles: int = 0  # server cycles run without some player's commands: none here
 
     @property
     def team_sizes(self) -> tuple[int, int]:

@@ -39,6 +39,10 @@ ENV_GOALS_FOR: Final = "env/goals_for_per_game"
 ENV_GOALS_AGAINST: Final = "env/goals_against_per_game"
 ENV_SCORING_RATE: Final = "env/scoring_game_fraction"
 ENV_SHAPING: Final = "env/shaping_on"
+# on the RoboCup server, per fragment: episodes a server fault cut short (truncated, not
+# ended) and cycles the servers ran without some player's commands (a stalled worker)
+ENV_SERVER_FAULTS: Final = "env/server_faults"
+ENV_MISSED_CYCLES: Final = "env/missed_cycles"
 ENV_RETURN: Final = "env/mean_step_reward"
 
 

@@ -88,6 +88,7 @@ class RolloutWorker:
         self.version = -1
         self._generator = torch.Generator().manual_seed(seed)
         self.env = make_vector_env(simulator, num_games, env_params, seed=seed)
+        self._on_server = simulator is not None and simulator.name == "rcss"
         check_action_size(self.policy, self.env.action_space.shape[0])
         self._out: VecStep = self.env.reset(seed=seed)
         self._starts = np.ones(num_games, dtype=bool)  # [B] the next step starts an episode
@@ -135,6 +136,7 @@ class RolloutWorker:
         if self.version < 0:
             raise RuntimeError("set_weights() before collect()")
         begin = time.perf_counter()
+        faults, missed = self.env.failures, self.env.missed_cycles
         if self._pending is not None and self._starts.all():
             self._apply_opponent(*self._pending)
             self._pending = None
@@ -166,6 +168,9 @@ class RolloutWorker:
             M.WORKER_AGENT_STEPS_PER_S: steps / elapsed,
             M.WORKER_GAMES: float(len(finished)),
         }
+        if self._on_server:
+            metrics[M.ENV_SERVER_FAULTS] = float(self.env.failures - faults)
+            metrics[M.ENV_MISSED_CYCLES] = float(self.env.missed_cycles - missed)
         if finished:
             metrics[M.ENV_GOALS_FOR] = float(np.mean([r.goals_for for r in finished]))
             metrics[M.ENV_GOALS_AGAINST] = float(np.mean([r.goals_against for r in finished]))

@@ -77,6 +77,7 @@ class RCSSVectorEnv(BatchedEnv):
         self.params = config.params
         self.num_games = num_games
         self.failures = 0  # episodes the server broke off
+        self.missed_cycles = 0  # cycles a server ran without some commands (GameStep's)
         self._seed = seed
         self._rngs = self._generators(seed)
         self.games = [RcssGame(config) for _ in range(num_games)]
@@ -124,6 +125,7 @@ class RCSSVectorEnv(BatchedEnv):
         for g, (game, rng) in enumerate(zip(self.games, self._rngs, strict=True)):
             out = game.receive(rng)
             rewards.append(out.reward)
+            self.missed_cycles += out.missed_cycles
             goals[g], final_score[g], done[g] = out.goals, out.score, out.done
             if out.failed is not None:
                 truncated[g] = True

@@ -22,6 +22,7 @@ from mappo.config import NetworkConfig, PPOConfig
 from mappo.evaluation.contestants import Contestant, TeamError, check_contestant
 from mappo.networks.policy import Policy
 from mappo.players import make_player
+from mappo.rollout import RolloutWorker
 from mappo.runner import LocalRunner
 from mappo.simulator import SimulatorConfig
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
@@ -111,6 +112,10 @@ def test_a_hybrid_run_trains_checkpoints_and_restores_its_head(monkeypatch, tmp_
     assert all(np.isfinite(h[M.POLICY_LOSS]) for h in history)
     assert set(StandInGame.received) == {(4, 11)}  # 2 + 2 players, 11 values each
     assert len(StandInGame.received) == 2 * 2 * 50  # 2 games, 2 updates of 50 steps
+    # the stand-in's server misses a cycle at each episode's third step: one per game and
+    # 50-step episode; no server died
+    assert [h[M.ENV_MISSED_CYCLES] for h in history] == [2.0, 2.0]
+    assert [h[M.ENV_SERVER_FAULTS] for h in history] == [0.0, 0.0]
 
     config = {"network": {k: v for k, v in dataclasses.asdict(NET).items() if k != "action_size"}}
     state = with_config({"learner": runner.learner.state_dict()}, config)
@@ -119,3 +124,26 @@ def test_a_hybrid_run_trains_checkpoints_and_restores_its_head(monkeypatch, tmp_
     trained = runner.learner.weights()
     for name, value in restored.policy.state_dict().items():
         torch.testing.assert_close(value, trained[name].cpu())
+
+
+def test_a_worker_on_the_server_reports_its_fragments_faults_and_missed_cycles(monkeypatch):
+    """Stand-in servers that die at every episode's fifth step and miss its third cycle:
+    50 steps of 2 games are 10 episodes each, every one cut short and missing a cycle."""
+    monkeypatch.setattr(vector, "RcssGame", StandInGame)
+    monkeypatch.setattr(StandInGame, "fail_at", 5)
+    network = dataclasses.replace(NET, action_size=HYBRID_SIZE)
+    worker = RolloutWorker(
+        env_params=PARAMS,
+        num_games=2,
+        network=network,
+        fragment_length=50,
+        chunk_length=25,
+        simulator=HYBRID,
+    )
+    worker.set_weights(Policy(network).state_dict(), version=0)
+    (trajectory,), metrics = worker.collect()
+    assert metrics[M.ENV_SERVER_FAULTS] == 20.0
+    assert metrics[M.ENV_MISSED_CYCLES] == 20.0
+    assert trajectory.truncated.sum() == 20
+    _, metrics = worker.collect()  # counts per fragment, not so far
+    assert metrics[M.ENV_SERVER_FAULTS] == 20.0

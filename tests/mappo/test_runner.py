@@ -81,6 +81,7 @@ def test_two_iterations_write_checkpoints(trained) -> None:
         out / "checkpoints" / checkpoint_name(1),
         out / "checkpoints" / checkpoint_name(2),
     ]
+    assert M.ENV_MISSED_CYCLES not in history[0]  # server counts only on the server
     for iteration, metrics in enumerate(history, start=1):
         assert metrics[M.ITERATION] == float(iteration)
         assert metrics[M.AGENT_STEPS] == 100.0 * iteration  # 2 games x 1 player x 50 steps
