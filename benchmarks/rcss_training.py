@@ -6,7 +6,7 @@ on rcssserver 19, the README's first command against the `rcss_2v2_polyak` prese
         system.games_per_worker=4:20"           # label=overrides:iterations
 
 Each run is `python -m mappo.train <overrides> iterations=N run.eval_every=0
-logger=disabled` in a fresh output folder (removed afterwards unless `--keep`). The rate is
+run.eval_opponents=[] logger=disabled` (no evaluation at all) in a fresh output folder (removed afterwards unless `--keep`). The rate is
 over the run's own clock (`seconds` in metrics.jsonl) from the end of its first update to the
 end of its last, so the servers' start and the first fragment are left out:
 
@@ -36,10 +36,9 @@ from pathlib import Path
 from mappo import metrics as M
 
 # label=overrides:iterations; the first is the reference of the "x first" column
-DEFAULT_RUNS = (
-    "README command (env=rcss_2v2, 1 game, paper network, 5 epochs)="
-    "env=rcss_2v2 system.games_per_worker=1:3",
-    "rcss_2v2_polyak (8 games, laptop network, 2 epochs, hybrid)=experiment=rcss_2v2_polyak:20",
+DEFAULT_RUNS = (  # the label ends at the first "="
+    "env:rcss_2v2, 1 game, paper network, 5 epochs=env=rcss_2v2 system.games_per_worker=1:3",
+    "rcss_2v2_polyak: 8 games, laptop network, 2 epochs, hybrid=experiment=rcss_2v2_polyak:20",
 )
 GOAL_FACTOR = 10.0
 ISSUE_RATE = (13.0, 15.0)  # learned agent-steps/s of the README command in issue 11
@@ -97,6 +96,7 @@ def train(run: Run, out: Path) -> Timing:
         *run.overrides,
         f"iterations={run.iterations}",
         "run.eval_every=0",
+        "run.eval_opponents=[]",  # no final evaluation either
         "logger=disabled",
         f"hydra.run.dir={out}",
     ]

@@ -20,9 +20,18 @@
 #   - 2 PPO epochs (as laptop_2v2) and half its learning rate, for a network that already
 #     plays.
 #   With these, 100 minutes (1,174 and 1,264 updates) from two 22-minute laptop_2v2 teams
-#   gave teams that beat both 2v2 teams at 11v11: 0.573 and 0.542 against the team each
-#   started from, 0.595 and 0.590 against the other (200 games each; the goal is 0.65),
-#   0.958 and 0.955 against naive, 0.897 and 0.850 against teamwork (README, Learning).
+#   gave teams that beat both 2v2 teams at 11v11, but by less than the goal: 0.573 and
+#   0.542 against the team each started from, 0.595 and 0.590 against the other (200
+#   games each; the goal is 0.65); the score against the start reached ~0.6 within 20
+#   minutes and stayed there.
+# - Hence the learning rate falls linearly to a tenth over the budget (ppo.lr_schedule),
+#   and two workers of 24 games each (stepped one after the other) play two league
+#   opponents per update instead of one. With these, 100 minutes (667 and 684 updates on a
+#   slower machine) from two 30-minute laptop_2v2 teams: 0.695 and 0.665 against the team
+#   each started from, 0.700 and 0.725 against the other (the best 2v2 team: 0.700 and
+#   0.665), 0.993 and 1.000 against naive, 0.998 and 0.995 against teamwork (200 games
+#   each; README, Learning). The score against the start rose while the rate fell (0.50-0.57
+#   in the first hour, 0.62-0.69 in the last 40 minutes); the two changes are not ablated.
 defaults:
   - override /env: 11v11  # spawn: formation (the kick-off spots of FORMATION_11)
   - override /network: attention
