@@ -6,9 +6,10 @@ on rcssserver 19, the README's first command against the `rcss_2v2_polyak` prese
         system.games_per_worker=4:20"           # label=overrides:iterations
 
 Each run is `python -m mappo.train <overrides> iterations=N run.eval_every=0
-run.eval_opponents=[] logger=disabled` (no evaluation at all) in a fresh output folder (removed afterwards unless `--keep`). The rate is
-over the run's own clock (`seconds` in metrics.jsonl) from the end of its first update to the
-end of its last, so the servers' start and the first fragment are left out:
+run.eval_opponents=[] logger=disabled` (no evaluation at all) in a fresh output folder
+(removed afterwards unless `--keep`). The rate is over the run's own clock (`seconds` in
+metrics.jsonl) from the end of its first update to the end of its last, so the servers'
+start and the first fragment are left out:
 
 - learned: agent-steps the learner trained on (the learning team's players) per second;
 - collect / learn: the mean seconds per update of the rollout worker's fragment and of the
