@@ -20,6 +20,7 @@ from rcss_bridge.env.parallel import MISSED_CYCLES, SERVER_ERROR, RCSSParallelEn
 @pytest.fixture
 def stand_in(monkeypatch: pytest.MonkeyPatch) -> type[StandInGame]:
     monkeypatch.setattr(rcss_env, "RcssGame", StandInGame)
+    monkeypatch.setattr(StandInGame, "fail_at", None)  # a test's setting ends with it
     return StandInGame
 
 
