@@ -16,9 +16,9 @@ keeps players in. A player that collided (with another player, the ball or a pos
 sense_body's `collision`) had that velocity multiplied by -0.1 after it moved
 (`COLLISION_VELOCITY`), so the step is the reported velocity turned round and scaled back up;
 the push out of the other body (at most half the overlap) is not modelled. In crowded 11v11
-play this cut the 95th percentile of the position error from 0.70 m to 0.17-0.20 m
-(`python -m rcss_bridge.measure --team-size 11 --players naive`). The referee moving players
-away from a set piece is not modelled: the next fix corrects it.
+play this cut the 95th percentile of the position error from 0.70-0.73 m to 0.12-0.23 m
+over seven games (`python -m rcss_bridge.measure --team-size 11 --players naive`). The
+referee moving players away from a set piece is not modelled: the next fix corrects it.
 
 Coordinates and angles are the server's (see `rcss_bridge.protocol.messages`); the body direction is
 `head - neck` with the neck angle `SenseBody.head_angle`.
