@@ -104,6 +104,11 @@ class VectorEnv(Protocol):
 
     def load_state_dict(self, saved: Mapping[str, Any]) -> VecStep: ...
 
+    def park(self) -> None:
+        """The caller will not step for a while (a learner update, an evaluation): keep what
+        runs the games alive until the next step (servers; nothing in football_env)."""
+        ...
+
     def close(self) -> None:
         """Stop what the env runs (processes, servers)."""
         ...
@@ -139,6 +144,9 @@ class BatchedEnv:
     def set_shaping(self, enabled: bool) -> None:
         """Switch the shaped reward terms on or off (the trainer's curriculum)."""
         self.params = self.params.replace(shaping=bool(enabled))
+
+    def park(self) -> None:
+        """No step for a while; nothing to keep alive here."""
 
     def close(self) -> None:
         """Stop what the env runs; nothing here."""

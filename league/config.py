@@ -111,7 +111,9 @@ class LeagueConfig:
 
 @dataclass(frozen=True)
 class FixedConfig:
-    """Every game against one handcrafted team (`football_env.teams` name)."""
+    """Every game against one handcrafted team: a `football_env.teams` name or, on the
+    RoboCup server, a team the env plays there (`rcss_naive`, an external team's
+    `ext=/path/to/start.sh`, `mappo.players.rcss_script`; the path is made absolute)."""
 
     NAME: ClassVar[str] = "fixed"
 
@@ -120,11 +122,18 @@ class FixedConfig:
 
     def __post_init__(self) -> None:
         from football_env.teams import TEAM_REGISTRY
+        from mappo.players import RCSS_TEAMS, rcss_script
+        from rcss_bridge.server.external import absolute, check_script, external_script
 
-        if self.team not in TEAM_REGISTRY:
+        if self.team not in TEAM_REGISTRY and rcss_script(self.team) is None:
             raise ValueError(
-                f"FixedConfig.team must be one of {sorted(TEAM_REGISTRY)}, got {self.team!r}"
+                f"FixedConfig.team must be one of {sorted(TEAM_REGISTRY)}, or on the RoboCup "
+                f"server {sorted(RCSS_TEAMS)} or ext=/path/to/start.sh, got {self.team!r}"
             )
+        script = external_script(self.team)
+        if script is not None:
+            check_script(script)  # a one-line ValueError
+            object.__setattr__(self, "team", absolute(self.team))
         _check_int("FixedConfig", "window", self.window, low=1)
 
 

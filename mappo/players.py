@@ -8,6 +8,8 @@ all games and carries their LSTM states.
 `rcss_naive` (`RCSS_TEAMS`) is the rcss naive team (`rcss_bridge.naive`): it plays on the
 RoboCup server only, where the env runs it from its players' own server messages
 (`RcssEnvConfig.scripted`); its `ScriptedPlayer` here only fills that side's ignored actions.
+So does an external RoboCup team, `ext=/path/to/start.sh` (`rcss_bridge.server.external`: a
+program of its own, e.g. helios-base), which the env launches against that side.
 """
 
 from __future__ import annotations
@@ -22,20 +24,24 @@ from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import Team, make_team
 from mappo.networks.policy import ACTION_SIZE, LSTMState, Policy
 from mappo.simulator import BOTS_PLAY_SIMPLE
+from rcss_bridge.server.external import external_script
 
 # Teams the RoboCup server env plays itself: evaluation name -> `RcssEnvConfig.scripted` name.
 RCSS_TEAMS: Final[dict[str, str]] = {"rcss_naive": "naive"}
 
 
 SERVER_ONLY: Final = (
-    "the rcss naive team plays on the RoboCup server only: set simulator.name=rcss "
-    "(simulator=SimulatorConfig(name='rcss'))"
+    "the rcss naive team and external teams (ext=) play on the RoboCup server only: set "
+    "simulator.name=rcss (simulator=SimulatorConfig(name='rcss'))"
 )
 
 
 def rcss_script(who: Policy | str) -> str | None:
-    """The `RcssEnvConfig.scripted` name of a server-side team name, else None."""
-    return RCSS_TEAMS.get(who) if isinstance(who, str) else None
+    """The `RcssEnvConfig.scripted` name of a server-side team (`rcss_naive`, or an external
+    team's `ext=PATH`, kept as it is), else None."""
+    if not isinstance(who, str):
+        return None
+    return who if external_script(who) is not None else RCSS_TEAMS.get(who)
 
 
 class Player(Protocol):

@@ -13,6 +13,9 @@ the games' results back to the league. `LocalRunner` passes the league itself; a
 a client of the league actor.
 
 The learning team plays home in every game (the canonical frames make the sides equivalent).
+On the RoboCup server a fixed opponent may be a team the env plays itself (`rcss_naive`, an
+external team's `ext=PATH`: `scripted_opponent`); the worker's games are built with it on the
+away side, and that opponent's `ScriptedPlayer` only fills the ignored actions.
 All games start together and last the same number of steps, so episodes stay aligned: a new
 opponent set with `set_opponent` takes over at the next episode start, and LSTM states reset
 for all games at once.
@@ -33,12 +36,13 @@ from football_env.observation import OBS_KEYS, obs_shapes
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import make_team
 from football_env.vector_env import VecStep
+from league.config import FixedConfig
 from league.core import LATEST_ID, GameResult, OpponentChoice, OpponentKind, Weights
 from mappo import metrics as M
 from mappo.checkpoint import to_arrays, to_tensors
 from mappo.config import NetworkConfig
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
-from mappo.players import BotPlayer, PolicyPlayer, check_action_size
+from mappo.players import BotPlayer, PolicyPlayer, ScriptedPlayer, check_action_size, rcss_script
 from mappo.simulator import SimulatorConfig, make_vector_env
 from mappo.spec import ExperimentSpec, check_chunks, check_sides
 from mappo.trajectory import Trajectory
@@ -51,7 +55,7 @@ class _Side:
     """One team of the worker's games: who plays it, and whether it learns from them."""
 
     team: int
-    player: PolicyPlayer | BotPlayer
+    player: PolicyPlayer | BotPlayer | ScriptedPlayer
     learning: bool  # its experience goes into trajectories
 
 
@@ -70,8 +74,10 @@ class RolloutWorker:
         seed: int = 0,
         worker_id: int = 0,
         simulator: SimulatorConfig | None = None,
+        scripted_opponent: str | None = None,
     ) -> None:
-        """`simulator` picks where the games run (`mappo.simulator`; football_env when None)."""
+        """`simulator` picks where the games run (`mappo.simulator`; football_env when None);
+        `scripted_opponent` names a server team (`rcss_script`) that plays the away side."""
         check_chunks(fragment_length, chunk_length)
         check_sides(both_sides, env_params.team_sizes)
         self.env_params = env_params
@@ -87,7 +93,10 @@ class RolloutWorker:
         self._opponent_key: tuple[str, int | None] | None = None
         self.version = -1
         self._generator = torch.Generator().manual_seed(seed)
-        self.env = make_vector_env(simulator, num_games, env_params, seed=seed)
+        self.scripted_opponent = scripted_opponent
+        self.env = make_vector_env(
+            simulator, num_games, env_params, seed=seed, scripted=(None, scripted_opponent)
+        )
         self._on_server = simulator is not None and simulator.name == "rcss"
         check_action_size(self.policy, self.env.action_space.shape[0])
         self._out: VecStep = self.env.reset(seed=seed)
@@ -110,6 +119,7 @@ class RolloutWorker:
             seed=spec.worker_seed(index),
             worker_id=index,
             simulator=spec.simulator,
+            scripted_opponent=scripted_opponent(spec),
         )
 
     # -- configuration -------------------------------------------------------------------
@@ -132,7 +142,8 @@ class RolloutWorker:
     # -- collection ----------------------------------------------------------------------
 
     def collect(self) -> tuple[list[Trajectory], dict[str, float]]:
-        """Play `fragment_length` steps in every game; one trajectory per learning side."""
+        """Play `fragment_length` steps in every game; one trajectory per learning side. The
+        env is parked at the end (`VectorEnv.park`) until the next collect steps it."""
         if self.version < 0:
             raise RuntimeError("set_weights() before collect()")
         begin = time.perf_counter()
@@ -155,6 +166,7 @@ class RolloutWorker:
                 buf.truncated[t] = self._out.truncated
                 res.extend(self._results(side.team))
             self._starts = self._out.done.copy()
+        self.env.park()  # the learner's turn: a server would give up on idle clients in 25 s
         trajectories = []
         for buf, res, side in zip(buffers, results, learners, strict=True):
             for key, value in self._out.global_state[side.team].items():
@@ -223,7 +235,7 @@ class RolloutWorker:
             if isinstance(side.player, PolicyPlayer):
                 h, c = saved["lstm"]
                 side.player.lstm = (h.clone(), c.clone())
-            else:
+            elif isinstance(side.player, BotPlayer):
                 side.player.team.load_state_dict(to_arrays(saved["bot"]))
 
     # -- internals -----------------------------------------------------------------------
@@ -238,7 +250,18 @@ class RolloutWorker:
         return _Side(team, player, learning)
 
     def _apply_opponent(self, choice: OpponentChoice, weights: Weights | None) -> None:
-        if choice.kind is OpponentKind.HANDCRAFTED:
+        script = rcss_script(choice.team_name or "")
+        if choice.kind is OpponentKind.HANDCRAFTED and script is not None:
+            if script != self.scripted_opponent:
+                raise ValueError(
+                    f"opponent {choice.team_name!r} plays in the env: this worker's games "
+                    f"were built for {self.scripted_opponent!r}"
+                )
+            size = self.env_params.team_sizes[AWAY]
+            shape = self.env.action_space.shape[0]
+            player = ScriptedPlayer(num_games=self.num_games, team_size=size, action_size=shape)
+            away = _Side(AWAY, player, learning=False)
+        elif choice.kind is OpponentKind.HANDCRAFTED:
             assert choice.team_name is not None
             bot = make_team(choice.team_name, self.env_params, AWAY, seed=self.seed + 1)
             away = _Side(AWAY, BotPlayer(bot), learning=False)
@@ -318,7 +341,15 @@ def _side_state(side: _Side) -> dict[str, Any]:
     if isinstance(side.player, PolicyPlayer):
         h, c = side.player.lstm
         return {"lstm": [h.clone(), c.clone()]}
-    return {"bot": to_tensors(side.player.team.state_dict())}
+    if isinstance(side.player, BotPlayer):
+        return {"bot": to_tensors(side.player.team.state_dict())}
+    return {}  # a server team: the env plays it, and restarts its games on resume
+
+
+def scripted_opponent(spec: ExperimentSpec) -> str | None:
+    """The server team (`rcss_script`) a run's fixed opponent is, if it is one."""
+    team = getattr(spec.opponent, "team", None)
+    return rcss_script(team) if isinstance(spec.opponent, FixedConfig) and team else None
 
 
 class LeagueClient(Protocol):

@@ -50,6 +50,7 @@ from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.evaluation.contestants import TeamError, eval_opponents, with_init_team
 from mappo.networks.policy import ACTION_SIZE
+from mappo.players import SERVER_ONLY, rcss_script
 from mappo.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.wandb_logger import WandbConfig
@@ -297,8 +298,13 @@ def build(cfg: DictConfig) -> TrainSettings:
 
 
 def check_action_mode(simulator: SimulatorConfig, opponent: SchemeConfig) -> None:
-    """A `ConfigError` for handcrafted opponents in games of hybrid actions (they play
+    """A `ConfigError` for a server team (`rcss_naive`, `ext=`) as the fixed opponent off the
+    server, and for football_env's handcrafted opponents in games of hybrid actions (they play
     `[move, rotate]`)."""
+    if isinstance(opponent, FixedConfig) and rcss_script(opponent.team) is not None:
+        if simulator.name != "rcss":
+            raise ConfigError(f"opponent.team: {opponent.team!r}: {SERVER_ONLY}")
+        return  # the server plays it, in any action mode
     if simulator.action_size == ACTION_SIZE:
         return
     if isinstance(opponent, FixedConfig):

@@ -5,8 +5,10 @@
 
 `source` is a handcrafted team (`random`, `naive`, `teamwork`; on the RoboCup server also
 `rcss_naive`, the rcss naive team that the server env plays from its own messages,
-`mappo.players.RCSS_TEAMS`) or a checkpoint file or folder (a training run's output folder
-means its `checkpoints/`); the label names the team in every table (default: the whole text);
+`mappo.players.RCSS_TEAMS`, and external RoboCup teams, `ext=/path/to/start.sh`, programs of
+their own such as helios-base that the env launches, `rcss_bridge.server.external`) or a
+checkpoint file or folder (a training run's output folder means its `checkpoints/`); the
+label names the team in every table (default: the whole text; `helios:ext=/opt/h/start.sh`);
 `@nearestK` shows the team only the K other players nearest the ball
 (`mappo.evaluation.filters`). On the Hydra command line `=` inside a list needs quotes, so
 `label:source` means the same. A checkpoint plays at the tournament's team size whatever size
@@ -30,6 +32,7 @@ from mappo.checkpoint import load_policy
 from mappo.networks.policy import ACTION_SIZE, Policy
 from mappo.players import RCSS_TEAMS, SERVER_ONLY, check_action_size, rcss_script
 from mappo.simulator import BOTS_PLAY_SIMPLE, FOOTBALL_ENV, SimulatorConfig
+from rcss_bridge.server.external import absolute, check_script, external_script
 
 log = logging.getLogger(__name__)
 
@@ -51,14 +54,17 @@ class TeamSpec:
 
     @property
     def is_bot(self) -> bool:
-        """A handcrafted team (football_env's or `RCSS_TEAMS`), not a checkpoint."""
-        return self.source in TEAM_REGISTRY or self.source in RCSS_TEAMS
+        """A handcrafted team (football_env's, `RCSS_TEAMS` or an external team), not a
+        checkpoint."""
+        return self.source in TEAM_REGISTRY or rcss_script(self.source) is not None
 
 
 def parse_team(text: str) -> TeamSpec:
     """`[label=]source[@nearestK]` (or `label:source`): "naive" -> TeamSpec("naive", "naive"),
     "league=runs/a@nearest3" -> TeamSpec("league", "runs/a", 3)."""
     entry = text.strip()
+    if external_script(entry) is not None:  # `ext=PATH`, no label: the `=` is not one
+        return TeamSpec(label=entry, source=absolute(entry))
     cuts = [i for i in (entry.find(sep) for sep in _LABEL_SEPARATORS) if i >= 0]
     label, rest = (entry[: min(cuts)], entry[min(cuts) + 1 :]) if cuts else (None, entry)
     match = _NEAREST.match(rest)
@@ -67,7 +73,9 @@ def parse_team(text: str) -> TeamSpec:
         raise TeamError(f"team {text!r}: the label before {entry[min(cuts)]!r} is empty")
     if not source:
         raise TeamError(f"team {text!r} names no team or checkpoint")
-    return TeamSpec(label=entry if label is None else label.strip(), source=source, nearest=nearest)
+    return TeamSpec(
+        label=entry if label is None else label.strip(), source=absolute(source), nearest=nearest
+    )
 
 
 @dataclass(frozen=True)
@@ -159,17 +167,25 @@ def check_contestant(contestant: Contestant, simulator: SimulatorConfig | None) 
 
 
 def check_source(spec: TeamSpec) -> None:
-    """A handcrafted team or an existing path (whether it holds a checkpoint is checked when
-    it is loaded); `TeamError` otherwise."""
+    """A handcrafted team, an external team's executable start script or an existing path
+    (whether it holds a checkpoint is checked when it is loaded); `TeamError` otherwise."""
+    script = external_script(spec.source)
+    if script is not None:
+        try:
+            check_script(script)
+        except ValueError as error:
+            raise TeamError(f"team {spec.label!r}: {error}") from None
+        return
     if not spec.is_bot and not Path(spec.source).exists():
         raise TeamError(
             f"team {spec.label!r}: {spec.source!r} is not one of the handcrafted teams "
-            f"{[*TEAM_REGISTRY, *RCSS_TEAMS]} and no checkpoint file or folder exists there"
+            f"{[*TEAM_REGISTRY, *RCSS_TEAMS]} nor an external team (ext=/path/to/start.sh), and "
+            "no checkpoint file or folder exists there"
         )
 
 
 def check_simulator(spec: TeamSpec, simulator: SimulatorConfig | None) -> None:
-    """`TeamError` for a server-only team (`rcss_naive`) off the server, and for a
+    """`TeamError` for a server-only team (`rcss_naive`, `ext=`) off the server, and for a
     football_env bot in games of hybrid actions."""
     if rcss_script(spec.source) is not None and not _on_server(simulator):
         raise TeamError(f"team {spec.label!r}: {SERVER_ONLY}")

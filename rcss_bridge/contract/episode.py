@@ -10,6 +10,9 @@ and rewards, as pure functions of server-frame arrays.
   velocity, the ball moved and stopped, `recover` (stamina), `start` on a fresh server, then
   `change_mode play_on`: one cycle, play runs on at once.
 - Goals: the referee's `goal_l_N` / `goal_r_N` calls (`referee_calls`).
+- Parking (`restore_commands`): a game left unstepped for a while runs cycles without
+  commands; the trainer then puts every player and the ball back where they were, moving as
+  they were, in the play mode they were in (`play_mode`: the referee's last call).
 - Set pieces: while they are skipped (`skips_set_pieces`: `set_pieces="skip"`, or `"auto"`
   while shaping is on) every restart the referee calls is undone by the trainer in the next
   cycle (`restart_commands`): after the ball left the pitch (kick-in, corner, goal kick) it is
@@ -135,6 +138,24 @@ def reset_commands(*, placement: Placement, keys: Sequence[PlayerKey], start: bo
     ]
 
 
+def restore_commands(*, truth: Truth, keys: Sequence[PlayerKey], mode: PlayMode) -> list[str]:
+    """The trainer's commands that put every player and the ball back where `truth` has
+    them, moving as they were, and the play mode back to `mode`: they undo the cycles a parked
+    game ran without commands (`RcssGame.park`)."""
+    moves = [
+        commands.move_player(team, unum, float(x), float(y), float(body), float(vx), float(vy))
+        for (team, unum), (x, y), body, (vx, vy) in zip(
+            keys, truth.pos, truth.body, truth.vel, strict=True
+        )
+    ]
+    (x, y), (vx, vy) = truth.ball_pos, truth.ball_vel
+    return [
+        *moves,
+        commands.move_ball(float(x), float(y), float(vx), float(vy)),
+        commands.change_mode(mode),
+    ]
+
+
 @dataclass(frozen=True)
 class RefereeCalls:
     """What the referee called in one cycle: goals by side (left, right) and the restart
@@ -162,6 +183,16 @@ def referee_calls(messages: Sequence[Message]) -> RefereeCalls:
         else:
             restart = event.play_mode
     return RefereeCalls((goals[0], goals[1]), restart)
+
+
+def play_mode(messages: Sequence[Message], current: PlayMode) -> PlayMode:
+    """The play mode after the referee's calls among `messages` (`current` without any)."""
+    for message in messages:
+        if isinstance(message, Hear):
+            event = referee_event(message)
+            if event is not None and event.play_mode is not None:
+                current = event.play_mode
+    return current
 
 
 def skips_set_pieces(*, set_pieces: SetPieces, shaping: bool) -> bool:

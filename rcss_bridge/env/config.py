@@ -10,9 +10,12 @@ the shaped rewards. Its physics constants play no part: the server has its own.
                            action_mode="simple")
     config = RcssEnvConfig(scripted=(None, "naive"))   # away: the rcss naive team
 
-`scripted` names, per team (home, away), a scripted rcss team that plays that side from its
-players' own server messages (`SCRIPTS`: "naive" is `rcss_bridge.naive.NaivePlayer`); the
-env ignores the actions given for a scripted side.
+`scripted` names, per team (home, away), who plays that side instead of the caller's actions
+(the env ignores the actions given for it): a scripted rcss team playing from its players' own
+server messages (`SCRIPTS`: "naive" is `rcss_bridge.naive.NaivePlayer`), or an external
+RoboCup team, `"ext=/path/to/start.sh"` (`rcss_bridge.server.external`; at most one side):
+
+    config = RcssEnvConfig(scripted=(None, "ext=/opt/helios-base/src/start.sh"))
 """
 
 from __future__ import annotations
@@ -25,13 +28,14 @@ from rcss_bridge.contract.actions import ACTION_MODES, ActionMode
 from rcss_bridge.contract.episode import SET_PIECE_OPTIONS, SetPieces
 from rcss_bridge.contract.observe import VISIONS, Vision
 from rcss_bridge.protocol.commands import VIEW_WIDTHS
+from rcss_bridge.server.external import EXTERNAL_PREFIX, check_script, external_script
 from rcss_bridge.server.process import ServerConfig
 
 ViewWidth: TypeAlias = Literal["narrow", "normal", "wide"]
 VIEW_PERIODS: dict[str, int] = {"narrow": 1, "normal": 2, "wide": 3}  # cycles between sees
 TEAM_NAMES = ("home", "away")
-Script: TypeAlias = Literal["naive"]
-SCRIPTS: tuple[Script, ...] = ("naive",)  # scripted rcss teams (`rcss_bridge.naive`)
+Script: TypeAlias = str  # a SCRIPTS name or EXTERNAL_PREFIX + a start script's path
+SCRIPTS: tuple[str, ...] = ("naive",)  # scripted rcss teams (`rcss_bridge.naive`)
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,7 @@ class RcssEnvConfig:
     kick_power: float = 100.0  # `simple` mode's kick when the ball is kickable
     goalies: bool = False  # unum 1 connects as goalie (no action catches, though)
     teams: tuple[str, str] = TEAM_NAMES  # server team names of home (left) and away (right)
-    scripted: tuple[Script | None, Script | None] = (None, None)  # per team: a SCRIPTS name
+    scripted: tuple[Script | None, Script | None] = (None, None)  # per team: SCRIPTS or ext=
     server: ServerConfig = field(default_factory=ServerConfig)
     step_timeout_s: float = 5.0  # per cycle; the server gives up on a client after 1.25 s
     connect_timeout_s: float = 20.0
@@ -64,10 +68,24 @@ class RcssEnvConfig:
         if len(self.scripted) != len(TEAM_NAMES):
             raise ValueError(f"scripted must be (home, away), got {self.scripted!r}")
         for team, script in zip(TEAM_NAMES, self.scripted, strict=True):
-            if script is not None and script not in SCRIPTS:
-                raise ValueError(f"scripted {team} team must be one of {SCRIPTS}, got {script!r}")
+            path = external_script(script)
+            if path is not None:
+                check_script(path)
+            elif script is not None and script not in SCRIPTS:
+                raise ValueError(
+                    f"scripted {team} team must be one of {SCRIPTS} or {EXTERNAL_PREFIX}PATH, "
+                    f"got {script!r}"
+                )
+        if all(external_script(script) for script in self.scripted):
+            raise ValueError("at most one side can be an external team")
         if not isinstance(self.params, EnvParams):
             raise TypeError(f"params must be an EnvParams, got {type(self.params).__name__}")
+
+    @property
+    def externals(self) -> tuple[str | None, str | None]:
+        """Per team (home, away): the start script of an external team, else None."""
+        home, away = (external_script(script) for script in self.scripted)
+        return home, away
 
     @property
     def view_period(self) -> int:

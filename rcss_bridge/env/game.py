@@ -27,6 +27,12 @@ deciding from its own messages of the last cycle): its rows of `actions` are ign
 `played [P, 2]` holds the football_env `[move, rotate]` equivalents of every command the
 last step sent, a scripted side's included.
 
+A side named `"ext=/path/to/start.sh"` is an external RoboCup team (`ExternalTeam`): its own
+program, launched against this server when the clients connect (and again after a restart),
+stopped by `close` and after a failure. The trainer places its players at every kick-off
+like any others; the env sees them only in the trainer's true state, so that side's
+observations are not its players' views and its `played` rows are zero.
+
 Failures: a dead server, a timeout or a refused datagram ends the episode (`GameStep.failed`
 says why, with the last observations and zero rewards); `reset` then restarts the server on
 new ports and connects again. Missed cycles (`RcssMissedCycle`: the server ran a cycle without
@@ -48,9 +54,11 @@ from rcss_bridge.contract.episode import (
     Placement,
     RefereeCalls,
     goal_rewards,
+    play_mode,
     referee_calls,
     reset_commands,
     restart_commands,
+    restore_commands,
     shaped_rewards,
     skips_set_pieces,
     spawn,
@@ -64,8 +72,10 @@ from rcss_bridge.perception.localisation import Localiser
 from rcss_bridge.perception.see import SeenWorld, seen_world
 from rcss_bridge.protocol import commands
 from rcss_bridge.protocol.messages import Message, See, SeeGlobal, SenseBody, Side
+from rcss_bridge.protocol.playmodes import PlayMode
 from rcss_bridge.server.clients import RcssMissedCycle, RcssTimeout, SyncClients, latest
 from rcss_bridge.server.endpoint import ClientEndpoint
+from rcss_bridge.server.external import ExternalTeam
 from rcss_bridge.server.process import RcssError, RcssServer
 
 logger = logging.getLogger(__name__)
@@ -126,6 +136,19 @@ class RcssGame:
             for team, members in enumerate(self.members)
             for _ in members
         ]  # [P] the scripted players
+        self.guest: ExternalTeam | None = None  # an external team's program, if one plays
+        for team, script in enumerate(self.config.externals):
+            if script is not None:
+                size = self.params.team_sizes[team]
+                self.guest = ExternalTeam(script, name=self.config.teams[team], size=size)
+        self.ours = np.array(
+            [
+                p
+                for team, members in enumerate(self.members)
+                if self.config.externals[team] is None
+                for p in members
+            ]
+        )  # [P_ours] the players these clients play, in SyncClients order
         self.speed = np.zeros(p)  # [P] speed in the last sense_body
         self.turns = np.zeros(p, dtype=np.int64)  # [P] turns the server has executed
         self.owed = np.zeros(p)  # [P] simple mode: rotation not yet turned, degrees
@@ -138,11 +161,17 @@ class RcssGame:
         self._pending: list[str] = []  # trainer commands for the next cycle
         self._last: GameStep | None = None
         self._sent: _Sent | None = None  # a cycle sent and not yet received
+        self.mode = PlayMode.BEFORE_KICK_OFF  # the play mode, from the referee's calls
+        self._parked: Truth | None = None  # the state `park` left the game in
+        self._park_error: BaseException | None = None  # a failure while parked
 
     # -- episode -------------------------------------------------------------------------
 
     def reset(self, rng: np.random.Generator) -> GameStep:
         """A fresh episode (starting or restarting the server first if needed)."""
+        self.unpark()
+        if self._park_error is not None:
+            self._drop(self._park_error)
         try:
             if self.clients is None:
                 self._connect()
@@ -178,13 +207,18 @@ class RcssGame:
             )
         if not np.isfinite(actions).all():
             raise ValueError("actions contain NaN or inf; nothing was sent")
+        self.unpark()
+        if self._park_error is not None:  # the server failed while parked
+            failed, self._park_error = self._park_error, None
+            self._sent = _Sent(before=self.truth, turned=np.zeros(self.n_players), error=failed)
+            return
         turned = np.zeros(self.n_players)
         texts = [self._command(p, actions[p], turned) for p in range(self.n_players)]
         self.played = self.last_action.copy()
         trainer, self._pending = self._pending, []
         error: BaseException | None = None
         try:
-            self.clients.send(texts, trainer)
+            self._send(texts, trainer)
         except FAILURES as failure:
             error = failure
         self._sent = _Sent(before=self.truth, turned=turned, error=error)
@@ -229,11 +263,54 @@ class RcssGame:
         self._last = self._output(reward, goals, done=done, missed=missed)
         return self._last
 
+    def park(self) -> None:
+        """The caller will not step for a while (a learner update, an evaluation): from now
+        on `keep_alive` runs the server's cycles without commands, so that it does not give
+        up on the clients, and the next `send` first puts everything back as it was (the
+        trainer moves players and ball and restores the play mode, `restore_commands`).
+        Stamina recovers meanwhile; what the parked cycles showed is dropped."""
+        if self.clients is None or self.truth is None or self._sent is not None:
+            return
+        if self._parked is None:
+            try:
+                self.clients.park()
+            except FAILURES as error:
+                self._park_error = error
+            self._parked = self.truth
+
+    def keep_alive(self) -> None:
+        """While parked: answer the server's waiting cycles (a failure ends the episode at
+        the next step). Safe to call from another thread than the one that steps."""
+        if self._parked is None or self._park_error is not None or self.clients is None:
+            return
+        try:
+            self.clients.keep_alive()
+        except FAILURES as error:
+            self._park_error = error
+
+    def unpark(self) -> None:
+        """End `park` (the next `send` does it too): wait for the server's next cycle and
+        queue the trainer's commands that restore the parked state."""
+        parked, self._parked = self._parked, None
+        if parked is None or self._park_error is not None or self.clients is None:
+            return
+        try:
+            self.clients.unpark(timeout_s=self.config.step_timeout_s)
+        except FAILURES as error:
+            self._park_error = error
+            return
+        restore = restore_commands(truth=parked, keys=self.keys, mode=self.mode)
+        self._pending = [*restore, *self._pending]
+
     def close(self) -> None:
         """Disconnect and stop the server; safe to repeat."""
+        self._parked = None
+        self._park_error = None
         if self.clients is not None:
             self.clients.close()
             self.clients = None
+        if self.guest is not None:
+            self.guest.stop()
         self.server.stop()
         self._started = False
 
@@ -259,13 +336,18 @@ class RcssGame:
         else:  # after a failure: connecting needs a fresh server
             self.server.restart()
             self.restarts += 1
+        ours = tuple(
+            0 if script is not None else size
+            for script, size in zip(self.config.externals, self.params.team_sizes, strict=True)
+        )
         self.clients = SyncClients.connect(
             self.server.ports,
             teams=self.config.teams,
-            team_sizes=self.params.team_sizes,
+            team_sizes=(ours[0], ours[1]),
             goalies=self.config.goalies,
             liveness=self.server.ensure_alive,
             timeout_s=self.config.connect_timeout_s,
+            guest=self.guest,
         )
         self.cycles = 0
         self.turns[:] = 0
@@ -286,9 +368,13 @@ class RcssGame:
                        type(error).__name__, error)  # fmt: skip
         if self.clients is not None:
             self.clients.close()
+        if self.guest is not None:
+            self.guest.stop()
         self.clients = None
         self.truth = None
         self._sent = None
+        self._parked = None
+        self._park_error = None
 
     def _fail(self, error: BaseException) -> GameStep:
         self._drop(error)
@@ -326,6 +412,7 @@ class RcssGame:
         _, missed = self._cycle([idle] * self.n_players, trainer, np.zeros(self.n_players))
         self._started = True
         self._pending = []
+        self.mode = PlayMode.PLAY_ON  # reset_commands end in it
         return missed
 
     def _place(self, placement: Placement) -> None:
@@ -345,9 +432,13 @@ class RcssGame:
     ) -> tuple[RefereeCalls, int]:
         """Run one server cycle and take in what it showed: the referee's calls and how
         many cycles the server ran without some client's commands."""
-        assert self.clients is not None
-        self.clients.send(texts, trainer)
+        self._send(texts, trainer)
         return self._receive(turned)
+
+    def _send(self, texts: list[str], trainer: list[str]) -> None:
+        """Send `texts [P]` of the players these clients play, and the trainer's commands."""
+        assert self.clients is not None
+        self.clients.send([texts[p] for p in self.ours], trainer)
 
     def _receive(self, turned: np.ndarray) -> tuple[RefereeCalls, int]:
         """Wait for the cycle the clients sent and take it in (`_cycle`)."""
@@ -359,6 +450,7 @@ class RcssGame:
             cycle, missed = skipped.cycle, skipped.cycles
             logger.debug("rcss game: %s", skipped)
         self.cycles += 1
+        self.mode = play_mode(cycle.trainer, self.mode)
         view = latest(cycle.trainer, SeeGlobal)
         if view is None:
             raise RcssTimeout(f"cycle {cycle.index}: no see_global", ["trainer"])
@@ -366,8 +458,9 @@ class RcssGame:
             self.truth = truth_from_view(view, self.keys)
         except KeyError as missing:
             raise RcssError(f"see_global lacks player {missing}") from None
-        self.messages = list(cycle.players)
-        for p, messages in enumerate(cycle.players):
+        self.messages = [()] * self.n_players
+        for p, messages in zip(self.ours, cycle.players, strict=True):
+            self.messages[p] = messages
             body = latest(messages, SenseBody)
             if body is None:
                 continue
@@ -387,6 +480,9 @@ class RcssGame:
         """Player p's command text for `action` (or its script's); records its last action
         and turn."""
         assert self.truth is not None
+        if self.config.externals[self._team_of(p)] is not None:
+            self.last_action[p], self.owed[p], turned[p] = 0.0, 0.0, 0.0
+            return ""  # the external team's own program plays it
         distance = np.linalg.norm(self.truth.ball_pos - self.truth.pos[p])
         sent = player_command(
             action=action,
@@ -401,6 +497,9 @@ class RcssGame:
         )
         self.last_action[p], self.owed[p], turned[p] = sent.action, sent.owed, sent.turned
         return sent.text
+
+    def _team_of(self, p: int) -> int:
+        return 0 if p < self.params.team_sizes[0] else 1
 
     # -- observations --------------------------------------------------------------------
 

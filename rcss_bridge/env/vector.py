@@ -30,12 +30,19 @@ naive team) plays from its own server messages; the actions given for it are ign
 
 Unlike football_env, games in progress cannot be saved: `state_dict` keeps the seed and the
 shaping switch, and `load_state_dict` starts fresh episodes from them.
+
+A server in synchronous mode exits after 20 cycles in a row that waited 1.25 s for a client,
+so an env that is not stepped for 25 s (a long learner update, an evaluation, a checkpoint)
+would lose every game. `park()` says that is coming: a thread answers every server's cycles
+(`RcssGame.park`, `KEEP_ALIVE_S`) until the next `step` or `reset`, which first puts every
+game back as it was. Rollout workers park their env after each fragment.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
+import threading
 from collections.abc import Mapping
 from typing import Any
 
@@ -52,6 +59,8 @@ from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.env.game import GameStep, RcssGame
 
 logger = logging.getLogger(__name__)
+
+KEEP_ALIVE_S = 0.2  # while parked, how often every server's waiting cycle is answered
 
 
 class RCSSVectorEnv(BatchedEnv):
@@ -81,6 +90,8 @@ class RCSSVectorEnv(BatchedEnv):
         self._seed = seed
         self._rngs = self._generators(seed)
         self.games = [RcssGame(config) for _ in range(num_games)]
+        self._keeper: threading.Thread | None = None
+        self._unparked = threading.Event()
 
     def _generators(self, seed: int) -> list[np.random.Generator]:
         """One kick-off generator per game, independent streams of `seed`."""
@@ -93,8 +104,35 @@ class RCSSVectorEnv(BatchedEnv):
         for game in self.games:
             game.set_shaping(enabled)
 
+    def park(self) -> None:
+        """No step for a while: keep every server's cycles going until the next step or
+        reset (a thread answers them every `KEEP_ALIVE_S`)."""
+        if self._keeper is not None:
+            return
+        for game in self.games:
+            game.park()
+        self._unparked.clear()
+        self._keeper = threading.Thread(target=self._keep_alive, name="rcss-keep-alive")
+        self._keeper.daemon = True
+        self._keeper.start()
+
+    def _keep_alive(self) -> None:
+        while not self._unparked.wait(KEEP_ALIVE_S):
+            for game in self.games:
+                game.keep_alive()
+
+    def _unpark(self) -> None:
+        if self._keeper is None:
+            return
+        self._unparked.set()
+        self._keeper.join()
+        self._keeper = None
+        for game in self.games:
+            game.unpark()
+
     def reset(self, seed: int | None = None) -> VecStep:
         """Fresh episodes in every game (kick-offs drawn from `seed`, else the next seed)."""
+        self._unpark()
         self._seed = self._seed + 1 if seed is None else seed
         self._rngs = self._generators(self._seed)
         outs = [game.reset(rng) for game, rng in zip(self.games, self._rngs, strict=True)]
@@ -116,6 +154,7 @@ class RCSSVectorEnv(BatchedEnv):
         n_home, n_away = self.team_sizes
         home = _checked(home_actions, (b, n_home, size), TEAM_NAMES[HOME])
         away = _checked(away_actions, (b, n_away, size), TEAM_NAMES[AWAY])
+        self._unpark()
         outs, rewards, goals = [], [], np.zeros((b, 2), dtype=np.int64)
         done = np.zeros(b, dtype=bool)
         truncated = np.zeros(b, dtype=bool)
@@ -185,6 +224,10 @@ class RCSSVectorEnv(BatchedEnv):
         return self.reset(seed=int(saved["seed"]))
 
     def close(self) -> None:
+        self._unparked.set()
+        if self._keeper is not None:
+            self._keeper.join()
+            self._keeper = None
         for game in self.games:
             game.close()
 

@@ -21,6 +21,12 @@ server time stays put before kick-off and in stoppages.
 | a closed server port (ICMP refused)     | `RcssDisconnected` (or `RcssServerDied`)       |
 | the server refuses an `(init ...)`      | `RcssInitError` with the server's reason       |
 | a malformed datagram                    | logged and skipped (`ClientEndpoint.malformed`) |
+| a guest team's players never all connect | the guest's `never_connected` error           |
+
+A `Guest` is a team whose players are not these clients, e.g. an external RoboCup team
+(`rcss_bridge.server.external.ExternalTeam`): `connect` launches it when its side is the next
+to fill (before the players when it is the first team, after them otherwise) and answers every
+cycle until the trainer's see_global shows all its players.
 
 Every socket is bound to the loopback host and non-blocking; after `(init ...)` each client
 talks only to the dedicated port the server replied from (the socket is connected to it, so
@@ -35,16 +41,17 @@ import selectors
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NoReturn, TypeVar
+from typing import NoReturn, Protocol, TypeVar
 
 from rcss_bridge.protocol import commands
-from rcss_bridge.protocol.messages import CoachInit, ErrorMessage, InitReply, Message
+from rcss_bridge.protocol.messages import CoachInit, ErrorMessage, InitReply, Message, SeeGlobal
 from rcss_bridge.server.endpoint import ClientEndpoint, PlayerClient, RcssTimeout
 from rcss_bridge.server.process import RcssError, ServerPorts
 
 __all__ = [
     "ClientEndpoint",
     "Cycle",
+    "Guest",
     "PlayerClient",
     "RcssDisconnected",
     "RcssInitError",
@@ -83,6 +90,23 @@ class RcssInitError(RcssError):
 
 class RcssDisconnected(RcssError):
     """A client's server port refuses datagrams: the server is gone."""
+
+
+class Guest(Protocol):
+    """A team on the server that these clients do not play (`ExternalTeam` is one)."""
+
+    name: str  # its server team name
+    size: int  # its players
+
+    def launch(self, ports: ServerPorts) -> None:
+        """Start its players against the server on `ports`."""
+
+    def check(self) -> None:
+        """Raise if it failed (its program exited with an error)."""
+
+    def never_connected(self, connected: int, waited_s: float) -> Exception:
+        """The error for `connected` players of `size` after `waited_s` seconds."""
+        ...
 
 
 def latest(messages: Sequence[Message], kind: type[MessageT]) -> MessageT | None:
@@ -133,6 +157,7 @@ class SyncClients:
             self._selector.register(client.sock, selectors.EVENT_READ, client)
         self._current: Cycle | None = None
         self._behind: list[int] | None = None  # between send and receive: (think)s before
+        self._parked = False  # between park and unpark: keep_alive answers every (think)
         self._closed = False
 
     @classmethod
@@ -148,13 +173,22 @@ class SyncClients:
         ear: bool = True,
         liveness: Callable[[], None] | None = None,
         timeout_s: float = CONNECT_TIMEOUT_S,
+        guest: Guest | None = None,
     ) -> SyncClients:
         """Connect the trainer, then `team_sizes` players per team (unum 1 the goalie when
-        `goalies`), to a fresh server; the first team gets the left side."""
+        `goalies`), to a fresh server; the first team gets the left side. A `guest` plays
+        the team of `teams` with its name (0 players of the clients' own there)."""
         if not all(0 <= size <= 11 for size in team_sizes):
             raise ValueError(f"team sizes must be 0..11, got {team_sizes}")
         if teams[0] == teams[1]:
             raise ValueError(f"the two teams need different names, got {teams}")
+        if guest is not None:
+            if guest.name not in teams or team_sizes[teams.index(guest.name)]:
+                raise ValueError(
+                    f"guest team {guest.name!r} must be one of {teams} with 0 players of ours"
+                )
+            if not (trainer and eye):
+                raise ValueError("a guest team is seen through the trainer: trainer and eye on")
         coach = ClientEndpoint("trainer", ports.host, ports.trainer) if trainer else None
         players = [
             PlayerClient(ports.host, ports.player, team=team, goalie=goalies and unum == 1)
@@ -162,8 +196,12 @@ class SyncClients:
             for unum in range(1, size + 1)
         ]
         clients = cls(players, coach, eye=eye and trainer, liveness=liveness)
+        guest_left = guest is not None and guest.name == teams[0]
+        left = teams[0] if team_sizes[0] or guest_left else teams[1]
         try:
-            clients._handshake(ear=ear, deadline=time.monotonic() + timeout_s)
+            clients._handshake(
+                ports, left=left, guest=guest, ear=ear, deadline=time.monotonic() + timeout_s
+            )
         except BaseException:
             clients.close()
             raise
@@ -206,6 +244,8 @@ class SyncClients:
             raise ValueError("trainer commands given but no trainer is connected")
         if self._behind is not None:
             raise RcssError("send() twice without receive(): the cycle is still running")
+        if self._parked:
+            raise RcssError("send() while parked: unpark() first")
         # (think)s already here mean the server ran cycles without us: those cycles' messages
         # are merged into this one and the step reports them as missed.
         self._pump(0.0)
@@ -248,6 +288,37 @@ class SyncClients:
             raise RcssMissedCycle(self._current, missed, cycles=extra)
         return self._current
 
+    def park(self) -> None:
+        """Answer the cycle the clients are in with `(done)` alone and let the server run on
+        (`keep_alive` answers its next cycles) while the caller does something long: the
+        server exits after 20 cycles in a row that waited 1.25 s for someone's `(done)`."""
+        if self._behind is not None:
+            raise RcssError("park() between send() and receive(): the cycle is still running")
+        if self._parked:
+            return
+        self._parked = True
+        for client in self._stepped:
+            client.batches.clear()
+            self._send(client, commands.done())
+
+    def keep_alive(self) -> int:
+        """While parked: answer every `(think)` that came with `(done)`, dropping what the
+        cycles showed; the number of cycles answered. Call it well within 1.25 s."""
+        if not self._parked:
+            raise RcssError("keep_alive() without park()")
+        self._pump(0.0)
+        cycles = max((len(client.batches) for client in self._stepped), default=0)
+        self._answer()
+        return cycles
+
+    def unpark(self, *, timeout_s: float = STEP_TIMEOUT_S) -> None:
+        """Stop answering and wait for a cycle that reaches every client (as `connect` ends);
+        `current` is what it showed."""
+        if not self._parked:
+            return
+        self._parked = False
+        self._align(time.monotonic() + timeout_s)
+
     def close(self) -> None:
         """Say `(bye)` for every player and close the sockets; safe to repeat."""
         if self._closed:
@@ -264,23 +335,45 @@ class SyncClients:
 
     # Internals.
 
-    def _handshake(self, *, ear: bool, deadline: float) -> None:
+    def _handshake(
+        self, ports: ServerPorts, *, left: str, guest: Guest | None, ear: bool, deadline: float
+    ) -> None:
         if self.trainer is not None:
             self._init([self.trainer], [commands.init_trainer()], deadline, _trainer_accepted)
             if self.eye:
                 self._send(self.trainer, commands.eye(True))
             if ear:
                 self._send(self.trainer, commands.ear(True))
+        if guest is not None and guest.name == left:
+            self._seat(guest, ports, deadline)
         if self.players:
             # The first team to connect gets the left side: its first player goes alone.
-            left = self.players[0].team
             inits = [commands.init_player(p.team, goalie=p.goalie) for p in self.players]
             accept = _player_accepted(left)
             self._init(self.players[:1], inits[:1], deadline, accept)
             self._init(self.players[1:], inits[1:], deadline, accept)
             self.players = tuple(sorted(self.players, key=lambda p: (p.side != "l", p.unum)))
             self._stepped = [*self.players, *self._stepped[len(self.players) :]]
+        if guest is not None and guest.name != left:
+            self._seat(guest, ports, deadline)
         self._align(deadline)
+
+    def _seat(self, guest: Guest, ports: ServerPorts, deadline: float) -> None:
+        """Launch `guest` and answer every cycle until the trainer sees all its players."""
+        assert self.trainer is not None
+        guest.launch(ports)
+        start = time.monotonic()
+        while True:
+            came = self._pump(min(max(deadline - time.monotonic(), 0.0), LIVENESS_EVERY_S))
+            seen = _team_count(self.trainer, guest.name)
+            self._answer()
+            if seen >= guest.size:
+                return
+            guest.check()
+            if time.monotonic() >= deadline:
+                raise guest.never_connected(seen, time.monotonic() - start)
+            if not came and self.liveness is not None:
+                self.liveness()
 
     def _init(
         self,
@@ -349,11 +442,15 @@ class SyncClients:
             except ConnectionRefusedError:
                 self._fail_disconnected(client)
         if answer:
-            for client in self._stepped:
-                if client.batches and client.attached:
-                    client.batches.clear()
-                    self._send(client, commands.done())
+            self._answer()
         return len(ready)
+
+    def _answer(self) -> None:
+        """Reply `(done)` to every attached client's waiting (think)s, dropping their messages."""
+        for client in self._stepped:
+            if client.batches and client.attached:
+                client.batches.clear()
+                self._send(client, commands.done())
 
     def _collect(self) -> Cycle:
         def merged(client: ClientEndpoint | None) -> tuple[Message, ...]:
@@ -389,6 +486,13 @@ class SyncClients:
         if self.liveness is not None:
             self.liveness()
         raise RcssDisconnected(f"{client.name}: the server port {client.port} refuses datagrams")
+
+
+def _team_count(trainer: ClientEndpoint, team: str) -> int:
+    """Players of `team` in the trainer's latest see_global (0 before the first)."""
+    messages = [*(m for batch in trainer.batches for m in batch), *trainer.inbox]
+    view = latest(messages, SeeGlobal)
+    return 0 if view is None else sum(player.team == team for player in view.players)
 
 
 def _trainer_accepted(client: ClientEndpoint, reply: Message) -> None:

@@ -435,3 +435,20 @@ def test_hybrid_actions_size_the_head_and_leave_out_the_bots(hydra_context, fake
         settings("simulator.action_mode=hybrid")
     with pytest.raises(ConfigError, match=r"^network\.action_size: unknown config key"):
         settings("+network.action_size=11")
+
+
+EXAMPLE_TEAM = Path(__file__).resolve().parents[2] / "examples" / "rcss_naive_team" / "start.sh"
+
+
+def test_a_server_team_as_the_fixed_opponent(hydra_context, fake_server, monkeypatch):
+    with pytest.raises(ConfigError, match=r"RoboCup server only: set simulator\.name=rcss"):
+        settings("opponent=fixed", "opponent.team=rcss_naive")
+    with pytest.raises(ConfigError, match=r"opponent\.team: external team: no start script"):
+        settings("opponent=fixed", "opponent.team=ext:/nonexistent/start.sh")
+    server = ["env=rcss_2v2", f"simulator.binary={fake_server}", "opponent=fixed"]
+    hybrid = ["simulator.action_mode=hybrid", "run.eval_opponents=[rcss_naive]"]
+    built = settings(*server, "opponent.team=rcss_naive", *hybrid)
+    assert built.spec.opponent == FixedConfig(team="rcss_naive")  # any action mode: it plays
+    monkeypatch.chdir(EXAMPLE_TEAM.parents[2])  # a relative path, from where the run starts
+    built = settings(*server, "opponent.team=ext:examples/rcss_naive_team/start.sh")
+    assert built.spec.opponent == FixedConfig(team=f"ext={EXAMPLE_TEAM}")

@@ -446,3 +446,88 @@ def test_latest():
     messages = (ServerParam({}), PlayerType(0, {}), PlayerType(1, {}))
     assert latest(messages, PlayerType) == PlayerType(1, {})
     assert latest(messages, See) is None
+
+
+@dataclass
+class FakeGuest:
+    """A `Guest` whose players the fake's recorded see_globals show (Alpha and Beta, 11 each)."""
+
+    name: str
+    size: int
+    fake: FakeRcss
+    launched_after: list[str] | None = None  # the fake's init datagrams when launched
+    fail: bool = False
+
+    def launch(self, ports: ServerPorts) -> None:
+        assert ports == self.fake.ports
+        self.launched_after = list(self.fake.main_received)
+
+    def check(self) -> None:
+        if self.fail:
+            raise RcssError(f"{self.name}: its program exited")
+
+    def never_connected(self, connected: int, waited_s: float) -> Exception:
+        return RcssError(f"{self.name}: {connected} of {self.size} players")
+
+
+def test_a_guest_team_is_launched_after_the_left_players_and_waited_for(fake):
+    guest = FakeGuest("Beta", 11, fake)
+    with connect(fake, sizes=(1, 0), teams=("home", "Beta"), guest=guest) as clients:
+        assert guest.launched_after == ["(init (version 19))", "(init home (version 19) (goalie))"]
+        assert [p.name for p in clients.players] == ["home 1"]
+        cycle = clients.step([commands.dash(40)])  # a normal lockstep cycle follows
+        assert latest(cycle.trainer, SeeGlobal) is not None
+
+
+def test_a_guest_on_the_left_is_launched_before_any_player(fake):
+    fake.first_side = "r"  # the fake's first team is our away team: it must get the right
+    guest = FakeGuest("Alpha", 11, fake)
+    with connect(fake, sizes=(0, 1), teams=("Alpha", "away"), guest=guest) as clients:
+        assert guest.launched_after == ["(init (version 19))"]
+        assert [(p.side, p.unum) for p in clients.players] == [("r", 1)]
+
+
+def test_a_guest_that_never_connects_or_fails(fake):
+    with pytest.raises(RcssError, match="Gamma: 0 of 2 players"):
+        SyncClients.connect(
+            fake.ports,
+            teams=("home", "Gamma"),
+            team_sizes=(1, 0),
+            guest=FakeGuest("Gamma", 2, fake),
+            timeout_s=1.0,
+        )
+    guest = FakeGuest("Gamma", 2, fake, fail=True)
+    with pytest.raises(RcssError, match="its program exited"):
+        connect(fake, sizes=(1, 0), teams=("home", "Gamma"), guest=guest)
+    with pytest.raises(ValueError, match="0 players of ours"):
+        connect(fake, sizes=(1, 1), teams=("home", "Beta"), guest=FakeGuest("Beta", 1, fake))
+    with pytest.raises(ValueError, match="trainer and eye on"):
+        connect(fake, sizes=(1, 0), teams=("home", "Beta"), trainer=False,
+                guest=FakeGuest("Beta", 1, fake))  # fmt: skip
+
+
+def test_parked_clients_keep_the_server_cycling(fake):
+    fake.missed_after_s = 0.3  # a client that does not answer in 0.3 s misses the cycle
+    with connect(fake, sizes=(1, 1)) as clients:
+        home = fake.client("home 1")
+        clients.park()
+        with pytest.raises(RcssError, match="while parked"):
+            clients.send(["", ""])
+        start = home.cycle
+        for _ in range(10):
+            time.sleep(0.05)
+            clients.keep_alive()
+        assert home.cycle - start >= 5  # the server ran on, answered by (done) alone
+        assert home.received[-1] == "(done)"
+        clients.unpark()
+        clients.unpark()  # safe to repeat
+        cycle = clients.step([commands.dash(10), ""])  # not a missed cycle
+        assert home.received[-1] == "(dash 10)(done)"
+        assert cycle.index == 1
+    with connect(fake, sizes=(1, 0), trainer=False) as clients:
+        with pytest.raises(RcssError, match="without park"):
+            clients.keep_alive()
+        clients.send([""])
+        with pytest.raises(RcssError, match="between send"):
+            clients.park()
+        clients.receive()

@@ -9,6 +9,7 @@ import math
 import os
 import shutil
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -272,3 +273,28 @@ def test_vector_env_plays_a_football_env_policy():
         env.set_shaping(True)
         assert env.params.shaping
         assert env.failures == 0
+
+
+def test_a_parked_env_outlives_the_servers_patience_and_resumes_where_it_was():
+    """rcssserver exits after 20 cycles in a row that waited 1.25 s for a client (25 s): a
+    parked env keeps its servers cycling for longer than that, and its next step starts from
+    the state it was parked in (the ball rolling at 2 m per cycle had run on meanwhile)."""
+    env = RCSSVectorEnv(2, config=config(1, 1, 400, action_mode="simple"))
+    zeros = np.zeros((2, 1, 2))
+    try:
+        env.reset(seed=0)
+        for game in env.games:
+            game.add_trainer_commands([commands.move_ball(0.0, 0.0, 2.0, 0.0)])
+        env.step(zeros, zeros)
+        before = [game.truth for game in env.games]
+        env.park()
+        time.sleep(27.0)  # ~135 cycles: unrestored, the ball would have rolled ~30 m on
+        env.step(zeros, zeros)
+        assert env.failures == 0
+        for game, parked in zip(env.games, before, strict=True):
+            # one cycle on from the parked state: pos + vel (the server's noise is ~5 % of vel)
+            expected = parked.ball_pos + parked.ball_vel
+            np.testing.assert_allclose(game.truth.ball_pos, expected, atol=0.3)
+            np.testing.assert_allclose(game.truth.pos, parked.pos + parked.vel, atol=0.3)
+    finally:
+        env.close()

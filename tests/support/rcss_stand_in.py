@@ -22,7 +22,8 @@ class StandInGame:
 
     fail_at: int | None = None
     received: ClassVar[list[tuple[int, ...]]] = []  # the shape of every step's actions
-    events: ClassVar[list[tuple[str, int]]] = []  # ("send" | "receive", id(game)) in order
+    events: ClassVar[list[tuple[str, int]]] = []  # ("send" | "receive" | "park" |
+    # "keep_alive" | "unpark", id(game)) in order
 
     def __init__(self, config: RcssEnvConfig) -> None:
         self.params = config.params
@@ -70,6 +71,15 @@ class StandInGame:
             failed=failed,
             missed_cycles=1 if self.t == 3 else 0,
         )
+
+    def park(self) -> None:
+        StandInGame.events.append(("park", id(self)))
+
+    def keep_alive(self) -> None:
+        StandInGame.events.append(("keep_alive", id(self)))
+
+    def unpark(self) -> None:
+        StandInGame.events.append(("unpark", id(self)))
 
     def set_shaping(self, enabled: bool) -> None:
         self.env.set_shaping(enabled)
