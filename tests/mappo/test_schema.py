@@ -120,12 +120,18 @@ def test_every_preset_composes_and_builds(hydra_context, preset, fake_server):
     assert built.iterations >= 10
     # laptop_11v11 also names `init`, the init_from team, left out when there is none
     bots = {"laptop_11v11": ("naive", "teamwork")}.get(preset, ("random", "naive", "teamwork"))
-    if preset.startswith("rcss_"):  # the paper's section 5.5: hybrid actions, the server's team
+    # the paper's section 5.5: hybrid actions, the server's team
+    if preset in ("rcss_2v2_polyak", "rcss_11v11_polyak"):
         bots = ("rcss_naive",)
         assert built.spec.simulator.action_mode == "hybrid"
         assert built.spec.network.action_size == 11
         assert built.spec.env.episode_length == 400
         assert isinstance(built.spec.opponent, PolyakConfig)
+    if preset == "rcss_2v2_transfer":  # a football_env team: its actions, its league
+        bots = ("rcss_naive",)  # and `init`, left out without init_from
+        assert built.spec.simulator.action_mode == "simple"
+        assert isinstance(built.spec.opponent, LeagueConfig)
+        assert built.spec.opponent.keep_first
     assert built.spec.run.eval_opponents == bots
 
 
