@@ -65,13 +65,24 @@ class SimulatorConfig:
 
     def find_server(self) -> str | None:
         """The rcssserver executable `rcss` runs (None for football_env); a `ValueError`
-        naming `simulator.binary` when there is none, before any game starts."""
+        naming `simulator.binary` when there is none, or it does not run (its shared
+        libraries not on LD_LIBRARY_PATH), before any game starts."""
         if self.name != "rcss":
             return None
-        from rcss_bridge.server.process import SERVER_VERSION, RcssBinaryNotFound, find_binary
+        from rcss_bridge.server.process import (
+            SERVER_VERSION,
+            RcssBinaryNotFound,
+            RcssStartError,
+            find_binary,
+            server_version,
+        )
 
         try:
-            return find_binary(self.binary)
+            binary = find_binary(self.binary)
+            server_version(binary)
+            return binary
+        except RcssStartError as error:
+            raise ValueError(f"binary: {error}") from None
         except RcssBinaryNotFound:
             where = f"at {self.binary!r}" if self.binary else "on PATH"
             raise ValueError(

@@ -143,6 +143,38 @@ def find_binary(binary: str | None = None) -> str:
     return found
 
 
+SHARED_LIBRARIES = "error while loading shared libraries"
+PROBE_TIMEOUT_S = 10.0
+
+
+def server_version(binary: str) -> str:
+    """`binary --version`'s first line (e.g. "rcssserver-19.0.0"); `RcssStartError` with one
+    line saying why when it does not run, e.g. its shared libraries are not found."""
+    try:
+        done = subprocess.run(
+            [binary, "--version"],
+            capture_output=True,
+            timeout=PROBE_TIMEOUT_S,
+            stdin=subprocess.DEVNULL,
+            check=False,
+        )
+    except (OSError, subprocess.TimeoutExpired) as error:
+        raise RcssStartError(f"{binary} does not run: {error}") from None
+    output = (done.stdout + done.stderr).decode(errors="replace")
+    lines = [line.strip() for line in output.splitlines() if line.strip()]
+    if SHARED_LIBRARIES in output:
+        missing = next(line for line in lines if SHARED_LIBRARIES in line)
+        library = missing.split(SHARED_LIBRARIES, 1)[1].strip(" :").split(":")[0]
+        raise RcssStartError(
+            f"{binary} cannot load its shared library {library}: add the folder that holds "
+            "it (the install prefix's lib/) to LD_LIBRARY_PATH"
+        )
+    if done.returncode != 0:
+        first = lines[0] if lines else "no output"
+        raise RcssStartError(f"{binary} --version exited with code {done.returncode}: {first}")
+    return lines[0] if lines else ""
+
+
 def format_option(value: OptionValue) -> str:
     """Option text as rcssserver reads it: `true`/`false` for booleans."""
     if isinstance(value, bool):

@@ -413,6 +413,22 @@ def test_a_missing_server_is_one_config_error_line(tmp_path):
     assert list((tmp_path / "cwd").iterdir()) == []
 
 
+def test_a_server_without_its_libraries_is_one_config_error_line(tmp_path):
+    server = tmp_path / "rcssserver"
+    server.write_text(
+        '#!/bin/sh\necho "$0: error while loading shared libraries: librcssrcg.so.18: cannot '
+        'open shared object file: No such file or directory" >&2\nexit 127\n'
+    )
+    server.chmod(0o755)
+    done = cli(tmp_path, "env=rcss_2v2", f"simulator.binary={server}")
+    assert done.returncode != 0
+    assert done.stderr.strip().splitlines() == [
+        f"config error: simulator.binary: {server} cannot load its shared library "
+        "librcssrcg.so.18: add the folder that holds it (the install prefix's lib/) to "
+        "LD_LIBRARY_PATH"
+    ]
+
+
 def test_the_init_evaluation_opponent_is_the_init_from_team(hydra_context, tmp_path):
     start = tmp_path / "run"
     start.mkdir()

@@ -31,6 +31,7 @@ from rcss_bridge.server.process import (
     format_option,
     free_udp_ports,
     server_arguments,
+    server_version,
 )
 
 # FAKE_MODE: "ok", "clash" (the first FAKE_CLASHES starts), "fail" (a bad option), "silent"
@@ -285,3 +286,30 @@ def test_missed_cycles_are_counted(fake_binary, monkeypatch):
             time.sleep(0.01)
         assert server.missed_cycles() == 2
         assert server.missed_cycles() == 2  # each line is counted once
+
+
+def shell_binary(tmp_path: Path, body: str) -> str:
+    path = tmp_path / "rcssserver"
+    path.write_text("#!/bin/sh\n" + body)
+    path.chmod(path.stat().st_mode | stat.S_IXUSR)
+    return str(path)
+
+
+def test_server_version_and_why_a_binary_does_not_run(tmp_path):
+    binary = shell_binary(tmp_path, 'echo "rcssserver-19.0.0"\necho\necho "Copyright"\n')
+    assert server_version(binary) == "rcssserver-19.0.0"
+    # what the dynamic loader prints when the install prefix's lib/ is not on LD_LIBRARY_PATH
+    binary = shell_binary(
+        tmp_path,
+        'echo "$0: error while loading shared libraries: librcssclangparser.so.18: cannot '
+        'open shared object file: No such file or directory" >&2\nexit 127\n',
+    )
+    with pytest.raises(RcssStartError) as caught:
+        server_version(binary)
+    message = str(caught.value)
+    assert "cannot load its shared library librcssclangparser.so.18" in message
+    assert "LD_LIBRARY_PATH" in message
+    assert "\n" not in message
+    binary = shell_binary(tmp_path, 'echo "unknown option --version" >&2\nexit 2\n')
+    with pytest.raises(RcssStartError, match="exited with code 2: unknown option --version"):
+        server_version(binary)
