@@ -6,13 +6,15 @@ the ones above it:
 | `protocol/`: the server's language  | `sexp`, `parse`, `visual`, `messages`, `playmodes`,     |
 |                                     | `commands`                                              |
 | `server/`: process and clients      | `process` (`RcssServer`), `endpoint`, `clients`         |
-|                                     | (`SyncClients`)                                         |
+|                                     | (`SyncClients`), `external` (`ExternalTeam`: a RoboCup  |
+|                                     | team's start script)                                    |
 | `perception/`: where players are    | `landmarks`, `localisation` (`Localiser`), `see`        |
 | `contract/`: football_env's terms   | `frames`, `observe`, `actions`, `episode`, `policy_io`  |
 | `env/`: the environments            | `config` (`RcssEnvConfig`), `game` (`RcssGame`),        |
 |                                     | `parallel` (`RCSSParallelEnv`), `vector`                |
 |                                     | (`RCSSVectorEnv`, football_env's `VectorEnv`)           |
-| tools                               | `naive` (`NaivePlayer`), `measure`                      |
+| tools                               | `naive` (`NaivePlayer`), `naive_client` (one naive      |
+|                                     | player as a program), `measure`                         |
 |                                     | (`python -m rcss_bridge.measure`), `fuzzing`            |
 
 Nothing is imported here, so the protocol layer loads without numpy or PettingZoo.
