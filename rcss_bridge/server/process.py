@@ -148,7 +148,7 @@ PROBE_TIMEOUT_S = 10.0
 
 
 def server_version(binary: str) -> str:
-    """`binary --version`'s first line (e.g. "rcssserver-19.0.0"); `RcssStartError` with one
+    """`binary --version`'s version line (e.g. "rcssserver-19.0.0"); `RcssStartError` with one
     line saying why when it does not run, e.g. its shared libraries are not found."""
     try:
         done = subprocess.run(
@@ -169,6 +169,9 @@ def server_version(binary: str) -> str:
             f"{binary} cannot load its shared library {library}: add the folder that holds "
             "it (the install prefix's lib/) to LD_LIBRARY_PATH"
         )
+    version = next((line for line in lines if line.startswith(BINARY_NAME)), None)
+    if version is not None:  # rcssserver 19 prints it and exits with 1
+        return version
     if done.returncode != 0:
         first = lines[0] if lines else "no output"
         raise RcssStartError(f"{binary} --version exited with code {done.returncode}: {first}")

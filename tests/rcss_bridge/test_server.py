@@ -296,7 +296,8 @@ def shell_binary(tmp_path: Path, body: str) -> str:
 
 
 def test_server_version_and_why_a_binary_does_not_run(tmp_path):
-    binary = shell_binary(tmp_path, 'echo "rcssserver-19.0.0"\necho\necho "Copyright"\n')
+    # rcssserver 19 prints its version and a copyright notice, and exits with 1
+    binary = shell_binary(tmp_path, 'echo "rcssserver-19.0.0"\necho\necho "Copyright"\nexit 1\n')
     assert server_version(binary) == "rcssserver-19.0.0"
     # what the dynamic loader prints when the install prefix's lib/ is not on LD_LIBRARY_PATH
     binary = shell_binary(
