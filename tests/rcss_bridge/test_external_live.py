@@ -4,6 +4,7 @@ naive team as one process per player. Skipped when rcssserver is not on PATH."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import stat
 import sys
@@ -142,3 +143,33 @@ def test_training_against_an_external_team():
         history = runner.run(iterations=2)
     assert [m[M.ITERATION] for m in history] == [1.0, 2.0]
     assert runner.league.games_played() == {f"bot_{EXT}": 2}
+
+
+REAL_TEAM = os.environ.get("RCSS_EXTERNAL_TEAM")  # a base team's start.sh, e.g. helios-base's
+
+
+@pytest.mark.skipif(REAL_TEAM is None, reason="RCSS_EXTERNAL_TEAM names no team's start.sh")
+@pytest.mark.parametrize("team_size", [2, 11])
+def test_a_real_base_team_plays_and_leaves_nothing_behind(team_size):
+    """A team someone built (helios-base, Cyrus2D) through the same path: every game counted,
+    none voided, and no process of the team left afterwards."""
+    params = EnvParams.for_team_size(team_size, episode_length=200)
+    result = evaluate("rcss_naive", f"ext={REAL_TEAM}", games=2, params=params, simulator=RCSS)
+    assert result.games == 2
+    assert result.voided == 0
+    assert _running_in(Path(REAL_TEAM).resolve().parent) == []
+
+
+def _running_in(folder: Path) -> list[int]:
+    """Live processes (not zombies) whose working directory is `folder`: the script and
+    every player it started run there."""
+    found = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            state = (proc / "stat").read_text().rsplit(")", 1)[1].split()[0]
+            cwd = (proc / "cwd").resolve()
+        except (OSError, IndexError):
+            continue
+        if state != "Z" and cwd == folder:
+            found.append(int(proc.name))
+    return found
