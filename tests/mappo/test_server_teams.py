@@ -6,6 +6,7 @@ Also the rollout worker parking its env between fragments."""
 from __future__ import annotations
 
 import dataclasses
+import time
 from pathlib import Path
 
 import pytest
@@ -91,15 +92,18 @@ def test_a_worker_plays_its_server_opponent_and_parks_between_fragments(monkeypa
     assert isinstance(w._sides[1].player, ScriptedPlayer)  # fills the side the env plays
     assert trajectory.rewards.shape[0] == 20
     games = {id(game) for game in w.env.games}
-    kinds = [kind for kind, _ in StandInGame.events]
-    # every game parked after the fragment's last step (the learner's turn) ...
-    assert kinds[-2:] == ["park", "park"]
-    assert {g for _, g in StandInGame.events[-2:]} == games
-    assert "keep_alive" not in kinds or kinds.index("park") < kinds.index("keep_alive")
+    time.sleep(0.5)  # the learner's turn: the keep-alive thread answers every game's cycles
+    events = [(kind, g) for kind, g in StandInGame.events if kind != "keep_alive"]
+    alive = {g for kind, g in StandInGame.events if kind == "keep_alive"}
+    # every game parked after the fragment's last step, and kept alive meanwhile ...
+    assert [kind for kind, _ in events[-2:]] == ["park", "park"]
+    assert {g for _, g in events[-2:]} == games
+    assert alive == games
     StandInGame.events.clear()
     w.collect()
     # ... and unparked before the next fragment's first commands
-    assert [kind for kind, _ in StandInGame.events[:3]] == ["unpark", "unpark", "send"]
+    events = [kind for kind, _ in StandInGame.events if kind != "keep_alive"]
+    assert events[:3] == ["unpark", "unpark", "send"]
     w.close()
 
     other = OpponentChoice(
