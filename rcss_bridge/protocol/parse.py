@@ -236,7 +236,9 @@ def _hear(expr: list[SExpr]) -> Hear:
         return Hear(time=second, sender="referee", message=message, quoted=quoted)
     time, rest = as_int(first), args[2:]
     if isinstance(second, list):  # the trainer hears a player: (hear T (p "Alpha" 2) "msg")
-        expect_len(second, 3, '(p "TEAM" UNUM)')
+        goalie = len(second) == 4 and type(second[3]) is str and second[3] == "goalie"
+        if not goalie:  # a goalie is (p "Alpha" 1 goalie)
+            expect_len(second, 3, '(p "TEAM" UNUM [goalie])')
         message, quoted = _said(rest)
         team, unum = as_text(second[1]), as_int(second[2])
         return Hear(time, "player", message, quoted, team=team, unum=unum)

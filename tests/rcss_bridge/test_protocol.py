@@ -274,6 +274,12 @@ def test_hear_forms_of_players_and_trainer(transcripts):
     assert parse_message('(hear 18 (p "Alpha" 2) "ping")') == Hear(
         18, "player", "ping", quoted=True, team="Alpha", unum=2
     )
+    # a goalie's say, as rcssserver 19 sent it to the trainer in a game against helios-base
+    assert parse_message('(hear 176 (p "away" 1 goalie) "BdUU9oaerm")') == Hear(
+        176, "player", "BdUU9oaerm", quoted=True, team="away", unum=1
+    )
+    with pytest.raises(ProtocolError, match="UNUM"):
+        parse_message('(hear 176 (p "away" 1 keeper) "x")')
     # the trainer's own (say hello) comes back quoted, so it is not a referee call
     assert parse_message('(hear 74 referee "hello")') == Hear(74, "referee", "hello", quoted=True)
 
