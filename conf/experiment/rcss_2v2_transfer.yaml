@@ -12,6 +12,9 @@
 # - shaping kept on, and with it set pieces skipped (simulator.set_pieces: auto), as in
 #   training on football_env;
 # - rcss_2v2_polyak's batch: 8 servers in one worker stepped together, 100-cycle fragments.
+# Measured (2 cores, two seeds at once, 125 updates each): it made both teams worse against
+# rcss_naive, 0.215 -> 0.147 and 0.140 -> 0.098 (200 games each; README, RoboCup): 8 games
+# an update at this rate move the policy away from its start. Not a recipe yet.
 defaults:
   - override /env: rcss_2v2  # spawn: random; set_pieces: auto
   - override /network: attention
