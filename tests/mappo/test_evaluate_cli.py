@@ -97,8 +97,8 @@ def test_overrides(hydra_context: None, tmp_path: Path) -> None:
         (("+simulator.speed=2",), "simulator.speed: unknown config key"),
         (
             ("teams=[rcss_naive,naive]",),
-            r"teams: team 'rcss_naive': the rcss naive team plays on the RoboCup server only: "
-            r"set simulator\.name=rcss",
+            r"teams: team 'rcss_naive': the rcss naive team and external teams \(ext=\) play "
+            r"on the RoboCup server only: set simulator\.name=rcss",
         ),
     ],
 )

@@ -140,7 +140,7 @@ on_the_server = pytest.mark.skipif(
 
 
 def test_rcss_naive_plays_on_the_server_only() -> None:
-    with pytest.raises(ValueError, match="'rcss_naive': the rcss naive team plays on the RoboCup"):
+    with pytest.raises(ValueError, match="'rcss_naive': the rcss naive team and external teams"):
         evaluate(Policy(NET), "rcss_naive", games=1, team_size=1)
     with pytest.raises(ValueError, match=r"simulator\.name=rcss"):
         play_match("rcss_naive", "naive", params=EnvParams.for_team_size(1), games=1)
