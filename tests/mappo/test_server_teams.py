@@ -93,8 +93,10 @@ def test_a_worker_plays_its_server_opponent_and_parks_between_fragments(monkeypa
     assert trajectory.rewards.shape[0] == 20
     games = {id(game) for game in w.env.games}
     time.sleep(0.5)  # the learner's turn: the keep-alive thread answers every game's cycles
-    events = [(kind, g) for kind, g in StandInGame.events if kind != "keep_alive"]
-    alive = {g for kind, g in StandInGame.events if kind == "keep_alive"}
+    ours = [(kind, g) for kind, g in StandInGame.events if g in games]  # other tests' envs,
+    # never closed, keep theirs alive too
+    events = [(kind, g) for kind, g in ours if kind != "keep_alive"]
+    alive = {g for kind, g in ours if kind == "keep_alive"}
     # every game parked after the fragment's last step, and kept alive meanwhile ...
     assert [kind for kind, _ in events[-2:]] == ["park", "park"]
     assert {g for _, g in events[-2:]} == games
@@ -102,7 +104,7 @@ def test_a_worker_plays_its_server_opponent_and_parks_between_fragments(monkeypa
     StandInGame.events.clear()
     w.collect()
     # ... and unparked before the next fragment's first commands
-    events = [kind for kind, _ in StandInGame.events if kind != "keep_alive"]
+    events = [kind for kind, g in StandInGame.events if kind != "keep_alive" and g in games]
     assert events[:3] == ["unpark", "unpark", "send"]
     w.close()
 
