@@ -149,17 +149,23 @@ PROBE_TIMEOUT_S = 10.0
 
 def server_version(binary: str) -> str:
     """`binary --version`'s version line (e.g. "rcssserver-19.0.0"); `RcssStartError` with one
-    line saying why when it does not run, e.g. its shared libraries are not found."""
-    try:
-        done = subprocess.run(
-            [binary, "--version"],
-            capture_output=True,
-            timeout=PROBE_TIMEOUT_S,
-            stdin=subprocess.DEVNULL,
-            check=False,
-        )
-    except (OSError, subprocess.TimeoutExpired) as error:
-        raise RcssStartError(f"{binary} does not run: {error}") from None
+    line saying why when it does not run, e.g. its shared libraries are not found. It runs in
+    a private temporary folder, as a server does: rcssserver writes its config files even for
+    `--version`."""
+    with tempfile.TemporaryDirectory(prefix="rcssserver-") as workdir:
+        env = dict(os.environ, RCSS_CONF_DIR=os.path.join(workdir, "conf"))
+        try:
+            done = subprocess.run(
+                [binary, "--version"],
+                capture_output=True,
+                timeout=PROBE_TIMEOUT_S,
+                stdin=subprocess.DEVNULL,
+                cwd=workdir,
+                env=env,
+                check=False,
+            )
+        except (OSError, subprocess.TimeoutExpired) as error:
+            raise RcssStartError(f"{binary} does not run: {error}") from None
     output = (done.stdout + done.stderr).decode(errors="replace")
     lines = [line.strip() for line in output.splitlines() if line.strip()]
     if SHARED_LIBRARIES in output:

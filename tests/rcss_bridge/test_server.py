@@ -314,3 +314,17 @@ def test_server_version_and_why_a_binary_does_not_run(tmp_path):
     binary = shell_binary(tmp_path, 'echo "unknown option --version" >&2\nexit 2\n')
     with pytest.raises(RcssStartError, match="exited with code 2: unknown option --version"):
         server_version(binary)
+
+
+def test_the_version_probe_leaves_the_callers_folder_alone(tmp_path, monkeypatch):
+    # rcssserver writes ./~/.rcssserver/*.conf even for --version unless RCSS_CONF_DIR is set
+    caller = tmp_path / "caller"
+    caller.mkdir()
+    monkeypatch.chdir(caller)
+    binary = shell_binary(
+        tmp_path,
+        'test -n "$RCSS_CONF_DIR" || exit 3\nmkdir -p "./~/.rcssserver"\n'
+        'echo "rcssserver-19.0.0"\n',
+    )
+    assert server_version(binary) == "rcssserver-19.0.0"
+    assert list(caller.iterdir()) == []
