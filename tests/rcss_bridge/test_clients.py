@@ -288,10 +288,13 @@ def test_two_servers_run_their_cycles_between_send_and_receive(transcripts):
             c.send([commands.dash(50), commands.dash(60)])
         for fake in fakes:  # both servers got their commands before anyone waited
             deadline = time.monotonic() + 5.0
-            while fake.client("home 1").received[-1:] != ["(dash 50)(done)"]:
+            # Each player has its own socket on the fake, read in no fixed order.
+            while [fake.client(name).received[-1:] for name in ("home 1", "away 1")] != [
+                ["(dash 50)(done)"],
+                ["(dash 60)(done)"],
+            ]:
                 assert time.monotonic() < deadline
                 time.sleep(0.01)
-            assert fake.client("away 1").received[-1] == "(dash 60)(done)"
         assert [c.receive().index for c in clients] == [1, 1]
         assert [c.step(["", ""]).index for c in clients] == [2, 2]  # step still both halves
         for c in clients:
