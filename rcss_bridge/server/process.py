@@ -35,6 +35,13 @@ clients talk to it on `ServerConfig.host` (127.0.0.1). In synchronous mode the s
 most 1.25 s per cycle for the clients' `(done)` ("Someone missed a cycle", `missed_cycles()`)
 and exits after 20 such cycles in a row once the clock runs; `ensure_alive()` turns an exit
 into `RcssServerDied`, which a worker handles with `restart()`.
+
+No server outlives the process that started it: where util-linux's `setpriv` is installed
+(every Debian and Ubuntu), the server runs under `setpriv --pdeathsig TERM` (`orphan_guard`),
+so the kernel sends it SIGTERM when the thread that started it ends, a trainer killed with
+SIGKILL included. The runners start their servers on the main thread (Ray runs an actor's
+methods and its tasks there too); a server started from a thread that ends before it would
+be stopped with it. Without `setpriv` a trainer that is killed leaves its servers running.
 """
 
 from __future__ import annotations
@@ -50,6 +57,7 @@ import time
 import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import TypeAlias
 
@@ -182,6 +190,17 @@ def server_version(binary: str) -> str:
         first = lines[0] if lines else "no output"
         raise RcssStartError(f"{binary} --version exited with code {done.returncode}: {first}")
     return lines[0] if lines else ""
+
+
+@cache
+def orphan_guard() -> tuple[str, ...]:
+    """The command prefix that ends a child with SIGTERM when the thread that started it
+    ends (`setpriv --pdeathsig TERM --`), or () where `setpriv` is not installed."""
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        logger.info("setpriv not found: servers of a killed trainer will keep running")
+        return ()
+    return (setpriv, "--pdeathsig", "TERM", "--")
 
 
 def format_option(value: OptionValue) -> str:
@@ -356,7 +375,7 @@ class RcssServer:
     def _launch(self, ports: ServerPorts) -> None:
         workdir = tempfile.mkdtemp(prefix="rcssserver-")
         env = dict(os.environ, RCSS_CONF_DIR=os.path.join(workdir, "conf"))
-        args = [self._binary, *server_arguments(self.config, ports, workdir)]
+        args = [*orphan_guard(), self._binary, *server_arguments(self.config, ports, workdir)]
         with open(os.path.join(workdir, OUTPUT_FILE), "wb") as output:
             process = subprocess.Popen(
                 args,

@@ -11,12 +11,18 @@ import shutil
 import signal
 
 import pytest
+from orphans import server_outlives_a_killed_owner
 
 from rcss_bridge.naive import NaivePlayer
 from rcss_bridge.protocol import commands
 from rcss_bridge.protocol.messages import ChangePlayerType, Hear, SeeGlobal, SenseBody
 from rcss_bridge.server.clients import Cycle, SyncClients, latest
-from rcss_bridge.server.process import RcssBinaryNotFound, RcssServer, RcssServerDied
+from rcss_bridge.server.process import (
+    RcssBinaryNotFound,
+    RcssServer,
+    RcssServerDied,
+    orphan_guard,
+)
 
 needs_server = pytest.mark.skipif(
     shutil.which("rcssserver") is None, reason="rcssserver 19 is not on PATH"
@@ -174,3 +180,9 @@ def test_naive_team_attacks_and_localises():
         assert furthest > 30.0
         assert len(errors) > 300
         assert sorted(errors)[len(errors) // 2] < 0.5  # median error of fitted poses
+
+
+@needs_server
+@pytest.mark.skipif(orphan_guard() == (), reason="util-linux's setpriv is not installed")
+def test_a_killed_trainer_leaves_no_server_running():
+    assert not server_outlives_a_killed_owner(None)

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+from orphans import server_outlives_a_killed_owner
 
 from rcss_bridge.server.process import (
     MISSED_CYCLE,
@@ -30,6 +31,7 @@ from rcss_bridge.server.process import (
     find_binary,
     format_option,
     free_udp_ports,
+    orphan_guard,
     server_arguments,
     server_version,
 )
@@ -240,6 +242,13 @@ def test_dead_server_is_reported_and_restart_works(fake_binary):
         server.restart()
         assert server.is_alive()
         assert server.pid != old_pid
+
+
+@pytest.mark.skipif(orphan_guard() == (), reason="util-linux's setpriv is not installed")
+def test_a_killed_owner_takes_its_server_with_it(fake_binary):
+    """A process that started a server and is killed with SIGKILL (no cleanup runs) leaves
+    no server behind: the kernel sends the server SIGTERM (`orphan_guard`)."""
+    assert not server_outlives_a_killed_owner(str(fake_binary))
 
 
 def test_port_clash_is_retried(fake_binary, tmp_path, monkeypatch):
