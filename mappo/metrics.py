@@ -33,6 +33,12 @@ UPDATE_SECONDS: Final = "train/update_seconds"
 WORKER_SECONDS: Final = "train/worker_fragment_seconds"
 WORKER_AGENT_STEPS_PER_S: Final = "train/worker_agent_steps_per_s"
 WORKER_GAMES: Final = "train/worker_games"
+# Ray only: the update's fragments in bytes per agent-step (`Trajectory.nbytes`), and the
+# cluster's object store after the update (in shared memory now; spilled to disk so far)
+FRAGMENT_BYTES_PER_STEP: Final = "train/fragment_bytes_per_agent_step"
+OBJECT_STORE_MIB: Final = "train/object_store_mib"
+OBJECT_STORE_OBJECTS: Final = "train/object_store_objects"
+OBJECT_STORE_SPILLED_MIB: Final = "train/object_store_spilled_mib"
 
 # env/*: what the games look like.
 ENV_GOALS_FOR: Final = "env/goals_for_per_game"

@@ -91,6 +91,14 @@ class Trajectory:
     def agent_steps(self) -> int:
         return self.length * self.num_players
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of its arrays: about what the fragment takes in Ray's object store."""
+        arrays = [*self.obs.values(), *self.global_state.values()]
+        arrays += [self.actions, self.log_probs, self.rewards, self.dones, self.truncated]
+        arrays += [self.starts, self.lstm_states]
+        return sum(a.nbytes for a in arrays)
+
     def player_starts(self) -> np.ndarray:
         """`starts` per player row, `[T, M]`."""
         return np.repeat(self.starts, self.team_size, axis=1)

@@ -64,6 +64,7 @@ class FragmentInfo:
     worker_index: int
     policy_version: int  # the learner version that collected it
     agent_steps: int  # summed over its trajectories
+    nbytes: int  # the trajectories' array bytes (`Trajectory.nbytes`), summed
     node_id: str  # the Ray node the worker runs on
     metrics: dict[str, float] = field(default_factory=dict)  # the worker's train/* and env/*
 
@@ -145,6 +146,7 @@ class RolloutHost:
             worker_index=self.worker_index,
             policy_version=published.version,
             agent_steps=sum(t.agent_steps for t in trajectories),
+            nbytes=sum(t.nbytes for t in trajectories),
             node_id=self.node_id,
             metrics=metrics,
         )

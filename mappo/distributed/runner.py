@@ -42,7 +42,7 @@ from mappo.distributed.reservation import (
     reserve,
     worker_bundle,
 )
-from mappo.distributed.session import LearnerView, connect
+from mappo.distributed.session import LearnerView, connect, object_store_usage
 from mappo.evaluation.contestants import load_eval_opponents
 from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 from mappo.runner import (
@@ -63,6 +63,23 @@ from mappo.spec import ExperimentSpec
 log = logging.getLogger(__name__)
 
 CLOSE_TIMEOUT_S = 60.0  # how long `close` lets the workers stop their simulators
+
+
+MIB = 1024 * 1024
+
+
+def store_metrics(batch: list[Fragment]) -> dict[str, float]:
+    """How large the batch's fragments are per agent-step, and the object store now."""
+    metrics = {
+        M.FRAGMENT_BYTES_PER_STEP: sum(f.info.nbytes for f in batch)
+        / max(1, sum(f.info.agent_steps for f in batch))
+    }
+    usage = object_store_usage()
+    if usage is not None:
+        metrics[M.OBJECT_STORE_MIB] = usage.used_bytes / MIB
+        metrics[M.OBJECT_STORE_OBJECTS] = float(usage.objects)
+        metrics[M.OBJECT_STORE_SPILLED_MIB] = usage.spilled_bytes / MIB
+    return metrics
 
 
 class RayRunner:
@@ -217,6 +234,7 @@ class RayRunner:
             end - begin
         )
         metrics[M.LEARNER_BUSY] = result.seconds / (end - begin)
+        metrics.update(store_metrics(batch))
         self._last_end = end
         if self.log_fn is not None:
             self.log_fn(metrics, iteration)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import ray
@@ -56,3 +58,48 @@ class LearnerView:
 
     def state_dict(self) -> dict[str, Any]:
         return ray.get(self._actor.state_dict.remote())
+
+
+@dataclass(frozen=True)
+class StoreUsage:
+    """Ray's object store summed over the cluster's nodes, as `ray memory --stats-only`
+    reports it."""
+
+    used_bytes: int  # in shared memory now
+    objects: int  # objects held there now
+    capacity_bytes: int  # the stores' size
+    spilled_bytes: int  # written to disk since the cluster started (cumulative)
+
+
+@functools.cache
+def _global_state(gcs_address: str) -> Any:
+    from ray._private import internal_api
+
+    return internal_api.get_state_from_address(gcs_address)
+
+
+def object_store_usage() -> StoreUsage | None:
+    """The connected cluster's object store now, or None where Ray cannot say.
+
+    Ray has no public call for this: it asks a raylet as `ray memory` does, through
+    `ray._private.internal_api` (about 5 ms). A Ray whose private API has moved, or a
+    raylet that does not answer, gives None (with a warning, once), and the run goes on."""
+    try:
+        from ray._private import internal_api
+
+        state = _global_state(ray.get_runtime_context().gcs_address)
+        stats = internal_api.get_memory_info_reply(state, timeout_seconds=10.0).store_stats
+        return StoreUsage(
+            used_bytes=int(stats.object_store_bytes_used),
+            objects=int(stats.num_local_objects),
+            capacity_bytes=int(stats.object_store_bytes_avail),
+            spilled_bytes=int(stats.spilled_bytes_total),
+        )
+    except Exception as error:  # a private API: any failure means "unknown"
+        _warn_once(f"cannot read Ray's object store usage: {type(error).__name__}: {error}")
+        return None
+
+
+@functools.cache
+def _warn_once(message: str) -> None:
+    log.warning(message)

@@ -47,6 +47,7 @@ from mappo.distributed import (
 from mappo.distributed import pool as pool_module
 from mappo.distributed.actors import UpdateResult
 from mappo.distributed.pool import WorkerPool, WorkersLost
+from mappo.distributed.session import object_store_usage
 from mappo.evaluation.games import evaluate
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
@@ -258,6 +259,43 @@ def test_run_end_to_end(trained) -> None:
     assert history[-1][METRIC_SIZE] == 1 + 4  # latest + snapshots of versions 0..3
     assert len(set(trained["nodes"])) == 1  # one node in the session cluster
     assert ray.is_initialized()  # the runner left the session's Ray running
+
+
+def test_updates_report_fragment_bytes_and_the_object_store(trained) -> None:
+    history = trained["history"]
+    first = [trained["spy"].real(ref) for ref in trained["batch"][:2]]  # update 1's batch
+    trajectories = [t for fragment in first for t in fragment]
+    per_step = sum(t.nbytes for t in trajectories) / sum(t.agent_steps for t in trajectories)
+    assert history[0][M.FRAGMENT_BYTES_PER_STEP] == pytest.approx(per_step)
+    for metrics in history:
+        assert metrics[M.OBJECT_STORE_MIB] > 0  # the published weights at least
+        assert metrics[M.OBJECT_STORE_OBJECTS] >= 1
+        assert metrics[M.OBJECT_STORE_SPILLED_MIB] >= 0
+
+
+def test_object_store_usage_counts_what_is_put(ray_cluster) -> None:
+    before = object_store_usage()
+    assert before is not None
+    assert before.capacity_bytes > 0
+    ref = ray.put(np.zeros(8 * 1024 * 1024, np.uint8))
+    after = object_store_usage()
+    assert after is not None
+    assert after.used_bytes - before.used_bytes >= 8 * 1024 * 1024
+    del ref
+
+
+def test_object_store_usage_is_unknown_when_ray_cannot_say(ray_cluster, monkeypatch, caplog):
+    from ray._private import internal_api
+
+    def refuse(*args: Any, **kwargs: Any) -> Any:
+        raise ConnectionError("raylet gone")
+
+    monkeypatch.setattr(internal_api, "get_memory_info_reply", refuse)
+    with caplog.at_level(logging.WARNING):
+        assert object_store_usage() is None
+        assert object_store_usage() is None
+    warnings = [r.getMessage() for r in caplog.records if "object store" in r.getMessage()]
+    assert warnings == ["cannot read Ray's object store usage: ConnectionError: raylet gone"]
 
 
 def test_trajectories_reach_the_learner_by_reference(trained) -> None:

@@ -155,6 +155,16 @@ def tiny_trajectory(
     )
 
 
+def test_nbytes_counts_every_array_once() -> None:
+    # T=4, B=2, N=3 (M=6), chunks of 2, LSTM size 4: float32 arrays take 4 bytes a value,
+    # the three bool [T, B] arrays 1 byte
+    t, b, m, layers = 4, 2, 6, NUM_LSTM_LAYERS
+    floats = t * m * 9 + t * m * 3 + (t + 1) * b * 5 + t * m * 2 + 2 * t * m
+    floats += (t // 2) * 2 * layers * m * 4
+    trajectory = tiny_trajectory(length=t, num_games=b, team_size=3, chunk_length=2)
+    assert trajectory.nbytes == 4 * floats + 3 * t * b
+
+
 def test_validate_accepts_a_collected_fragment(fragment: Trajectory) -> None:
     fragment.validate()
     tiny_trajectory(length=4, num_games=2, team_size=3, chunk_length=2).validate()
