@@ -46,6 +46,9 @@ class SimulatorConfig:
     kick_power: float = 100.0  # the kick of `[move, rotate]` actions when the ball is kickable
     step_timeout_s: float = 5.0  # how long one cycle may take before the game is given up
     action_mode: str = "simple"  # "simple": [move, rotate]; "hybrid": the paper's 11 values
+    # games an evaluation plays at once, one server each: more at once starve each other's
+    # clients on a small machine, and a server whose clients miss 20 cycles in a row exits
+    eval_servers: int = 10
 
     def __post_init__(self) -> None:
         if self.name not in SIMULATORS:
@@ -60,6 +63,8 @@ class SimulatorConfig:
                 f"SimulatorConfig.action_mode {self.action_mode!r} is the RoboCup server's "
                 "(simulator.name=rcss); football_env plays [move, rotate] actions"
             )
+        if self.eval_servers < 1:
+            raise ValueError(f"SimulatorConfig.eval_servers must be >= 1, got {self.eval_servers}")
         if self.name == "rcss":
             self.rcss_config(EnvParams())  # the bridge checks its own fields
 

@@ -26,5 +26,7 @@ simulator:
   set_pieces: auto  # skipped while shaping is on, played after; "skip"; "play"
   kick_power: 100.0
   step_timeout_s: 5.0
+  eval_servers: 10  # games an evaluation plays at once (one server each); more at once
+  #                  starve each other's clients on a small machine and their servers exit
   action_mode: simple  # [move, rotate] as in football_env; "hybrid": the paper's 11 values
   #                     (Table 1), with opponent.handcrafted=[] (the bots play [move, rotate])

@@ -3,7 +3,8 @@
     result = evaluate(policy, "naive", games=100, team_size=2, seed=0)
     result.score, result.wins, result.score_stderr, result.as_metrics("naive")
 
-Every game is played to the end of its episode; all games of a call run in one batch.
+Every game is played to the end of its episode; all games of a call run in one batch (on the
+server, `SimulatorConfig.eval_servers` games at a time).
 `play_match` is the loop underneath (also the tournament's, `mappo.evaluation.tournament`):
 it returns the final scores and can filter what each side sees and watch every step:
 
@@ -45,6 +46,7 @@ StepHook = Callable[[EnvState, tuple[np.ndarray, np.ndarray]], None]
 
 MAX_REPLAYS = 3  # rounds of replaying void games before the counted games fall short
 REPLAY_SEED_STRIDE = 1_000_003  # replays play other games than the ones they replace
+BATCH_SEED_STRIDE = 10_007  # on the server, each batch of `eval_servers` games its own seed
 
 log = logging.getLogger(__name__)
 
@@ -200,7 +202,8 @@ def evaluate(
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
     team name (`random`, `naive`, `teamwork`; on the server also `rcss_naive`). Give
     `team_size` for n-vs-n, or full `params`. The games run on `simulator` (football_env
-    when None); `rcss_naive` elsewhere is a `ValueError`.
+    when None, all in one batch); on the server `simulator.eval_servers` at a time (one
+    server each), and `rcss_naive` elsewhere is a `ValueError`.
     """
     if params is None:
         if team_size is None:
@@ -208,21 +211,26 @@ def evaluate(
         params = EnvParams.for_team_size(team_size)
     finals: list[np.ndarray] = []
     voided = 0
-    for attempt in range(MAX_REPLAYS + 1):
-        missing = games - sum(len(f) for f in finals)
-        if missing == 0:
-            break
-        played = play_match(
-            team,
-            opponent,
-            params=params,
-            games=missing,
-            seed=replay_seed(seed, attempt),
-            deterministic=deterministic,
-            simulator=simulator,
-        )
-        finals.append(played.final[~played.void])
-        voided += int(played.void.sum())
+    on_server = simulator is not None and simulator.name == "rcss"
+    at_once = simulator.eval_servers if on_server and simulator is not None else games
+    for index, start in enumerate(range(0, games, at_once)):
+        batch_games = min(at_once, games - start)
+        counted = 0
+        for attempt in range(MAX_REPLAYS + 1):
+            if counted == batch_games:
+                break
+            played = play_match(
+                team,
+                opponent,
+                params=params,
+                games=batch_games - counted,
+                seed=replay_seed(seed + BATCH_SEED_STRIDE * index, attempt),
+                deterministic=deterministic,
+                simulator=simulator,
+            )
+            finals.append(played.final[~played.void])
+            counted += len(finals[-1])
+            voided += int(played.void.sum())
     if voided:
         log.warning(
             "%d of the games against %s were cut short by server faults: void and replayed "

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import shutil
+from typing import Any
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ import torch
 
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
+from football_env.vector_env import VectorFootballEnv
 from mappo.config import NetworkConfig
 from mappo.evaluation.games import EvalResult, evaluate, play_match, summarise
 from mappo.networks import Policy
@@ -186,6 +188,34 @@ def test_a_policy_against_rcss_naive_shows_every_step_of_the_true_state() -> Non
     check_counts(result, 1)
     outcome = {1: "wins", 0: "draws", -1: "losses"}[int(np.sign(final[0, 0] - final[0, 1]))]
     assert getattr(result, outcome) == 1
+
+
+def test_on_the_server_an_evaluation_plays_eval_servers_games_at_a_time(monkeypatch) -> None:
+    """25 games with `eval_servers=10`: batches of 10, 10 and 5 games (one server each),
+    each from its own seed; football_env plays all 25 at once."""
+    from mappo.evaluation import games
+
+    batches: list[tuple[str, int, int]] = []
+
+    def make(simulator: SimulatorConfig | None, num_games: int, params, *, seed, **_) -> Any:
+        batches.append(((simulator or SimulatorConfig()).name, num_games, seed))
+        return VectorFootballEnv(num_games, params, seed=seed)  # football_env stands in
+
+    monkeypatch.setattr(games, "make_vector_env", make)
+    params = EnvParams.for_team_size(1).replace(episode_length=20)
+    server = SimulatorConfig(name="rcss", eval_servers=10)
+    result = evaluate("naive", "random", games=25, params=params, seed=3, simulator=server)
+    assert [(name, size) for name, size, _ in batches] == [("rcss", 10), ("rcss", 10), ("rcss", 5)]
+    assert len({seed for *_, seed in batches}) == 3
+    assert result.games == 25
+    batches.clear()
+    evaluate("naive", "random", games=25, params=params, seed=3)
+    assert [(name, size) for name, size, _ in batches] == [("football_env", 25)]
+
+
+def test_eval_servers_must_be_positive() -> None:
+    with pytest.raises(ValueError, match="eval_servers must be >= 1, got 0"):
+        SimulatorConfig(name="rcss", eval_servers=0)
 
 
 def test_a_game_cut_short_by_a_server_fault_is_void_and_replayed(faulty_games) -> None:
