@@ -188,8 +188,8 @@ class WorkerPool:
             silent = self.nodes.count(None)
             log.warning(
                 "no fragment arrived for %.0f s; %d of %d workers have delivered none since "
-                "they started (their bundles wait for a node with room, e.g. after a node "
-                "was lost)",
+                "they started (still on their first fragment, or their bundles wait for a "
+                "node with room, e.g. after a node was lost)",
                 waited,
                 silent,
                 len(self.workers),
