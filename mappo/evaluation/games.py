@@ -212,7 +212,7 @@ def evaluate(
     finals: list[np.ndarray] = []
     voided = 0
     on_server = simulator is not None and simulator.name == "rcss"
-    at_once = simulator.eval_servers if on_server and simulator is not None else games
+    at_once = simulator.eval_servers if simulator is not None and on_server else games
     for index, start in enumerate(range(0, games, at_once)):
         batch_games = min(at_once, games - start)
         counted = 0
