@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from orphans import running
 
 from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.server import external
@@ -39,15 +40,6 @@ def wait_for(condition, timeout_s: float = 10.0) -> None:
     while not condition():
         assert time.monotonic() < deadline, "timed out"
         time.sleep(0.02)
-
-
-def alive(pid: int) -> bool:
-    """Running, not a zombie."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
 
 
 def test_helios_options_and_the_team_size():
@@ -108,11 +100,11 @@ def test_stop_ends_every_process_the_script_left_running(tmp_path):
     team.launch(PORTS)
     wait_for(lambda: pids.exists() and len(pids.read_text().split()) == 3)
     players = [int(pid) for pid in pids.read_text().split()]
-    assert all(alive(pid) for pid in players)
+    assert all(running(pid) for pid in players)
     assert team.running()
     team.check()  # the script exited with 0: that is how such a script works
     team.stop()
-    assert not any(alive(pid) for pid in players)
+    assert not any(running(pid) for pid in players)
     assert not team.running()
     assert team.pgid is None
     team.stop()  # safe to repeat

@@ -1,4 +1,4 @@
-"""A process that starts an rcssserver and is then killed with SIGKILL: what is left of it."""
+"""Processes left behind: whether a pid still runs, and what a killed server owner leaves."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ def running(pid: int) -> bool:
     """Whether `pid` runs; a zombie counts as gone (in a container nobody may reap it)."""
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (FileNotFoundError, ProcessLookupError):
+    except (OSError, IndexError):
         return False
     return state != "Z"
 
