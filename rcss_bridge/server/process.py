@@ -155,13 +155,19 @@ SHARED_LIBRARIES = "error while loading shared libraries"
 PROBE_TIMEOUT_S = 10.0
 
 
+def server_environment(workdir: str) -> dict[str, str]:
+    """The environment of an rcssserver run in `workdir`: its config files go to
+    `workdir/conf` (`RCSS_CONF_DIR`), not to ~/.rcssserver."""
+    return dict(os.environ, RCSS_CONF_DIR=os.path.join(workdir, "conf"))
+
+
 def server_version(binary: str) -> str:
     """`binary --version`'s version line (e.g. "rcssserver-19.0.0"); `RcssStartError` with one
     line saying why when it does not run, e.g. its shared libraries are not found. It runs in
     a private temporary folder, as a server does: rcssserver writes its config files even for
     `--version`."""
     with tempfile.TemporaryDirectory(prefix="rcssserver-") as workdir:
-        env = dict(os.environ, RCSS_CONF_DIR=os.path.join(workdir, "conf"))
+        env = server_environment(workdir)
         try:
             done = subprocess.run(
                 [binary, "--version"],
@@ -374,7 +380,7 @@ class RcssServer:
 
     def _launch(self, ports: ServerPorts) -> None:
         workdir = tempfile.mkdtemp(prefix="rcssserver-")
-        env = dict(os.environ, RCSS_CONF_DIR=os.path.join(workdir, "conf"))
+        env = server_environment(workdir)
         args = [*orphan_guard(), self._binary, *server_arguments(self.config, ports, workdir)]
         with open(os.path.join(workdir, OUTPUT_FILE), "wb") as output:
             process = subprocess.Popen(
