@@ -263,6 +263,8 @@ def build(cfg: DictConfig) -> TrainSettings:
     check_server(simulator)
     network = dataclasses.replace(network, action_size=simulator.action_size)
     check_action_mode(simulator, opponent)
+    if run.self_play_only:
+        check_self_play_only(opponent)
     try:
         run = dataclasses.replace(
             run, eval_opponents=with_init_team(run.eval_opponents, init_from=init_from)
@@ -313,6 +315,24 @@ def check_action_mode(simulator: SimulatorConfig, opponent: SchemeConfig) -> Non
         raise ConfigError(
             f"opponent.handcrafted: {list(opponent.handcrafted)} {BOTS_PLAY_SIMPLE}; "
             "set opponent.handcrafted=[]"
+        )
+
+
+def check_self_play_only(opponent: SchemeConfig) -> None:
+    """A `ConfigError` for a handcrafted training opponent (a fixed team, a league's
+    `handcrafted` members) in a run that trains by self-play only, as the paper did (the
+    bots there play in evaluations only)."""
+    if isinstance(opponent, FixedConfig):
+        bots = [opponent.team]
+    elif isinstance(opponent, LeagueConfig):
+        bots = list(opponent.handcrafted)
+    else:
+        return
+    if bots:
+        raise ConfigError(
+            f"opponent: {bots} would be training opponents, and run.self_play_only=true "
+            "trains against the policy's own copies only (choose opponent=polyak, league "
+            "or self_play, or set run.self_play_only=false)"
         )
 
 

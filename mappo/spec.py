@@ -82,6 +82,7 @@ class RunConfig:
     checkpoint_every: int = 10  # iterations; 0 disables
     keep_checkpoints: int = 3
     max_minutes: float | None = None  # the run's wall-clock budget, resumes included
+    self_play_only: bool = False  # True: a handcrafted training opponent is a config error
 
     def __post_init__(self) -> None:
         if self.max_minutes is not None and not self.max_minutes > 0:

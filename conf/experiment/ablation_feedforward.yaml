@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the policy's own copies only (the Polyak opponent); the bots only in evaluations.
 # The ablation of the attention: paper_polyak with the feed-forward encoder (masked mean and
 # max pooling of the entity embeddings) in policy and critic.
 #   python -m mappo.train experiment=ablation_feedforward

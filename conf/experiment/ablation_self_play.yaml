@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the policy's own copies only (the latest policy); the bots only in evaluations.
 # The ablation of the opponent scheme: paper_polyak with plain self-play (the opponent is
 # always the latest policy) instead of the Polyak-averaged opponent.
 #   python -m mappo.train experiment=ablation_self_play

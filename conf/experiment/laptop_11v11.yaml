@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the handcrafted bots as well as snapshots and the start team (league_keep_first).
 # Full 11 vs 11 on a laptop's CPU for 3 hours of wall clock (run.max_minutes), best started
 # from a laptop_2v2 team (the attention networks take any number of players, so its weights
 # fit as they are; optimisers, counters and the league start fresh):

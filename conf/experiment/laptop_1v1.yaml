@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the handcrafted bots as well as snapshots and the latest policy (league_laptop).
 # 1 vs 1 on a laptop's CPU in 20 minutes of wall clock (run.max_minutes), evaluations included.
 # The settings of laptop_2v2 (see there for why) at one player a side (at 1v1 `teamwork`
 # plays as `naive`), but 128 games per update instead of 32. At 1v1 an update's cost is

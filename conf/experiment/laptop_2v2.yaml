@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the handcrafted bots as well as snapshots and the latest policy (league_laptop).
 # 2 vs 2 on a laptop's CPU for one hour of wall clock (run.max_minutes), evaluations
 # included. Players spawn anywhere in their half, so the policy also plays from 11v11
 # kick-off spots (transfer: evaluate it at team_size=11, or start laptop_11v11 from it).

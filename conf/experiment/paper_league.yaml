@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the policy's own copies only (its snapshots); the bots only in evaluations.
 # 11 vs 11 against a league of past snapshots (one every 10 iterations, sampled with
 # p_i ∝ w_i^2), attention networks, 10 rollout workers and a GPU learner on a Ray cluster: the
 # paper's setup (Smit et al., 2023). Values the paper does not give (games per worker,

@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the policy's own copies only (the Polyak opponent); the bots only in evaluations.
 # 11 vs 11 against a Polyak-averaged opponent (alpha = 0.01, frozen below a 0.55 mean
 # outcome), attention networks, 10 rollout workers and a GPU learner on a Ray cluster: the
 # paper's setup (Smit et al., 2023). Values the paper does not give (games per worker,

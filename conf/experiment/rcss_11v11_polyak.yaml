@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the policy's own copies only (the Polyak opponent); the bots only in evaluations.
 # The paper's RoboCup experiment (its section 5.5) on rcssserver 19: 11 vs 11 against a
 # Polyak-averaged opponent, the hybrid action head (Table 1: 11 values), 400-cycle episodes,
 # throw-ins, corners and goal kicks skipped while reward shaping is on, the paper's network

@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the policy's own copies only (the Polyak opponent); the bots only in evaluations.
 # The paper's RoboCup experiment (its section 5.5: the Polyak opponent, the hybrid action
 # head, 400-cycle episodes, set pieces skipped while shaping is on) on rcssserver 19 at 2v2,
 # sized for a laptop's CPU: the laptop network, 8 servers per worker stepped together, an

@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the handcrafted bots as well as snapshots and the start team (league_keep_first).
 # A football_env team fine-tuned on the official RoboCup 2D server (rcssserver 19 on PATH, or
 # simulator.binary=): 2v2, football_env's [move, rotate] actions (simulator.action_mode
 # simple), sized for a laptop's CPU. Start it from a laptop_2v2 run (the same network):

@@ -1,4 +1,5 @@
 # @package _global_
+# Training opponents: the handcrafted bots (the random team, opponent=fixed).
 # A few minutes on 2 CPU cores: 1 vs 1 against the random team with a small network, on an
 # embedded Ray cluster (2 rollout worker actors, a learner actor, a league actor); 30
 # updates of 2 x 16 games x 100 steps (the untrained policy scores about 0.5 against random;

@@ -119,7 +119,10 @@ def test_every_preset_composes_and_builds(hydra_context, preset, fake_server):
     built = schema.build(cfg)
     assert built.iterations >= 10
     # laptop_11v11 also names `init`, the init_from team, left out when there is none
-    bots = {"laptop_11v11": ("naive", "teamwork")}.get(preset, ("random", "naive", "teamwork"))
+    two = ("naive", "teamwork")
+    bots = {"laptop_11v11": two, "laptop_paper_2v2": two, "laptop_paper_11v11": two}.get(
+        preset, ("random", "naive", "teamwork")
+    )
     # the paper's section 5.5: hybrid actions, the server's team
     if preset in ("rcss_2v2_polyak", "rcss_11v11_polyak"):
         bots = ("rcss_naive",)
@@ -204,6 +207,45 @@ def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context
     assert composed("experiment=paper_polyak").opponent.alpha == 0.01
     assert composed("experiment=ablation_self_play").opponent.name == "self_play"
     assert composed("experiment=ablation_feedforward").network.encoder == "feedforward"
+
+
+def training_bots(opponent: object) -> list[str]:
+    """The handcrafted teams a built opponent scheme trains against."""
+    if isinstance(opponent, FixedConfig):
+        return [opponent.team]
+    if isinstance(opponent, LeagueConfig):
+        return list(opponent.handcrafted)
+    return []
+
+
+@pytest.mark.parametrize("preset", options("experiment"))
+def test_every_preset_says_whether_it_trains_against_bots(hydra_context, preset, fake_server):
+    text = (CONFIG_DIR / "experiment" / f"{preset}.yaml").read_text()
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("# Training opponents:")]
+    cfg = composed(f"experiment={preset}", f"simulator.binary={fake_server}")
+    cfg.system.runner = "local"  # the opponents do not depend on where the run is
+    bots = training_bots(schema.build(cfg).spec.opponent)
+    assert ("bots as well" in line or "the handcrafted bots" in line) == bool(bots), line
+    assert ("own copies only" in line) == (not bots), line
+
+
+@pytest.mark.parametrize("preset", ["laptop_paper_2v2", "laptop_paper_11v11"])
+def test_the_paper_method_presets_train_from_scratch_by_self_play_only(hydra_context, preset):
+    built = settings(f"experiment={preset}")
+    assert built.spec.run.self_play_only
+    assert built.init_from is None
+    assert built.spec.curriculum == CurriculumConfig(threshold=0.75, window=100, count="all")
+    assert set(built.spec.run.eval_opponents) >= {"naive", "teamwork"}
+    for scheme in ("polyak", "league", "self_play"):  # the paper's arms, by config group
+        assert (
+            training_bots(settings(f"experiment={preset}", f"opponent={scheme}").spec.opponent)
+            == []
+        )
+    for option, bots in [("fixed", "random"), ("league_mixed", "random', 'naive")]:
+        with pytest.raises(ConfigError, match=rf"^opponent: \['{bots}'\] would be training"):
+            settings(f"experiment={preset}", f"opponent={option}")
+    free = settings(f"experiment={preset}", "opponent=fixed", "run.self_play_only=false")
+    assert training_bots(free.spec.opponent) == ["random"]
 
 
 def test_command_line_overrides_beat_the_preset(hydra_context):
