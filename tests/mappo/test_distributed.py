@@ -8,6 +8,7 @@ Sizes are tiny (2v2, 4 games per worker, 50-step fragments) so that the file sta
 
 from __future__ import annotations
 
+import gc
 import json
 import logging
 import sys
@@ -47,7 +48,7 @@ from mappo.distributed import (
 from mappo.distributed import pool as pool_module
 from mappo.distributed.actors import UpdateResult
 from mappo.distributed.pool import WorkerPool, WorkersLost
-from mappo.distributed.session import object_store_usage
+from mappo.distributed.session import StoreUsage, object_store_usage
 from mappo.evaluation.games import evaluate
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
@@ -273,14 +274,33 @@ def test_updates_report_fragment_bytes_and_the_object_store(trained) -> None:
         assert metrics[M.OBJECT_STORE_SPILLED_MIB] >= 0
 
 
+def settled_store_usage(timeout_s: float = 20.0) -> StoreUsage:
+    """The store's usage once objects that earlier tests left are freed (Ray frees them
+    asynchronously): two readings half a second apart that agree."""
+    gc.collect()
+    deadline = time.monotonic() + timeout_s
+    usage = object_store_usage()
+    while True:
+        assert usage is not None
+        time.sleep(0.5)
+        again = object_store_usage()
+        assert again is not None
+        if again.used_bytes == usage.used_bytes or time.monotonic() > deadline:
+            return again
+        usage = again
+
+
 def test_object_store_usage_counts_what_is_put(ray_cluster) -> None:
-    before = object_store_usage()
-    assert before is not None
+    size = 64 * 1024 * 1024
+    before = settled_store_usage()
     assert before.capacity_bytes > 0
-    ref = ray.put(np.zeros(8 * 1024 * 1024, np.uint8))
+    ref = ray.put(np.zeros(size, np.uint8))
     after = object_store_usage()
     assert after is not None
-    assert after.used_bytes - before.used_bytes >= 8 * 1024 * 1024
+    # this object, whatever else the shared cluster frees meanwhile (earlier tests leave
+    # objects of a few MiB at most; the store is settled first)
+    assert size <= after.used_bytes - before.used_bytes + 8 * 1024 * 1024
+    assert after.used_bytes - before.used_bytes <= size + 8 * 1024 * 1024
     del ref
 
 
