@@ -18,7 +18,9 @@ defaults:
 name: default  # names the output folder and the wandb run
 seed: 0
 iterations: 100  # learner updates; a resumed run continues up to this number
-resume: null  # a checkpoint file, a checkpoints/ folder or an earlier run's output folder
+resume: null  # a checkpoint file, a checkpoints/ folder or an earlier run's output folder:
+              # the run goes on in that folder (hydra.run.dir=<other> for a new one);
+              # auto: this job's own folder's newest checkpoint, if any (a sweep in parts)
 init_from: null  # the same kinds of source: start the policy and critic from its weights
                  # (optimisers, counters, league fresh), e.g. a 2v2 team trained on at 11v11
 out_dir: ${hydra:runtime.output_dir}  # checkpoints, eval tables, video, wandb run, log
@@ -65,8 +67,9 @@ hydra:
     footer: |-
       Every key is checked against mappo/schema.py at start (the `schema` group holds those
       schemas; pick options from the other groups). Hydra's own flags: --hydra-help
-  run:
-    dir: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}
+  run:  # a resumed run goes on in its own folder
+    dir: ${resume_run_dir:${resume},outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}}
+  output_subdir: ${resume_subdir:${resume},${hydra.runtime.output_dir},${now:%Y-%m-%d_%H-%M-%S}}
   sweep:
     dir: multirun/${name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

@@ -8,6 +8,7 @@ replaces a good file with a partial one (write to a temporary file, fsync, renam
 
 from __future__ import annotations
 
+import logging
 import os
 import re
 import tempfile
@@ -21,6 +22,8 @@ import torch
 from football_env.params import EnvParams
 from mappo.config import NetworkConfig
 from mappo.networks.policy import Policy
+
+log = logging.getLogger(__name__)
 
 FORMAT = "football-marl/checkpoint"
 FORMAT_VERSION = 1
@@ -85,13 +88,41 @@ def latest_checkpoint(directory: str | Path) -> Path | None:
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    """Load and check a checkpoint file, or the newest one in a directory."""
+    """Load and check a checkpoint file, or the newest intact one in a directory (a newer
+    file that does not load is passed over with one warning: a run killed while its disk
+    filled, say)."""
     path = Path(path)
-    if path.is_dir():
-        newest = latest_checkpoint(path)
-        if newest is None:
-            raise CheckpointError(f"no checkpoint_*.pt files in {path}")
-        path = newest
+    if not path.is_dir():
+        return _load_file(path)
+    found = list_checkpoints(path)
+    if not found:
+        raise CheckpointError(f"no checkpoint_*.pt files in {path}")
+    damaged: list[CheckpointError] = []
+    for candidate in reversed(found):
+        try:
+            content = _load_file(candidate)
+        except CheckpointError as error:
+            damaged.append(error)
+            continue
+        if damaged:
+            log.warning(
+                "%s: the newest checkpoint that loads is %s; passed over %s (%s)",
+                path,
+                candidate.name,
+                ", ".join(p.name for p in found[len(found) - len(damaged) :]),
+                str(damaged[0]).splitlines()[0],
+            )
+        return content
+    raise CheckpointError(f"no checkpoint in {path} loads: {str(damaged[0]).splitlines()[0]}")
+
+
+def checkpoint_file(path: str | Path, content: dict[str, Any]) -> Path:
+    """The file `load_checkpoint(path)` read `content` from."""
+    path = Path(path)
+    return path / checkpoint_name(int(content["iteration"])) if path.is_dir() else path
+
+
+def _load_file(path: Path) -> dict[str, Any]:
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
     try:
@@ -127,8 +158,7 @@ def load_policy(path: str | Path) -> TrainedPolicy:
     """
     path = Path(path)
     content = load_checkpoint(path)
-    source = path if path.is_file() else latest_checkpoint(path)
-    assert source is not None  # load_checkpoint found it
+    source = checkpoint_file(path, content)
     config = content.get(CONFIG_KEY)
     if not isinstance(config, dict) or not isinstance(config.get("network"), dict):
         raise CheckpointError(

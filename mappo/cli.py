@@ -2,32 +2,74 @@
 
     @hydra.main(...)
     def main(cfg: DictConfig) -> None:
-        run_command(lambda: report(train(schema.build(cfg), ...)))
+        run_command(lambda: report(train(schema.build(cfg), ...)), out_dir=Path(cfg.out_dir))
 
 A mistake the user can fix (a config value, a checkpoint that does not load) stops the
 command with one line (`config error: ...`, `checkpoint error: ...`) and exit status 1,
-before anything is written; so does a RoboCup server that keeps failing (`server error:
-...`, no result is reported). Everything else is a bug and keeps its traceback.
+before anything is written (the output folder Hydra made for it is removed when it holds
+nothing else); so does a RoboCup server that keeps failing (`server error: ...`, no result
+is reported). A run stopped by a signal ends with the one line of its `Stopped` and the
+shell's status for that signal (130 for SIGINT, 143 for SIGTERM). Everything else is a bug
+and keeps its traceback.
 """
 
 from __future__ import annotations
 
+import shutil
+import signal
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 from mappo.checkpoint import CheckpointError
 from mappo.evaluation.games import ServerFaultError
 from mappo.schema import ConfigError
 
+HYDRA_DIR = ".hydra"
 
-def run_command(work: Callable[[], str]) -> None:
-    """Run `work` and print what it returns; the user's mistakes end it with one line."""
+
+class Stopped(Exception):
+    """A command stopped by a signal (`signum`), after saving what it says in its message."""
+
+    def __init__(self, message: str, signum: int) -> None:
+        super().__init__(message)
+        self.signum = signum
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + self.signum
+
+
+def run_command(work: Callable[[], str], *, out_dir: Path | None = None) -> None:
+    """Run `work` and print what it returns; the user's mistakes end it with one line, and
+    remove `out_dir` when it holds only what Hydra wrote before `work` ran."""
     try:
         text = work()
     except ConfigError as error:
+        _discard(out_dir)
         sys.exit(f"config error: {error}")
     except CheckpointError as error:
+        _discard(out_dir)
         sys.exit(f"checkpoint error: {error}")
     except ServerFaultError as error:
         sys.exit(f"server error: {error}")
+    except Stopped as stop:
+        print(stop, file=sys.stderr)
+        sys.exit(stop.exit_status)
+    except KeyboardInterrupt:  # before training began, or where no handler was installed
+        print("interrupted (SIGINT) before training began: nothing was saved", file=sys.stderr)
+        sys.exit(128 + signal.SIGINT)
     print(text)
+
+
+def _discard(out_dir: Path | None) -> None:
+    """Remove a run folder that holds only Hydra's files and empty logs."""
+    if out_dir is None or not out_dir.is_dir():
+        return
+    for path in out_dir.rglob("*"):
+        if path.is_dir() or HYDRA_DIR in path.relative_to(out_dir).parts:
+            continue
+        if path.suffix == ".log" and path.stat().st_size == 0:
+            continue
+        return
+    shutil.rmtree(out_dir, ignore_errors=True)

@@ -13,6 +13,7 @@ wall-clock seconds: the trainer passes the run's clock, which resumes continue).
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -53,6 +54,19 @@ class MetricsLog:
                 return offset + time.monotonic() - begin
 
         self._clock = clock
+
+    def keep_until(self, iteration: int) -> int:
+        """Drop the rows of updates after `iteration` (those a resumed run, back at its
+        checkpoint's update, makes again); returns how many were dropped."""
+        if not self.path.is_file():
+            return 0
+        rows = _read_jsonl(self.path)
+        kept = [row for row in rows if int(row.get(ITERATION_KEY, 0)) <= iteration]
+        if len(kept) < len(rows):
+            tmp = self.path.with_suffix(".tmp")
+            tmp.write_text("".join(json.dumps(row, allow_nan=True) + "\n" for row in kept))
+            os.replace(tmp, self.path)
+        return len(rows) - len(kept)
 
     def append(self, metrics: Mapping[str, float], *, iteration: int) -> None:
         row = {

@@ -52,6 +52,12 @@ ENV_MISSED_CYCLES: Final = "env/missed_cycles"
 ENV_RETURN: Final = "env/mean_step_reward"
 
 
+# eval/*: an evaluation names the update whose policy it measured (a Ray run's evaluations
+# finish some updates later, and are logged in the row of the update they finished in)
+EVAL_ITERATION: Final = "eval/iteration"
+EVAL_SECONDS: Final = "eval/seconds"  # the run's clock when that update was made
+
+
 def eval_metric(team: str, stat: str) -> str:
     """`eval/<team>/<stat>`, stat one of score, win, draw, loss, goals_for, goals_against."""
     return f"eval/{team}/{stat}"

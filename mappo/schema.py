@@ -215,8 +215,47 @@ class TrainSchema:
     simulator: Any = dataclasses.field(default_factory=SimulatorSchema)
 
 
+RESUME_AUTO = "auto"  # resume=auto: the output folder's own newest checkpoint, if it has one
+CHECKPOINTS_DIR = "checkpoints"
+
+
+def resumed_run_folder(resume: str | None) -> Path | None:
+    """The run folder that holds the checkpoint `resume` names (a run folder, its
+    `checkpoints/` folder or a file in it), or None (no resume, `auto`, or a checkpoint
+    outside a run folder): a resumed run goes on in that folder."""
+    if resume is None or resume == RESUME_AUTO:
+        return None
+    path = Path(resume)
+    if path.is_dir() and (path / CHECKPOINTS_DIR).is_dir():
+        return path
+    if path.is_dir() and path.name == CHECKPOINTS_DIR:
+        return path.parent
+    if path.is_file() and path.parent.name == CHECKPOINTS_DIR:
+        return path.parent.parent
+    return None
+
+
+def _run_dir(resume: str | None, fresh: str) -> str:
+    """`hydra.run.dir`: the resumed run's folder, else `fresh`."""
+    folder = resumed_run_folder(resume)
+    return fresh if folder is None else str(folder)
+
+
+def _output_subdir(resume: str | None, output_dir: str, now: str) -> str:
+    """`hydra.output_subdir`: `.hydra`, or `.hydra/resumed_<now>` when the run goes on in
+    its own folder (its first config stays where it was)."""
+    folder = resumed_run_folder(resume)
+    if folder is None or folder.resolve() != Path(output_dir).resolve():
+        return ".hydra"
+    return f".hydra/resumed_{now}"
+
+
 def register() -> None:
-    """Store the schemas in Hydra's ConfigStore (idempotent); call before composing."""
+    """Store the schemas in Hydra's ConfigStore and the resolvers `conf/config.yaml` uses
+    (idempotent); call before composing."""
+    for name, resolver in (("resume_run_dir", _run_dir), ("resume_subdir", _output_subdir)):
+        if not OmegaConf.has_resolver(name):
+            OmegaConf.register_new_resolver(name, resolver)
     store = ConfigStore.instance()
     store.store(group=SCHEMA_GROUP, name="train", node=TrainSchema)
     for name, node in (
@@ -240,6 +279,10 @@ def build(cfg: DictConfig) -> TrainSettings:
     if not isinstance(values["iterations"], int) or values["iterations"] < 1:
         raise ConfigError(f"iterations must be a positive integer, got {values['iterations']!r}")
     resume, init_from = values["resume"], values["init_from"]
+    if resume == RESUME_AUTO:  # a sweep run again in the same folders goes on where it was
+        own = Path(values["out_dir"]) / CHECKPOINTS_DIR
+        resume = str(own) if own.is_dir() and any(own.glob("checkpoint_*.pt")) else None
+        values["resume"] = resume
     for key in ("resume", "init_from"):
         if values[key] is not None and not Path(values[key]).exists():
             raise ConfigError(f"{key}: no checkpoint file or folder at {values[key]}")

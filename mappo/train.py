@@ -27,8 +27,9 @@ import contextlib
 import csv
 import logging
 import os
+import signal
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -40,16 +41,23 @@ from omegaconf import DictConfig, OmegaConf
 from football_env.replay.render import render_recording, write_video
 from football_env.replay.viewer import write_viewer
 from mappo import schema
-from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
-from mappo.cli import run_command
+from mappo.checkpoint import (
+    CONFIG_KEY,
+    CheckpointError,
+    checkpoint_file,
+    latest_checkpoint,
+    load_checkpoint,
+)
+from mappo.cli import Stopped, run_command
 from mappo.config import NetworkConfig
 from mappo.evaluation.contestants import Contestant
-from mappo.evaluation.games import EvalResult, evaluate
+from mappo.evaluation.games import EvalResult
 from mappo.evaluation.video import record_policy_game, record_policy_match
 from mappo.history import METRICS_FILE, MetricsLog
 from mappo.learner import Learner
+from mappo.loop import Evaluation, Interrupted, Interrupts, LogFn, ProcessesStopped, RunClock
 from mappo.networks.policy import Policy
-from mappo.runner import LocalRunner, LogFn, RunClock
+from mappo.runner import LocalRunner
 from mappo.schema import TrainSettings
 from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
 
@@ -89,12 +97,16 @@ class Runner(Protocol):
     def learner(self) -> LearnerHandle: ...
 
     eval_opponents: list[Contestant]  # `run.eval_opponents`, loaded
+    stopped: bool  # `run` ended on its `stop()`
+    final_evaluation: Evaluation | None  # of the last update, once `run` has returned
 
-    def run(self, iterations: int) -> list[dict[str, float]]: ...
+    def run(
+        self, iterations: int, *, stop: Callable[[], bool] | None = None
+    ) -> list[dict[str, float]]: ...
 
     def save(self) -> Path | None: ...
 
-    def resume(self, path: str | Path) -> None: ...
+    def resume(self, source: str | Path | Mapping[str, Any]) -> None: ...
 
 
 @contextlib.contextmanager
@@ -141,8 +153,16 @@ class TrainResult:
 
 
 def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
-    """One training run; `config` (the resolved config) is recorded with the wandb run."""
+    """One training run; `config` (the resolved config) is recorded with the wandb run.
+
+    A resumed run (`settings.resume`) goes on in its folder when it is given one: its
+    checkpoints, its `metrics.jsonl` (rows of updates after the checkpoint, which are made
+    again, are dropped) and its wandb run. SIGINT or SIGTERM stops it after the update in
+    progress, saved (`Stopped`); a second signal stops it at once."""
     out, spec = settings.out_dir, settings.spec
+    # a checkpoint that does not load stops the run here, before any process starts
+    resume_from = None if settings.resume is None else checkpoint_source(settings.resume)
+    resumed = None if resume_from is None else load_checkpoint(resume_from)
     torch.manual_seed(spec.seed)  # every part also seeds its own generators from it
     if settings.system.torch_threads is not None:
         torch.set_num_threads(settings.system.torch_threads)
@@ -167,12 +187,9 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     if not videos:
         log.info("games run on %s: no match videos (watch with rcssmonitor)", spec.simulator.name)
 
-    def record(metrics: Mapping[str, float], iteration: int) -> None:
+    def log_iteration(metrics: Mapping[str, float], iteration: int) -> None:
         logger.log(metrics, iteration)
         history.append(metrics, iteration=iteration)
-
-    def log_iteration(metrics: Mapping[str, float], iteration: int) -> None:
-        record(metrics, iteration)
         every = settings.logger.video_every
         if videos and every and iteration % every == 0 and trained:
             policy = Policy(spec.network)
@@ -184,35 +201,44 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     with (
         logger,
         build_runner(settings, log_fn=log_iteration, clock=clock, config=dict(config)) as runner,
+        Interrupts() as interrupts,  # after Ray's start, which sets handlers of its own
     ):
         trained.append(runner)
-        if settings.resume is not None:
-            runner.resume(checkpoint_source(settings.resume))
-            log.info("resumed from %s at iteration %d", settings.resume, runner.learner.version)
-
-        # collect -> update -> evaluate -> checkpoint, metrics to wandb every iteration
-        runner.run(settings.iterations)
+        if resume_from is not None and resumed is not None:
+            runner.resume(resumed)
+            dropped = history.keep_until(runner.learner.version)
+            log.info(
+                "resumed from %s at iteration %d%s",
+                checkpoint_file(resume_from, resumed),
+                runner.learner.version,
+                f" ({dropped} rows of later updates dropped from {METRICS_FILE})"
+                if dropped
+                else "",
+            )
+        try:
+            runner.run(settings.iterations, stop=lambda: interrupts.requested)
+        except Interrupted as signal_:
+            raise stopped(settings, signal_.signum, how="at once (a second signal)") from None
+        except ProcessesStopped as error:
+            if interrupts.signum is None:
+                raise
+            raise stopped(
+                settings, interrupts.signum, how=f"before its update ended ({error})"
+            ) from None
+        if runner.stopped:
+            assert interrupts.signum is not None
+            raise stopped(settings, interrupts.signum, how="after its update in progress")
         iteration = runner.learner.version
         checkpoint = runner.save()
-
-        policy = Policy(spec.network)
-        policy.load_state_dict(runner.learner.weights())
-        results = {
-            opponent.label: evaluate(
-                policy,
-                opponent.who,
-                games=spec.run.eval_games,
-                params=spec.env,
-                seed=spec.seed + iteration,
-                simulator=spec.simulator,
-            )
-            for opponent in runner.eval_opponents
-        }
+        final = runner.final_evaluation
+        assert final is not None, "a run that was not stopped ends with its final evaluation"
+        results = final.results
         write_eval_tables(results, out)
-        record(eval_metrics(results), iteration)
         logger.log_table(EVAL_TABLE, EVAL_COLUMNS, eval_rows(results), iteration)
 
         if videos:
+            policy = Policy(spec.network)
+            policy.load_state_dict(runner.learner.weights())
             match = record_policy_game(policy, VIDEO_OPPONENT, params=spec.env, seed=spec.seed)
             write_video(render_recording(match), out / VIDEO_FILE)
             match.save(out / RECORDING_FILE)
@@ -221,6 +247,19 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
                 VIDEO, out / VIDEO_FILE, iteration, caption=f"policy vs {VIDEO_OPPONENT}"
             )
     return TrainResult(iteration, results, checkpoint, logger.run_dir, videos)
+
+
+def stopped(settings: TrainSettings, signum: int, *, how: str) -> Stopped:
+    """The one line a run stopped by `signum` ends with: what was saved, how to go on."""
+    name = signal.Signals(signum).name
+    checkpoints = settings.out_dir / "checkpoints"
+    newest = latest_checkpoint(checkpoints)
+    if newest is None:
+        saved = "no checkpoint was saved"
+    else:
+        saved = f"its newest checkpoint is {os.path.relpath(newest, settings.out_dir)}"
+    go_on = f"python -m mappo.train resume={settings.out_dir}"
+    return Stopped(f"stopped by {name} {how}: {saved}; continue with: {go_on}", signum)
 
 
 def initial_weights(source: Path, network: NetworkConfig) -> dict[str, Any]:
@@ -270,11 +309,6 @@ def eval_rows(results: Mapping[str, EvalResult]) -> list[list[Any]]:
     ]
 
 
-def eval_metrics(results: Mapping[str, EvalResult]) -> dict[str, float]:
-    """`eval/<opponent>/*` of every opponent."""
-    return {k: v for name, r in results.items() for k, v in r.as_metrics(name).items()}
-
-
 def format_eval_table(results: Mapping[str, EvalResult]) -> str:
     """A Markdown table: opponent, games, W/D/L, score ± s.e., goals for and against."""
     lines = [
@@ -306,6 +340,15 @@ def write_eval_tables(results: Mapping[str, EvalResult], out_dir: Path) -> None:
         writer.writerows(eval_rows(results))
 
 
+def sync_command(run_dir: Path) -> str:
+    """`wandb sync` of an offline run: all its parts (one folder per resume) as one run."""
+    run_id = run_dir.name.rsplit("-", 1)[-1]
+    parts = sorted(run_dir.parent.glob(f"offline-run-*-{run_id}"))
+    if len(parts) <= 1:
+        return f"wandb sync {run_dir}"
+    return f"wandb sync --id {run_id} {run_dir.parent}/offline-run-*-{run_id}"
+
+
 def report(settings: TrainSettings, result: TrainResult, seconds: float) -> str:
     """What a run prints at the end: the evaluation table and where every file went."""
     out = settings.out_dir.resolve()
@@ -334,7 +377,7 @@ def report(settings: TrainSettings, result: TrainResult, seconds: float) -> str:
         *(f"  {key:<11} {value}" for key, value in rows),
     ]
     if result.wandb_run is not None and settings.logger.mode == "offline":
-        lines.append(f"Upload the wandb run: wandb sync {result.wandb_run}")
+        lines.append(f"Upload the wandb run: {sync_command(result.wandb_run)}")
     return "\n".join(lines)
 
 
@@ -348,7 +391,7 @@ def main(cfg: DictConfig) -> None:
         result = train(settings, config=config)  # type: ignore[arg-type]
         return report(settings, result, time.perf_counter() - begin)
 
-    run_command(work)
+    run_command(work, out_dir=Path(cfg.out_dir))
 
 
 if __name__ == "__main__":

@@ -8,11 +8,15 @@
 
 `mode="offline"` (the default) needs no account and no network: the run is written to
 `<out_dir>/wandb/offline-run-*/` and can be uploaded later with `wandb sync <that folder>` or
-read back with `mappo.wandb_reader`. `online` streams to wandb.ai (log in first), `disabled`
+read back with `mappo.wandb_reader`. A run resumed in its folder keeps its wandb run id and
+resumes that run (online at once; offline each part is a folder of that id, and
+`wandb sync --id <id> <out_dir>/wandb/offline-run-*` uploads them in order as one run).
+`online` streams to wandb.ai (log in first), `disabled`
 makes every call a no-op. Nothing prompts and nothing is printed (`silent`).
 
 Metric names are those of `mappo.metrics` and `league.core` (`losses/*`, `train/*`, `env/*`,
-`eval/<team>/*`, `league/*`); every `table_every` iterations the league's per-opponent win
+`eval/<team>/*`, `league/*`; `eval/*` are plotted against `eval/iteration`, the update
+each evaluation measured); every `table_every` iterations the league's per-opponent win
 rates, sampling probabilities and game counts are also logged as one table, `league/table`.
 """
 
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +33,7 @@ from typing import Any, Final, Literal
 import wandb
 
 from league.core import metric_games, metric_p, metric_win_rate
+from mappo.metrics import EVAL_ITERATION
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +49,20 @@ LEAGUE_COLUMNS: Final = ("opponent", "win_rate", "p", "games")
 _WIN_RATE_PREFIX = metric_win_rate("")
 _P_PREFIX = metric_p("")
 _GAMES_PREFIX = metric_games("")
+# a run's folder under <out_dir>/wandb: [offline-]run-<date>_<time>-<id>[-<part>]
+_RUN_FOLDER = re.compile(r"^(?:offline-)?run-\d{8}_\d{6}-([a-z0-9]+)(?:-\d+)?$")
+
+
+def existing_run_id(out_dir: str | Path) -> str | None:
+    """The id of the newest wandb run written under `out_dir` (a run folder being resumed),
+    None when there is none."""
+    folder = Path(out_dir) / "wandb"
+    found = [
+        (path.stat().st_mtime, match.group(1))
+        for path in (folder.iterdir() if folder.is_dir() else ())
+        if path.is_dir() and (match := _RUN_FOLDER.match(path.name))
+    ]
+    return max(found)[1] if found else None
 
 
 @dataclass(frozen=True)
@@ -87,7 +107,8 @@ def league_table_rows(metrics: Mapping[str, float]) -> list[list[Any]]:
 
 
 class WandbLogger:
-    """One wandb run, written under `out_dir` (the Hydra output folder of the job)."""
+    """One wandb run, written under `out_dir` (the Hydra output folder of the job); a folder
+    that has one already (a resumed run) goes on with its id (`existing_run_id`)."""
 
     def __init__(
         self,
@@ -103,7 +124,10 @@ class WandbLogger:
         # Staged media and tables belong to the run (an offline run needs them to sync later);
         # wandb reads this folder from the environment only.
         os.environ["WANDB_DATA_DIR"] = str(out_dir / "wandb" / "data")
+        run_id = existing_run_id(out_dir) if config.mode != "disabled" else None
         self.run = wandb.init(
+            id=run_id,
+            resume="allow" if run_id is not None else None,
             mode=config.mode,
             project=config.project,
             entity=config.entity,
@@ -114,7 +138,15 @@ class WandbLogger:
             config=dict(run_config),
             settings=wandb.Settings(silent=True, console="off", reinit="finish_previous"),
         )
-        log.info("wandb %s run in %s", config.mode, self.run_dir or "(disabled)")
+        self.run.define_metric(EVAL_ITERATION)
+        self.run.define_metric("eval/*", step_metric=EVAL_ITERATION)
+        self.resumed = run_id is not None
+        log.info(
+            "wandb %s run %sin %s",
+            config.mode,
+            f"{run_id} resumed " if self.resumed else "",
+            self.run_dir or "(disabled)",
+        )
 
     @property
     def run_dir(self) -> Path | None:
@@ -159,6 +191,9 @@ class WandbLogger:
     def __enter__(self) -> WandbLogger:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
-        """Finish the run; an exception marks it failed (exit code 1)."""
-        self.finish(exit_code=0 if exc_type is None else 1)
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: object
+    ) -> None:
+        """Finish the run; an exception marks it failed (exit code 1, or the `exit_status`
+        it has: a run stopped by a signal)."""
+        self.finish(exit_code=0 if exc is None else getattr(exc, "exit_status", 1))

@@ -33,7 +33,7 @@ from football_env.params import EnvParams
 from league.core import GameResult, OpponentChoice, OpponentKind, OpponentScheme, Weights
 from league.manager import LeagueManager, OpponentWeights
 from mappo.config import NetworkConfig
-from mappo.evaluation.games import evaluate
+from mappo.evaluation.games import EvalResult, evaluate
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker, collect_fragment
@@ -226,19 +226,17 @@ def evaluate_weights(
     *,
     network: NetworkConfig,
     opponent: Policy | str,
-    label: str,
     games: int,
     params: EnvParams,
     seed: int,
     simulator: SimulatorConfig | None = None,
-) -> dict[str, float]:
-    """`eval/<label>/*` of a policy with `weights` against `opponent`, a bot name or a
-    policy (a task: weights and policies come resolved)."""
+) -> EvalResult:
+    """The games of a policy with `weights` against `opponent`, a bot name or a policy (a
+    task: weights and policies come resolved)."""
     torch.set_num_threads(1)
     policy = Policy(network).eval()
     policy.load_state_dict(weights)
-    result = evaluate(policy, opponent, games=games, params=params, seed=seed, simulator=simulator)
-    return result.as_metrics(label)
+    return evaluate(policy, opponent, games=games, params=params, seed=seed, simulator=simulator)
 
 
 Scheduling = str | PlacementGroupSchedulingStrategy  # a Ray `scheduling_strategy`

@@ -34,6 +34,7 @@ from mappo.distributed.config import select_batch
 log = logging.getLogger(__name__)
 
 WAIT_LOG_SECONDS = 60.0  # how often a pool that waits for fragments says so
+CHECK_SECONDS = 2.0  # how often a wait for the learner calls its `check`
 
 Spawn = Callable[[int, int], ActorHandle]  # (slot, index) -> a new worker actor
 
@@ -172,20 +173,32 @@ class WorkerPool:
         self.lost_fragments += len(batch)
         self.drop_lost()
 
-    def wait(self, until: ray.ObjectRef | None = None) -> bool:
+    def wait(
+        self, until: ray.ObjectRef | None = None, *, check: Callable[[], None] | None = None
+    ) -> bool:
         """Receive the next finished collect call(s); True once `until` is ready instead.
 
-        Waiting for fragments alone (no `until`) is bounded by `timeout_s` (`WorkersLost`)."""
+        Waiting for fragments alone (no `until`) is bounded by `timeout_s` (`WorkersLost`);
+        while waiting for `until`, `check()` is called every `CHECK_SECONDS` (it may raise
+        to stop waiting)."""
         refs = list(self.inflight) if until is None else [until, *self.inflight]
         waited = 0.0
         while True:
-            ready, _ = ray.wait(refs, num_returns=1, timeout=WAIT_LOG_SECONDS)
+            timeout = WAIT_LOG_SECONDS if until is None or check is None else CHECK_SECONDS
+            ready, _ = ray.wait(refs, num_returns=1, timeout=timeout)
             if ready:
                 break
             if until is not None:
+                if check is not None:
+                    check()
                 continue  # the learner is busy, and the workers' time is not up to them
             waited += WAIT_LOG_SECONDS
             silent = self.nodes.count(None)
+            if self.collected_agent_steps == 0 and (
+                self.timeout_s is None or waited < self.timeout_s
+            ):  # the first fragments of slow workers on a small machine
+                log.info("waiting for the workers' first fragments (%.0f s)", waited)
+                continue
             log.warning(
                 "no fragment arrived for %.0f s; %d of %d workers have delivered none since "
                 "they started (still on their first fragment, or their bundles wait for a "

@@ -1,18 +1,23 @@
-"""`RayRunner`: the training loop of `LocalRunner` over Ray actors, with the same surface.
+"""`RayRunner`: the training loop of `LocalRunner` (`mappo.loop.TrainingLoop`) over Ray
+actors, with the same surface.
 
     with RayRunner(spec, RaySystemConfig()) as runner:       # spec: an `ExperimentSpec`
         history = runner.run(iterations=1000)  # gather fragments -> update -> evaluate -> save
 
 The rollout workers (`spec.rollout.num_workers` actors) never wait for the learner: their
 collect calls are kept in flight by a `WorkerPool`, and the learner takes the freshest
-fragments that are ready. See the package docstring for the whole data flow.
+fragments that are ready. Evaluations are Ray tasks beside the training; each is logged in
+the row of the update during which it finished, naming the update it measured. See the
+package docstring for the whole data flow.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -44,25 +49,25 @@ from mappo.distributed.reservation import (
 )
 from mappo.distributed.session import LearnerView, connect, object_store_usage
 from mappo.evaluation.contestants import load_eval_opponents
-from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
-from mappo.runner import (
+from mappo.loop import (
     CLOCK_KEY,
     LEAGUE_KEY,
     LEARNER_KEY,
     WORKERS_KEY,
-    Checkpointer,
-    Deadline,
+    Evaluation,
     LogFn,
+    ProcessesStopped,
     RunClock,
-    load_worker_states,
-    merge_worker_metrics,
-    run_progress,
+    TrainingLoop,
 )
+from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
+from mappo.runner import load_worker_states, merge_worker_metrics
 from mappo.spec import ExperimentSpec
 
 log = logging.getLogger(__name__)
 
 CLOSE_TIMEOUT_S = 60.0  # how long `close` lets the workers stop their simulators
+NODES_TIMEOUT_S = 10.0  # a stopping run's cluster that does not answer this fast is gone
 
 
 MIB = 1024 * 1024
@@ -82,7 +87,17 @@ def store_metrics(batch: list[Fragment]) -> dict[str, float]:
     return metrics
 
 
-class RayRunner:
+@dataclass(frozen=True)
+class PendingEvaluation:
+    """An evaluation in flight: its tasks by opponent label, for the policy of update
+    `iteration` (at `seconds` on the run's clock)."""
+
+    iteration: int
+    seconds: float
+    refs: dict[str, ray.ObjectRef]
+
+
+class RayRunner(TrainingLoop):
     """Rollout worker actors, one learner actor and one league actor, driven from here.
 
     Arguments as `LocalRunner`'s, plus `system`: where the cluster is and how the learner is
@@ -101,18 +116,14 @@ class RayRunner:
         clock: RunClock | None = None,
         log_fn: LogFn | None = None,
     ) -> None:
-        self.spec = spec
-        self.run_config = spec.run
+        super().__init__(spec, out_dir=out_dir, config=config, clock=clock, log_fn=log_fn)
         self.system = system = system or RaySystemConfig()
-        self.checkpoints = Checkpointer(out_dir, keep=spec.run.keep_checkpoints, config=config)
-        self.clock = clock or RunClock()
-        self.iterations: int | None = None  # the run's updates, once `run` is called
-        self.log_fn = log_fn
         self.eval_opponents = eval_teams = load_eval_opponents(
             spec.run.eval_opponents, spec.simulator
         )
         self._owns_ray = connect(system)
         self._closed = False
+        self._node_lost = False  # this node's raylet died under a stopping run
         num_workers = spec.rollout.num_workers
         plan = plan_resources(
             system,
@@ -125,7 +136,7 @@ class RayRunner:
         self._reservation: PlacementGroup | None = None
         self._services: list[ActorHandle] = []  # the league and learner actors once started
         self.pool: WorkerPool | None = None
-        self._pending_eval: list[ray.ObjectRef] = []
+        self._pending_eval: list[PendingEvaluation] = []
         self._eval_opponents: list[tuple[str, str | ray.ObjectRef]] = []
         self._last_end: float | None = None  # when the previous iteration ended
         self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
@@ -204,12 +215,12 @@ class RayRunner:
 
     # -- the loop ------------------------------------------------------------------------
 
-    def iterate(self) -> dict[str, float]:
-        """gather -> update (workers keep collecting) -> (evaluate) -> (checkpoint)."""
+    def _update(self, progress: float) -> dict[str, float]:
+        """gather -> update (the workers keep collecting); the iteration's metrics."""
         pool = self._pool
         begin = self._last_end if self._last_end is not None else time.perf_counter()
         collected_before = pool.collected_agent_steps
-        batch, result = self._update(pool)
+        batch, result = self._learn(pool, progress)
         self._published = result.published
         self.learner_seconds += result.seconds
         self.league.on_learner_update.remote(result.published.weights, self.version)
@@ -218,13 +229,6 @@ class RayRunner:
         metrics.update(merge_worker_metrics([f.info.metrics for f in batch]))
         metrics.update(ray.get(league_metrics))
         lags = [self.version - 1 - f.info.policy_version for f in batch]
-        iteration = self.version
-        run = self.run_config
-        if run.eval_every and iteration % run.eval_every == 0:
-            self._pending_eval.extend(self._submit_evaluation())
-        metrics.update(self._finished_evaluation(wait=False))
-        if run.checkpoint_every and iteration % run.checkpoint_every == 0:
-            self.save()
         end = time.perf_counter()
         metrics[POLICY_LAG_MAX] = float(max(lags))
         metrics[DROPPED_FRAGMENTS] = float(pool.dropped_fragments)
@@ -236,18 +240,16 @@ class RayRunner:
         metrics[M.LEARNER_BUSY] = result.seconds / (end - begin)
         metrics.update(store_metrics(batch))
         self._last_end = end
-        if self.log_fn is not None:
-            self.log_fn(metrics, iteration)
         log.info(
             "iteration %d: %.0f agent-steps/s collected, learner busy %.0f%%, lag %.1f",
-            iteration,
+            self.version,
             metrics[M.AGENT_STEPS_PER_S],
             100 * metrics[M.LEARNER_BUSY],
             metrics[M.POLICY_LAG],
         )
         return metrics
 
-    def _update(self, pool: WorkerPool) -> tuple[list[Fragment], UpdateResult]:
+    def _learn(self, pool: WorkerPool, progress: float) -> tuple[list[Fragment], UpdateResult]:
         """A batch and the learner's update on it, the workers collecting meanwhile. A batch
         with a fragment lost with its node fails before the learner changes anything: the
         pool drops it (`WorkerPool.lose`) and the update is made on the next batch."""
@@ -255,11 +257,8 @@ class RayRunner:
             batch = pool.gather(
                 learner_version=self.version, max_policy_lag=self.system.max_policy_lag
             )
-            progress = run_progress(
-                self.version, self.iterations, self.clock.seconds(), self.run_config.max_minutes
-            )
             update = self.learner_actor.update.remote([f.trajectories for f in batch], progress)
-            while not pool.wait(until=update):
+            while not pool.wait(until=update, check=self._check_cluster):
                 pass
             try:
                 return batch, ray.get(update)
@@ -272,68 +271,62 @@ class RayRunner:
                 )
                 pool.lose(batch)
 
-    def run(self, iterations: int) -> list[dict[str, float]]:
-        """Iterate until the learner reaches `iterations` updates (resumed runs continue) or
-        the run's clock passes `run.max_minutes`, whichever comes first.
+    def _check_cluster(self) -> None:
+        """While a stop waits for the update in flight: a `ProcessesStopped` when this
+        node is gone or the cluster does not answer within `NODES_TIMEOUT_S` (the signal
+        reached Ray's own processes: the update will never finish)."""
+        if not self.stop_requested():
+            return
+        here = ray.get_runtime_context().get_node_id()
+        answer: list[list[dict]] = []
+        # ray.nodes() blocks for good once this node's raylet has died: ask in a daemon
+        # thread, which the interpreter does not wait for at exit
+        asking = threading.Thread(target=lambda: answer.append(ray.nodes()), daemon=True)
+        asking.start()
+        asking.join(NODES_TIMEOUT_S)
+        alive = bool(answer) and any(n["NodeID"] == here and n["Alive"] for n in answer[0])
+        if not alive:
+            self._node_lost = True
+            raise ProcessesStopped("the signal stopped Ray's own processes too")
 
-        Evaluations still running at the end are waited for; their `eval/*` metrics join the
-        last iteration's (and are logged with it once more)."""
-        history = []
-        self.iterations = iterations
-        deadline = Deadline(self.run_config.max_minutes, self.clock.seconds)
-        while self.version < iterations and not deadline.expired():
-            history.append(self.iterate())
-        deadline.log_if_expired()
-        final = self._finished_evaluation(wait=True)
-        if final and history:
-            history[-1].update(final)
-            if self.log_fn is not None:
-                self.log_fn(final, self.version)
-        return history
+    # -- evaluation: tasks beside the training ------------------------------------------------
 
-    # -- evaluation ----------------------------------------------------------------------
-
-    def _submit_evaluation(self, games: int | None = None) -> list[ray.ObjectRef]:
-        return [
+    def _start_evaluation(self, games: int) -> None:
+        refs = [
             submit_evaluation(
                 self._published.weights,
                 network=self.spec.network,
                 opponent=opponent,
-                label=label,
-                games=games or self.run_config.eval_games,
+                games=games,
                 params=self.spec.env,
                 seed=self.spec.seed + self.version,
                 simulator=self.spec.simulator,
             )
-            for label, opponent in self._eval_opponents
+            for _, opponent in self._eval_opponents
         ]
-
-    def _finished_evaluation(self, *, wait: bool) -> dict[str, float]:
-        pending = self._pending_eval
-        ready, self._pending_eval = ray.wait(
-            pending, num_returns=len(pending), timeout=None if wait else 0
+        labels = [label for label, _ in self._eval_opponents]
+        self._pending_eval.append(
+            PendingEvaluation(
+                self.version, self.clock.seconds(), dict(zip(labels, refs, strict=True))
+            )
         )
-        metrics: dict[str, float] = {}
-        for part in ray.get(ready):
-            metrics.update(part)
-        return metrics
 
-    def evaluate(self, games: int | None = None) -> dict[str, float]:
-        """`eval/<team>/*` of the published policy against every evaluation opponent (waits)."""
-        metrics: dict[str, float] = {}
-        for part in ray.get(self._submit_evaluation(games)):
-            metrics.update(part)
-        return metrics
+    def _finished_evaluations(self, *, wait: bool) -> list[Evaluation]:
+        pending = [ref for evaluation in self._pending_eval for ref in evaluation.refs.values()]
+        if wait and pending:
+            ray.wait(pending, num_returns=len(pending))
+        ready = set(ray.wait(pending, num_returns=len(pending), timeout=0)[0]) if pending else set()
+        finished: list[Evaluation] = []
+        for evaluation in list(self._pending_eval):
+            if all(ref in ready for ref in evaluation.refs.values()):
+                self._pending_eval.remove(evaluation)
+                results = dict(
+                    zip(evaluation.refs, ray.get(list(evaluation.refs.values())), strict=True)
+                )
+                finished.append(Evaluation(evaluation.iteration, evaluation.seconds, results))
+        return finished
 
     # -- checkpoints ---------------------------------------------------------------------
-
-    def save(self) -> Path | None:
-        """Write the checkpoint of the published version (None without `out_dir`)."""
-        return self.checkpoints.save(self)
-
-    def resume(self, path: str | Path) -> None:
-        """Continue from a checkpoint file or folder (`Checkpointer.resume`)."""
-        self.checkpoints.resume(self, path)
 
     def state_dict(self) -> dict[str, Any]:
         """Learner, league, workers and clock, the layout of `LocalRunner.state_dict`.
@@ -387,10 +380,15 @@ class RayRunner:
 
     def close(self) -> None:
         """Kill the actors, give their reservation back, and shut Ray down if this runner
-        started or joined it. A second call does nothing."""
+        started or joined it (only that, once this node is gone). A second call does
+        nothing."""
         if self._closed:
             return
         self._closed = True
+        if self._node_lost:  # no call to the cluster would return; shutting an embedded
+            if self._owns_ray:  # cluster down reaps its raylet, and its workers then exit
+                ray.shutdown()
+            return
         if self.pool is not None:
             if self.spec.simulator.name != "football_env":
                 # the workers stop their servers first (after the collect each may be in)

@@ -52,13 +52,23 @@ class Curve:
 
 
 def series(rows: Sequence[Mapping[str, Any]], *, metric: str, x: str) -> dict[int, tuple]:
-    """{iteration: (x, value)} of one run, the last row of an iteration winning (a final
-    evaluation repeats the last iteration). Rows without the metric are skipped; x "hours"
-    reads seconds."""
+    """{iteration: (x, value)} of one run, the last row of an iteration winning. An
+    evaluation's metrics (`eval/*`) are placed at the update it measured (`eval/iteration`,
+    its `eval/seconds`; a Ray run logs them in the row of a later update); rows without the
+    metric are skipped; x "hours" reads seconds."""
     key = X_AXES[x][0]
+    at_update = {  # x of each update, for an evaluation of it logged in a later row
+        int(row[ITERATION_KEY]): row[key]
+        for row in rows
+        if row.get(ITERATION_KEY) is not None and row.get(key) is not None
+    }
     points: dict[int, tuple] = {}
     for row in rows:
         value, at, iteration = row.get(metric), row.get(key), row.get(ITERATION_KEY)
+        if metric.startswith("eval/") and row.get(M.EVAL_ITERATION) is not None:
+            iteration = int(row[M.EVAL_ITERATION])
+            seconds = row.get(M.EVAL_SECONDS)
+            at = seconds if key == SECONDS_KEY and seconds is not None else at_update.get(iteration)
         if value is None or at is None or iteration is None:
             continue
         points[int(iteration)] = (float(at) / (3600.0 if x == "hours" else 1.0), float(value))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import logging
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,7 @@ import torch
 from mappo import checkpoint as C
 from mappo.checkpoint import (
     CheckpointError,
+    checkpoint_file,
     checkpoint_name,
     latest_checkpoint,
     list_checkpoints,
@@ -123,7 +125,7 @@ def write_bad(path: Path, kind: str, good: Path) -> None:
     ],
 )
 def test_bad_files_raise_a_clear_error_and_leave_good_files_alone(
-    tmp_path: Path, kind: str, message: str
+    tmp_path: Path, kind: str, message: str, caplog: pytest.LogCaptureFixture
 ) -> None:
     good = save_checkpoint(tmp_path, 1, payload())
     good_bytes = good.read_bytes()
@@ -132,9 +134,19 @@ def test_bad_files_raise_a_clear_error_and_leave_good_files_alone(
     with pytest.raises(CheckpointError, match=message) as error:
         load_checkpoint(bad)
     assert str(bad) in str(error.value)
-    # the newest file in the directory is the bad one: no silent fall-back to an older one
-    with pytest.raises(CheckpointError, match=message):
+    # the newest file in the directory is the bad one: the folder falls back to the newest
+    # that loads, with one warning line naming both
+    with caplog.at_level(logging.WARNING, logger="mappo.checkpoint"):
+        assert_payload_equal(load_checkpoint(tmp_path), payload())
+    (warning,) = [r.getMessage() for r in caplog.records]
+    assert "\n" not in warning
+    assert checkpoint_name(1) in warning
+    assert checkpoint_name(2) in warning
+    assert checkpoint_file(tmp_path, load_checkpoint(tmp_path)) == good
+    good.unlink()  # nothing left that loads: the error of the newest
+    with pytest.raises(CheckpointError, match=f"no checkpoint in {tmp_path} loads: .*{message}"):
         load_checkpoint(tmp_path)
+    good.write_bytes(good_bytes)
     assert good.read_bytes() == good_bytes
     assert_payload_equal(load_checkpoint(good), payload())
     assert isinstance(error.value, ValueError)  # CheckpointError is a ValueError

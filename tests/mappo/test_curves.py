@@ -39,6 +39,43 @@ def test_series_keeps_the_last_value_of_an_iteration_and_skips_rows_without_it()
     assert series(rows, metric=SCORE, x="hours") == {2: (120 / 3600, 0.2), 4: (240 / 3600, 0.5)}
 
 
+def test_an_evaluation_logged_later_is_placed_at_the_update_it_measured() -> None:
+    """A Ray run's evaluation of update 2 finished during update 4: its point is at update
+    2, at update 2's agent-steps and at the clock of update 2 (`eval/seconds`)."""
+    score = "eval/naive/score"
+    rows = [
+        {"iteration": 1, "seconds": 10.0, "train/agent_steps": 100.0},
+        {"iteration": 2, "seconds": 20.0, "train/agent_steps": 200.0},
+        {"iteration": 3, "seconds": 30.0, "train/agent_steps": 300.0},
+        {
+            "iteration": 4,
+            "seconds": 40.0,
+            "train/agent_steps": 400.0,
+            score: 0.7,
+            "eval/iteration": 2.0,
+            "eval/seconds": 21.0,
+        },
+        {"iteration": 4, "seconds": 41.0, score: 0.9, "eval/iteration": 4.0, "eval/seconds": 40.5},
+    ]
+    assert series(rows, metric=score, x="iteration") == {2: (2.0, 0.7), 4: (4.0, 0.9)}
+    assert series(rows, metric=score, x="agent_steps") == {2: (200.0, 0.7), 4: (400.0, 0.9)}
+    hours = series(rows, metric=score, x="hours")
+    assert hours == {2: (21.0 / 3600, 0.7), 4: (40.5 / 3600, 0.9)}
+    # training metrics stay at their own rows
+    assert series(rows, metric="train/agent_steps", x="iteration")[4] == (4.0, 400.0)
+
+
+def test_metrics_log_keeps_rows_up_to_an_update(tmp_path: Path) -> None:
+    log = MetricsLog(tmp_path / METRICS_FILE, clock=lambda: 1.0)
+    for iteration in (1, 2, 3, 3, 4):
+        log.append({"x": float(iteration)}, iteration=iteration)
+    assert log.keep_until(2) == 3
+    assert [row["iteration"] for row in read_history(tmp_path)] == [1, 2]
+    assert log.keep_until(5) == 0
+    log.append({"x": 3.0}, iteration=3)
+    assert [row["iteration"] for row in read_history(tmp_path)] == [1, 2, 3]
+
+
 def test_curve_means_over_runs_at_the_iterations_all_of_them_logged() -> None:
     # run a: 0.2 @ 10, 0.6 @ 20, 0.9 @ 30; run b: 0.4 @ 10, 0.8 @ 20 (it stopped early)
     a = [row(10, 0.2), row(20, 0.6), row(30, 0.9)]

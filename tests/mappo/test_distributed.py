@@ -360,6 +360,33 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
     assert local.league.state_dict()["games"] == saved_games
 
 
+def test_slow_evaluations_are_logged_once_naming_the_update_they_measured(ray_cluster) -> None:
+    """Evaluations of 400 full games every 2nd of 6 updates (tiny updates): they finish some
+    updates later. Each is logged once, in a later row or its own, naming its update; one
+    row per update; the last row holds the final evaluation, of update 6."""
+    run = RunConfig(eval_every=2, eval_games=400, eval_opponents=("naive",), checkpoint_every=0)
+    logged: list[tuple[dict[str, float], int]] = []
+    spec = make_spec(1, run=run)
+    with make_runner(
+        RaySystemConfig(), 1, spec=spec, log_fn=lambda m, i: logged.append((m, i))
+    ) as runner:
+        history = runner.run(iterations=6)
+        final = runner.final_evaluation
+    assert [m for m, _ in logged] == history
+    steps = [i for m, i in logged if M.AGENT_STEPS in m]  # the updates' own rows
+    assert steps == [1, 2, 3, 4, 5, 6]
+    measured = [(int(m[M.EVAL_ITERATION]), i) for m, i in logged if M.EVAL_ITERATION in m]
+    assert sorted(at for at, _ in measured) == [2, 4, 6]  # each evaluation once
+    assert all(at <= row for at, row in measured)  # logged at or after the update measured
+    assert measured[-1] == (6, 6)  # the final evaluation, waited for at the end
+    assert logged[-1][0][M.EVAL_ITERATION] == 6.0
+    assert final is not None
+    assert final.iteration == 6
+    assert final.results["naive"].games == 400
+    late = [row - at for at, row in measured[:-1]]
+    print("evaluations logged this many updates after the one they measured:", late)
+
+
 def test_a_checkpoint_team_is_evaluated_on_the_cluster(ray_cluster, tmp_path) -> None:
     """A `label=checkpoint` evaluation opponent travels to the evaluation task as a policy
     and plays the games `evaluate` plays here."""
@@ -381,6 +408,8 @@ def test_a_checkpoint_team_is_evaluated_on_the_cluster(ray_cluster, tmp_path) ->
     ):
         result = evaluate(policy, opponent, games=2, params=PARAMS, seed=spec.seed)
         expected.update(result.as_metrics(label))
+    assert metrics.pop(M.EVAL_ITERATION) == 0.0  # the untrained policy's evaluation
+    assert metrics.pop(M.EVAL_SECONDS) > 0.0
     assert metrics == expected
 
 
@@ -469,9 +498,14 @@ def test_a_pool_whose_workers_stay_silent_says_so_and_gives_up(ray_cluster, monk
     )
     try:
         message = r"delivered a fragment for \d+ s \(system.worker_timeout_s=0.5\)"
-        with pytest.raises(WorkersLost, match=message):
+        with caplog.at_level(logging.INFO), pytest.raises(WorkersLost, match=message):
             silent.gather(learner_version=0, max_policy_lag=4)
-        assert "2 of 2 workers have delivered none" in caplog.text
+        # on their first fragments, the workers are waited for without a warning until the
+        # timeout, which warns once before it gives up
+        assert "waiting for the workers' first fragments (0 s)" in caplog.text
+        warnings = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
+        assert len(warnings) == 1
+        assert "2 of 2 workers have delivered none" in warnings[0]
     finally:
         silent.close()
 

@@ -22,8 +22,9 @@ from mappo.checkpoint import (
 )
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.evaluation.games import evaluate
+from mappo.loop import CLOCK_KEY, Budget, RunClock, run_progress
 from mappo.networks.policy import Policy
-from mappo.runner import CLOCK_KEY, Deadline, LocalRunner, RunClock, run_progress
+from mappo.runner import LocalRunner
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
@@ -188,7 +189,9 @@ def test_log_fn_gets_every_iteration_and_no_out_dir_writes_nothing(tmp_path: Pat
     assert [m for m, _ in logged] == history
     # both sides learn: 2 trajectories of 2 games x 25 steps per iteration
     assert history[1][M.AGENT_STEPS] == 200.0
-    assert not any(key.startswith("eval/") for m in history for key in m)
+    # no evaluations on the schedule (eval_every=0); the last row has the final one
+    assert not any(key.startswith("eval/") for key in history[0])
+    assert history[1][M.EVAL_ITERATION] == 2.0
     assert list(tmp_path.iterdir()) == []
 
 
@@ -246,15 +249,24 @@ def test_a_resumed_run_is_the_run_that_never_stopped(tmp_path: Path) -> None:
     assert resumed.league.state_dict() == straight.league.state_dict()
 
 
-def test_a_deadline_expires_when_the_run_clock_passes_its_minutes() -> None:
+def test_a_budget_holds_what_the_slowest_of_the_last_steps_says_fits() -> None:
     now = [100.0]
     clock = RunClock(now=lambda: now[0])
-    deadline = Deadline(1.5, clock.seconds)
-    now[0] += 89.9
-    assert not deadline.expired()
-    now[0] += 0.1  # 90 s = 1.5 minutes
-    assert deadline.expired()
-    assert not Deadline(None, lambda: 1e9).expired()
+    budget = Budget(1.0, clock.seconds, memory=2)
+    assert budget.holds("update", "evaluation")  # nothing measured yet: 0 s each
+    for seconds in (20.0, 5.0):
+        budget.record("update", seconds)
+    budget.record("evaluation", 10.0)
+    assert budget.estimate("update") == 20.0  # the slowest of the last two
+    now[0] += 30.0  # 30 + 20 + 10 = 60: just fits
+    assert budget.holds("update", "evaluation")
+    now[0] += 0.5
+    assert not budget.holds("update", "evaluation")
+    assert budget.holds("update")
+    budget.record("update", 1.0)
+    budget.record("update", 1.0)  # the 20 s update has left the memory
+    assert budget.holds("update", "evaluation")
+    assert Budget(None, lambda: 1e9).holds("update")
 
 
 def test_a_run_clock_goes_on_from_a_saved_count() -> None:
@@ -282,18 +294,91 @@ def test_a_resumed_run_spends_only_what_is_left_of_its_budget(tmp_path: Path) ->
     spent.resume(tmp_path / "checkpoints")
     assert spent.clock.seconds() >= 120.0
     assert spent.run(iterations=5) == []
+    assert spent.version == 1
+    assert spent.final_evaluation is not None
     more = make_runner(None, max_minutes=60.0, eval_every=0)
     more.resume(tmp_path / "checkpoints")
     assert len(more.run(iterations=2)) == 1
 
 
-def test_the_budget_stops_a_run_between_iterations() -> None:
-    ticks = iter(range(0, 10_000, 40))  # every look at the clock: 40 s later
-    clock = RunClock(now=lambda: float(next(ticks)))
-    runner = make_runner(None, clock=clock, max_minutes=1.0, eval_every=0)
-    history = runner.run(iterations=50)  # 40 s before the first iteration, 80 s after it
-    assert len(history) == 1
-    assert runner.learner.version == 1
+class SlowRunner(LocalRunner):
+    """Each update takes `update_s` and each evaluation `eval_s` on a fake run clock."""
+
+    def __init__(self, update_s: float, eval_s: float, **overrides) -> None:
+        self.now = [0.0]
+        super().__init__(make_spec(**overrides), clock=RunClock(now=lambda: self.now[0]))
+        self.update_s, self.eval_s = update_s, eval_s
+        self.evaluated_at: list[int] = []
+
+    def _update(self, progress: float) -> dict[str, float]:
+        self.now[0] += self.update_s
+        return super()._update(progress)
+
+    def _start_evaluation(self, games: int) -> None:
+        self.now[0] += self.eval_s
+        self.evaluated_at.append(self.version)
+        super()._start_evaluation(games)
+
+
+def test_no_update_starts_that_the_budget_cannot_hold_with_the_final_evaluation() -> None:
+    """A 2-minute budget, updates of 25 s, evaluations of 10 s every 2nd update: after
+    update 3 (75 s, evaluated at 2: 85 s) another update and the final evaluation would end
+    at 120 s, which fits; after update 4 (120 s, its final evaluation) nothing more."""
+    runner = SlowRunner(25.0, 10.0, max_minutes=2.0, eval_every=2, checkpoint_every=0)
+    history = runner.run(iterations=50)
+    assert runner.version == 4
+    assert runner.evaluated_at == [2, 4]  # the final evaluation is the schedule's at 4
+    assert runner.clock.seconds() == 120.0
+    assert runner.final_evaluation is not None
+    assert runner.final_evaluation.iteration == 4
+    assert [row.get(M.EVAL_ITERATION) for row in history] == [None, 2.0, None, 4.0]
+
+
+def test_an_evaluation_the_budget_cannot_hold_is_skipped_and_the_last_update_evaluated() -> None:
+    """Evaluations of 40 s, every update due: the one at update 1 runs (nothing measured
+    yet), later ones would leave no room for the next update and the final evaluation;
+    the run ends with the final evaluation of its last update."""
+    runner = SlowRunner(10.0, 40.0, max_minutes=2.0, eval_every=1, checkpoint_every=0)
+    runner.run(iterations=50)
+    assert runner.evaluated_at[0] == 1
+    assert runner.evaluated_at[-1] == runner.version
+    assert runner.clock.seconds() <= 120.0
+    assert len(runner.evaluated_at) < runner.version
+
+
+def test_the_final_evaluation_is_not_repeated() -> None:
+    runner = SlowRunner(1.0, 1.0, eval_every=3, checkpoint_every=0)
+    history = runner.run(iterations=3)
+    assert runner.evaluated_at == [3]
+    assert history[-1][M.EVAL_ITERATION] == 3.0
+    again = runner.run(iterations=3)  # nothing to do: the evaluation of update 3 stands
+    assert again == []
+    assert runner.evaluated_at == [3]
+    assert runner.final_evaluation is not None
+    assert runner.final_evaluation.iteration == 3
+
+
+@pytest.mark.parametrize(
+    ("answers", "version"),
+    [
+        ([False, False, True], 1),  # asked before update 2: update 1 is saved
+        ([False, False, False, True], 2),  # asked as update 2 ends: it is saved
+    ],
+)
+def test_a_stop_saves_the_last_update_and_skips_the_final_evaluation(
+    tmp_path: Path, answers: list[bool], version: int
+) -> None:
+    """`stop()` is asked before each update and as it ends."""
+    runner = make_runner(tmp_path, eval_every=0, checkpoint_every=0)
+    asked = iter(answers)
+    history = runner.run(iterations=10, stop=lambda: next(asked))
+    assert runner.stopped
+    assert runner.version == version
+    assert [p.name for p in list_checkpoints(tmp_path / "checkpoints")] == [
+        checkpoint_name(version)
+    ]
+    assert runner.final_evaluation is None
+    assert not any(key.startswith("eval/") for row in history for key in row)
 
 
 def test_run_progress_is_the_further_of_updates_and_wall_clock() -> None:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +15,7 @@ import numpy as np
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from tiny_train import EPISODE, OPPONENTS, TINY, run_train
 
 from football_env.params import EnvParams
 from football_env.replay.recording import MatchRecording
@@ -38,34 +38,6 @@ from mappo.train import (
     write_eval_tables,
 )
 from mappo.wandb_reader import read_run
-
-EPISODE = 50  # steps per episode of the tiny runs
-TINY = (
-    "experiment=smoke",
-    "system=local",  # RayRunner has its own tests (test_distributed.py); these stay in-process
-    "system.num_workers=1",
-    "system.games_per_worker=4",
-    f"system.fragment_length={EPISODE}",
-    f"env.episode_length={EPISODE}",
-    "run.eval_games=4",
-)
-OPPONENTS = ["random", "naive", "teamwork"]
-
-
-def run_train(
-    cwd: Path, *overrides: str, flags: tuple[str, ...] = ()
-) -> subprocess.CompletedProcess[str]:
-    cwd.mkdir(parents=True, exist_ok=True)
-    done = subprocess.run(
-        [sys.executable, "-m", "mappo.train", *flags, *TINY, *overrides],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-    return done
 
 
 def frames(video: Path) -> int:
@@ -92,11 +64,12 @@ def check_outputs(out: Path, *, iteration: int, seed: int) -> None:
     assert match.pos.shape[0] == EPISODE + 1
     assert match.team_names[1] == "naive"
     assert "<canvas" in (out / "match.html").read_text()
-    rows = read_history(out)  # metrics.jsonl, one row per iteration and the final evaluation
+    rows = read_history(out)  # metrics.jsonl, one row per iteration
     logged = [row["iteration"] for row in rows]  # a resumed run logs from where it went on
-    assert logged == [*range(logged[0], iteration + 1), iteration]
+    assert logged == [*range(logged[0], iteration + 1)]
     assert "losses/policy" in rows[0]
-    assert "eval/random/score" in rows[-1]
+    assert "eval/random/score" in rows[-1]  # the final evaluation, of the last update
+    assert rows[-1]["eval/iteration"] == iteration
     assert (out / ".hydra" / "config.yaml").is_file()
     assert f"iteration {iteration}:" in (out / "train.log").read_text()
     run = read_run(out)
@@ -307,8 +280,9 @@ def test_a_wall_clock_budget_ends_the_run_with_its_checkpoint_and_evaluation(tmp
     done = load_checkpoint(out / "checkpoints")["iteration"]
     assert 0 < done < 1000
     check_outputs(out, iteration=done, seed=0)
-    assert "wall-clock budget of 0.15 minutes spent" in (out / "train.log").read_text()
-    assert read_history(out)[-1]["seconds"] >= 9.0  # the run's own clock, in metrics.jsonl
+    assert "wall-clock budget of 0.15 minutes: " in (out / "train.log").read_text()
+    # the run's own clock, in metrics.jsonl: most of the 9 s spent, none started past them
+    assert read_history(out)[-1]["seconds"] >= 4.5
 
 
 def test_a_resumed_run_spends_only_the_rest_of_its_budget(tmp_path):
@@ -323,7 +297,8 @@ def test_a_resumed_run_spends_only_the_rest_of_its_budget(tmp_path):
         tmp_path / "cwd", "iterations=5", f"resume={first}", budget, f"hydra.run.dir={second}"
     )
     assert load_checkpoint(second / "checkpoints")["iteration"] == 2  # no update was made
-    assert read_history(second)[-1]["seconds"] >= spent
+    assert not (second / "metrics.jsonl").exists()  # nothing new to log
+    assert "| random | 4 |" in (second / "eval.md").read_text()  # update 2's final evaluation
 
 
 def test_init_from_starts_a_2v2_run_from_a_1v1_runs_weights(tiny_run, tmp_path):

@@ -1,0 +1,37 @@
+"""Tiny `python -m mappo.train` runs for the end-to-end tests: 1v1 against random, one local
+worker of 4 games, 50-step episodes, 4 evaluation games per opponent."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+EPISODE = 50  # steps per episode of the tiny runs
+TINY = (
+    "experiment=smoke",
+    "system=local",  # RayRunner has its own tests (test_distributed.py); these stay in-process
+    "system.num_workers=1",
+    "system.games_per_worker=4",
+    f"system.fragment_length={EPISODE}",
+    f"env.episode_length={EPISODE}",
+    "run.eval_games=4",
+)
+OPPONENTS = ["random", "naive", "teamwork"]
+
+
+def run_train(
+    cwd: Path, *overrides: str, flags: tuple[str, ...] = ()
+) -> subprocess.CompletedProcess[str]:
+    cwd.mkdir(parents=True, exist_ok=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "mappo.train", *flags, *TINY, *overrides],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done
