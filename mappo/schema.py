@@ -46,6 +46,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 
 from football_env.params import EnvParams
 from league.config import CONFIG_TYPES, NAME_KEY, FixedConfig, LeagueConfig, SchemeConfig
+from mappo import zoo
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.evaluation.contestants import TeamError, eval_opponents, with_init_team
@@ -279,6 +280,11 @@ def build(cfg: DictConfig) -> TrainSettings:
     if not isinstance(values["iterations"], int) or values["iterations"] < 1:
         raise ConfigError(f"iterations must be a positive integer, got {values['iterations']!r}")
     resume, init_from = values["resume"], values["init_from"]
+    if init_from is not None:  # a zoo team starts a run as its file does
+        try:
+            init_from = values["init_from"] = zoo.resolve(init_from)
+        except zoo.ZooError as error:
+            raise ConfigError(f"init_from: {error}") from None
     if resume == RESUME_AUTO:  # a sweep run again in the same folders goes on where it was
         own = Path(values["out_dir"]) / CHECKPOINTS_DIR
         resume = str(own) if own.is_dir() and any(own.glob("checkpoint_*.pt")) else None

@@ -7,7 +7,8 @@
 `rcss_naive`, the rcss naive team that the server env plays from its own messages,
 `mappo.players.RCSS_TEAMS`, and external RoboCup teams, `ext=/path/to/start.sh`, programs of
 their own such as helios-base that the env launches, `rcss_bridge.server.external`) or a
-checkpoint file or folder (a training run's output folder means its `checkpoints/`); the
+checkpoint file or folder (a training run's output folder means its `checkpoints/`) or a
+team of the model zoo, `zoo:<name>` (`mappo.zoo`); the
 label names the team in every table (default: the whole text; `helios:ext=/opt/h/start.sh`);
 `@nearestK` shows the team only the K other players nearest the ball
 (`mappo.evaluation.filters`). On the Hydra command line `=` inside a list needs quotes, so
@@ -28,6 +29,7 @@ from pathlib import Path
 
 from football_env.params import EnvParams
 from football_env.teams import TEAM_REGISTRY
+from mappo import zoo
 from mappo.checkpoint import load_policy
 from mappo.networks.policy import ACTION_SIZE, Policy
 from mappo.players import RCSS_TEAMS, SERVER_ONLY, check_action_size, rcss_script
@@ -67,12 +69,18 @@ def parse_team(text: str) -> TeamSpec:
         return TeamSpec(label=entry, source=absolute(entry))
     cuts = [i for i in (entry.find(sep) for sep in _LABEL_SEPARATORS) if i >= 0]
     label, rest = (entry[: min(cuts)], entry[min(cuts) + 1 :]) if cuts else (None, entry)
+    if zoo.is_zoo(entry):  # `zoo:NAME`, no label: the `:` is not one
+        label, rest = entry.partition("@")[0], entry
     match = _NEAREST.match(rest)
     source, nearest = (match["source"], int(match["k"])) if match else (rest, None)
     if label is not None and not label.strip():
         raise TeamError(f"team {text!r}: the label before {entry[min(cuts)]!r} is empty")
     if not source:
         raise TeamError(f"team {text!r} names no team or checkpoint")
+    try:
+        source = zoo.resolve(source)
+    except zoo.ZooError as error:
+        raise TeamError(f"team {text!r}: {error}") from None
     return TeamSpec(
         label=entry if label is None else label.strip(), source=absolute(source), nearest=nearest
     )
