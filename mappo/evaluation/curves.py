@@ -94,8 +94,18 @@ def curve(label: str, runs: Sequence[Sequence[Mapping]], *, metric: str, x: str)
     )
 
 
-def plot_curves(curves: Sequence[Curve], *, x: str, path: str | Path) -> Path:
-    """One panel per metric, one line (and standard-error band) per label."""
+def first_above(c: Curve, level: float) -> float | None:
+    """The x of `c`'s first point whose mean is above `level` (a score of 0.5: where the
+    team first beats that opponent), None when none is."""
+    above = np.flatnonzero(c.mean > level)
+    return float(c.x[above[0]]) if len(above) else None
+
+
+def plot_curves(
+    curves: Sequence[Curve], *, x: str, path: str | Path, mark: float | None = None
+) -> Path:
+    """One panel per metric, one line (and standard-error band) per label; with `mark`, a
+    dotted line where each curve first passes it (`first_above`)."""
     metrics = list(dict.fromkeys(c.metric for c in curves))
     fig = Figure(figsize=(4.2 * len(metrics), 3.4), dpi=100)
     for k, metric in enumerate(metrics):
@@ -106,6 +116,9 @@ def plot_curves(curves: Sequence[Curve], *, x: str, path: str | Path) -> Path:
                 ax.fill_between(
                     c.x, c.mean - c.stderr, c.mean + c.stderr, color=line.get_color(), alpha=0.2
                 )
+            passed = first_above(c, mark) if mark is not None else None
+            if passed is not None:
+                ax.axvline(passed, color=line.get_color(), linestyle=":", linewidth=1)
         ax.set_title(metric, fontsize=10)
         ax.set_xlabel(X_AXES[x][1])
         if metric.endswith("/score"):
@@ -155,6 +168,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--x", choices=sorted(X_AXES), default="iteration")
     parser.add_argument("--out", type=Path, default=Path("curves.png"), help="figure (.png)")
+    parser.add_argument(
+        "--mark",
+        type=float,
+        default=None,
+        help="draw and print where each curve's mean first passes this (0.5: first beats it)",
+    )
     args = parser.parse_args(argv)
     try:
         loaded = [(label, [read_history(p) for p in paths]) for label, paths in args.groups]
@@ -168,11 +187,16 @@ def main(argv: list[str] | None = None) -> int:
     empty = [f"{c.label}: {c.metric}" for c in curves if len(c.iterations) == 0]
     if len(empty) == len(curves):
         parser.exit(2, f"curves: no run has {', '.join(args.metric)} with x={args.x}\n")
-    figure = plot_curves(curves, x=args.x, path=args.out)
+    figure = plot_curves(curves, x=args.x, path=args.out, mark=args.mark)
     table = write_csv(curves, args.out.with_suffix(".csv"))
     for c in curves:
         last = f"{c.mean[-1]:.3f} at {c.x[-1]:g}" if len(c.iterations) else "no points"
-        print(f"{c.label:>16}  {c.metric:<24} {c.runs} run(s), {len(c.iterations)} points, {last}")
+        passed = first_above(c, args.mark) if args.mark is not None else None
+        first = f", first above {args.mark:g} at {passed:g}" if passed is not None else ""
+        print(
+            f"{c.label:>16}  {c.metric:<24} {c.runs} run(s), {len(c.iterations)} points, "
+            f"{last}{first}"
+        )
     if empty:
         print(f"no points for {'; '.join(empty)}")
     print(f"wrote {figure} and {table}")

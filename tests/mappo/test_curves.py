@@ -13,7 +13,7 @@ import pytest
 import wandb
 from PIL import Image
 
-from mappo.evaluation.curves import curve, main, series
+from mappo.evaluation.curves import curve, first_above, main, series
 from mappo.history import METRICS_FILE, HistoryError, MetricsLog, read_history
 
 SCORE = "eval/naive/score"
@@ -63,6 +63,16 @@ def test_an_evaluation_logged_later_is_placed_at_the_update_it_measured() -> Non
     assert hours == {2: (21.0 / 3600, 0.7), 4: (40.5 / 3600, 0.9)}
     # training metrics stay at their own rows
     assert series(rows, metric="train/agent_steps", x="iteration")[4] == (4.0, 400.0)
+
+
+def test_first_above_is_the_first_point_past_the_level() -> None:
+    rows = [
+        {"iteration": i, "seconds": 60.0 * i, "eval/naive/score": v}
+        for i, v in ((1, 0.2), (2, 0.5), (3, 0.6), (4, 0.4), (5, 0.7))
+    ]
+    c = curve("a", [rows], metric="eval/naive/score", x="hours")
+    assert first_above(c, 0.5) == pytest.approx(3 / 60)  # 0.5 itself is not above
+    assert first_above(c, 0.9) is None
 
 
 def test_metrics_log_keeps_rows_up_to_an_update(tmp_path: Path) -> None:

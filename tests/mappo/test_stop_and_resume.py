@@ -91,8 +91,9 @@ def test_a_stopped_run_saves_its_last_update_and_resumes_in_its_folder(
     assert [pid for pid in group if running(pid)] == []  # nothing left running
     assert not (out / "eval.md").exists()  # a stopped run is not evaluated
 
-    # resumed: the same folder, the rows go on, one wandb run id in two parts
-    done = run_train(tmp_path / "cwd", f"resume={out}", f"iterations={last + 2}", *system)
+    # resumed (in one process: either runner's checkpoint resumes in both): the same folder,
+    # the rows go on, one wandb run id in two parts
+    done = run_train(tmp_path / "cwd", f"resume={out}", f"iterations={last + 2}")
     assert f"Outputs in {out}/" in done.stdout
     rows = read_history(out)
     assert [row["iteration"] for row in rows] == list(range(1, last + 3))
@@ -138,12 +139,12 @@ def test_resume_auto_goes_on_in_a_sweeps_job_folders(tmp_path: Path) -> None:
     """The same sweep run twice into one folder (a sweep in parts): the second time each
     job resumes its own checkpoints."""
     sweep = tmp_path / "sweep"
-    common = ("seed=0,1", f"hydra.sweep.dir={sweep}", "resume=auto", "logger=disabled")
-    run_train(tmp_path / "cwd", "iterations=1", *common, flags=("-m",))
-    run_train(tmp_path / "cwd", "iterations=2", *common, flags=("-m",))
-    for job in ("0", "1"):
-        assert [row["iteration"] for row in read_history(sweep / job)] == [1, 2]
-        assert "resumed from" in (sweep / job / "train.log").read_text()
+    common = (f"hydra.sweep.dir={sweep}", "resume=auto", "logger=disabled")
+    run_train(tmp_path / "cwd", "seed=0", "iterations=1", *common, flags=("-m",))
+    run_train(tmp_path / "cwd", "seed=0,1", "iterations=2", *common, flags=("-m",))
+    assert [row["iteration"] for row in read_history(sweep / "0")] == [1, 2]  # went on
+    assert "resumed from" in (sweep / "0" / "train.log").read_text()
+    assert [row["iteration"] for row in read_history(sweep / "1")] == [1, 2]  # began
 
 
 def test_a_damaged_checkpoint_is_found_before_anything_starts(tmp_path: Path) -> None:
