@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -109,30 +110,30 @@ def test_a_stopped_run_saves_its_last_update_and_resumes_in_its_folder(
     assert f"resume: {out}" in resumed.read_text()
 
 
-def test_rows_of_updates_after_the_checkpoint_are_dropped_on_resume(tmp_path: Path) -> None:
-    """A run killed (SIGKILL: no time to save) after update 3 with its checkpoint at 2:
-    resumed, it makes updates 3 and 4 again, and its metrics hold each update once."""
-    out = tmp_path / "run"
-    run_train(tmp_path / "cwd", "iterations=3", "run.checkpoint_every=2", f"hydra.run.dir={out}")
-    (out / "checkpoints" / checkpoint_name(3)).unlink()  # as if killed before the final save
-    run_train(tmp_path / "cwd", f"resume={out}", "iterations=4")
+@pytest.fixture(scope="module")
+def two_updates(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished run folder of two updates, a checkpoint after each (tests copy it)."""
+    out = tmp_path_factory.mktemp("two") / "run"
+    run_train(out.parent / "cwd", "iterations=2", "run.checkpoint_every=1", f"hydra.run.dir={out}")
+    return out
+
+
+def copied(run: Path, to: Path) -> Path:
+    shutil.copytree(run, to)
+    return to
+
+
+def test_rows_of_updates_after_the_checkpoint_are_dropped_on_resume(
+    two_updates: Path, tmp_path: Path
+) -> None:
+    """A run killed (SIGKILL: no time to save) after update 2 with its checkpoint at 1:
+    resumed, it makes update 2 again, and its metrics hold each update once."""
+    out = copied(two_updates, tmp_path / "run")
+    (out / "checkpoints" / checkpoint_name(2)).unlink()  # as if killed before saving it
+    run_train(tmp_path / "cwd", f"resume={out}", "iterations=3", "logger=disabled")
     rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
-    assert [row["iteration"] for row in rows] == [1, 2, 3, 4]
+    assert [row["iteration"] for row in rows] == [1, 2, 3]
     assert "(1 rows of later updates dropped from metrics.jsonl)" in (out / "train.log").read_text()
-
-
-def test_a_new_folder_only_when_asked(tmp_path: Path) -> None:
-    first, second = tmp_path / "first", tmp_path / "second"
-    run_train(tmp_path / "cwd", "iterations=1", f"hydra.run.dir={first}", "logger=disabled")
-    run_train(
-        tmp_path / "cwd",
-        f"resume={first}",
-        "iterations=2",
-        f"hydra.run.dir={second}",
-        "logger=disabled",
-    )
-    assert [row["iteration"] for row in read_history(first)] == [1]
-    assert [row["iteration"] for row in read_history(second)] == [2]
 
 
 def test_resume_auto_goes_on_in_a_sweeps_job_folders(tmp_path: Path) -> None:
@@ -147,14 +148,15 @@ def test_resume_auto_goes_on_in_a_sweeps_job_folders(tmp_path: Path) -> None:
     assert [row["iteration"] for row in read_history(sweep / "1")] == [1, 2]  # began
 
 
-def test_a_damaged_checkpoint_is_found_before_anything_starts(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    run_train(tmp_path / "cwd", "iterations=2", "run.checkpoint_every=1", f"hydra.run.dir={out}")
+def test_a_damaged_checkpoint_is_found_before_anything_starts(
+    two_updates: Path, tmp_path: Path
+) -> None:
+    out = copied(two_updates, tmp_path / "run")
     newest = out / "checkpoints" / checkpoint_name(2)
     newest.write_bytes(newest.read_bytes()[:100])  # cut short, as by a full disk
     done = subprocess.run(
         [sys.executable, "-m", "mappo.train", *TINY, *RAY, f"resume={newest}"],
-        cwd=tmp_path / "cwd",
+        cwd=tmp_path,
         capture_output=True,
         text=True,
         timeout=120,
@@ -164,7 +166,7 @@ def test_a_damaged_checkpoint_is_found_before_anything_starts(tmp_path: Path) ->
     assert line.startswith(f"checkpoint error: {newest} is not a readable checkpoint")
     assert "Ray" not in done.stdout + done.stderr  # found before the cluster started
     # the folder falls back to its newest intact checkpoint, with one warning
-    done = run_train(tmp_path / "cwd", f"resume={out}", "iterations=3", "logger=disabled")
+    run_train(tmp_path / "cwd", f"resume={out}", "iterations=3", "logger=disabled")
     log = (out / "train.log").read_text()
     assert f"the newest checkpoint that loads is {checkpoint_name(1)}" in log
     assert [row["iteration"] for row in read_history(out)] == [1, 2, 3]

@@ -133,13 +133,18 @@ def test_the_end_of_a_run_prints_the_table_and_where_the_files_are(tiny_run):
     assert "wandb sync " in stdout
 
 
-def test_resume_continues_the_run(tiny_run, tmp_path):
+def test_resume_into_a_folder_it_names_continues_the_run_there(tiny_run, tmp_path):
+    """A new folder only when asked for (`hydra.run.dir`); the first run's stays as it was
+    (resuming in the run's own folder: test_stop_and_resume.py)."""
     _, first, _ = tiny_run
+    rows_before = (first / "metrics.jsonl").read_text()
     out = tmp_path / "resumed"
     run_train(tmp_path / "cwd", "iterations=3", f"resume={first}", f"hydra.run.dir={out}")
     check_outputs(out, iteration=3, seed=0)
     assert "resumed from" in (out / "train.log").read_text()
     assert [row["_step"] for row in read_run(out).history] == [3]  # only the new update
+    assert (first / "metrics.jsonl").read_text() == rows_before
+    assert not list((first / ".hydra").glob("resumed_*"))
     assert list((tmp_path / "cwd").iterdir()) == []
 
 
