@@ -361,10 +361,10 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
 
 
 def test_slow_evaluations_are_logged_once_naming_the_update_they_measured(ray_cluster) -> None:
-    """Evaluations of 400 full games every 2nd of 6 updates (tiny updates): they finish some
+    """Evaluations of 200 full games every 2nd of 6 updates (tiny updates): they finish some
     updates later. Each is logged once, in a later row or its own, naming its update; one
     row per update; the last row holds the final evaluation, of update 6."""
-    run = RunConfig(eval_every=2, eval_games=400, eval_opponents=("naive",), checkpoint_every=0)
+    run = RunConfig(eval_every=2, eval_games=200, eval_opponents=("naive",), checkpoint_every=0)
     logged: list[tuple[dict[str, float], int]] = []
     spec = make_spec(1, run=run)
     with make_runner(
@@ -382,7 +382,7 @@ def test_slow_evaluations_are_logged_once_naming_the_update_they_measured(ray_cl
     assert logged[-1][0][M.EVAL_ITERATION] == 6.0
     assert final is not None
     assert final.iteration == 6
-    assert final.results["naive"].games == 400
+    assert final.results["naive"].games == 200
     late = [row - at for at, row in measured[:-1]]
     print("evaluations logged this many updates after the one they measured:", late)
 

@@ -137,15 +137,15 @@ def test_rows_of_updates_after_the_checkpoint_are_dropped_on_resume(
 
 
 def test_resume_auto_goes_on_in_a_sweeps_job_folders(tmp_path: Path) -> None:
-    """The same sweep run twice into one folder (a sweep in parts): the second time each
-    job resumes its own checkpoints."""
+    """The same sweep run twice into one folder (a sweep in parts): the first time its job
+    begins (nothing to resume), the second time it resumes its own checkpoint."""
     sweep = tmp_path / "sweep"
-    common = (f"hydra.sweep.dir={sweep}", "resume=auto", "logger=disabled")
-    run_train(tmp_path / "cwd", "seed=0", "iterations=1", *common, flags=("-m",))
-    run_train(tmp_path / "cwd", "seed=0,1", "iterations=2", *common, flags=("-m",))
+    common = (f"hydra.sweep.dir={sweep}", "resume=auto", "logger=disabled", "seed=0")
+    run_train(tmp_path / "cwd", "iterations=1", *common, flags=("-m",))
+    assert "resumed from" not in (sweep / "0" / "train.log").read_text()
+    run_train(tmp_path / "cwd", "iterations=2", *common, flags=("-m",))
     assert [row["iteration"] for row in read_history(sweep / "0")] == [1, 2]  # went on
     assert "resumed from" in (sweep / "0" / "train.log").read_text()
-    assert [row["iteration"] for row in read_history(sweep / "1")] == [1, 2]  # began
 
 
 def test_a_damaged_checkpoint_is_found_before_anything_starts(
