@@ -154,13 +154,7 @@ def test_a_damaged_checkpoint_is_found_before_anything_starts(
     out = copied(two_updates, tmp_path / "run")
     newest = out / "checkpoints" / checkpoint_name(2)
     newest.write_bytes(newest.read_bytes()[:100])  # cut short, as by a full disk
-    done = subprocess.run(
-        [sys.executable, "-m", "mappo.train", *TINY, *RAY, f"resume={newest}"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = run_train(tmp_path, *RAY, f"resume={newest}", check=False)
     assert done.returncode == 1
     (line,) = done.stderr.strip().splitlines()
     assert line.startswith(f"checkpoint error: {newest} is not a readable checkpoint")
@@ -174,13 +168,7 @@ def test_a_damaged_checkpoint_is_found_before_anything_starts(
 
 def test_a_config_error_leaves_no_run_folder(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    done = subprocess.run(
-        [sys.executable, "-m", "mappo.train", *TINY, "ppo.lr=-1", f"hydra.run.dir={out}"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = run_train(tmp_path, "ppo.lr=-1", f"hydra.run.dir={out}", check=False)
     assert done.returncode == 1
     assert done.stderr.strip().startswith("config error: ppo.lr")
     assert not out.exists()

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import subprocess
-import sys
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -323,22 +321,14 @@ def test_init_from_starts_a_2v2_run_from_a_1v1_runs_weights(tiny_run, tmp_path):
 
 def test_init_from_weights_of_other_sizes_is_one_line(tiny_run, tmp_path):
     _, first, _ = tiny_run
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mappo.train",
-            *TINY,
-            "iterations=1",
-            "network.lstm_size=16",
-            f"init_from={first}",
-            f"hydra.run.dir={tmp_path / 'run'}",
-            "logger=disabled",
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    done = run_train(
+        tmp_path,
+        "iterations=1",
+        "network.lstm_size=16",
+        f"init_from={first}",
+        f"hydra.run.dir={tmp_path / 'run'}",
+        "logger=disabled",
+        check=False,
     )
     assert done.returncode == 1
     (line,) = done.stderr.strip().splitlines()

@@ -22,8 +22,9 @@ OPPONENTS = ["random", "naive", "teamwork"]
 
 
 def run_train(
-    cwd: Path, *overrides: str, flags: tuple[str, ...] = ()
+    cwd: Path, *overrides: str, flags: tuple[str, ...] = (), check: bool = True
 ) -> subprocess.CompletedProcess[str]:
+    """`python -m mappo.train` on the tiny settings in `cwd`; `check`: it must succeed."""
     cwd.mkdir(parents=True, exist_ok=True)
     done = subprocess.run(
         [sys.executable, "-m", "mappo.train", *flags, *TINY, *overrides],
@@ -33,5 +34,6 @@ def run_train(
         timeout=300,
         env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
     )
-    assert done.returncode == 0, done.stderr[-3000:]
+    if check:
+        assert done.returncode == 0, done.stderr[-3000:]
     return done
