@@ -326,11 +326,11 @@ class TrainingLoop:
         history: list[dict] = []
         self._done = not self._goes_on()
         while not self._done:
-            if stop is not None and stop():  # between updates: the last one is saved
+            if self.stop_requested():  # between updates: the last one is saved
                 self.stopped = True
                 self.save()
                 return history
-            history.extend(self._iterate(stop))
+            history.extend(self._iterate())
         if self.stopped:
             return history
         if self.final_evaluation is None:  # no update ran: evaluate what was trained before
@@ -343,9 +343,9 @@ class TrainingLoop:
 
     def iterate(self) -> dict[str, float]:
         """One update and what the schedule asks of it; the update's row."""
-        return self._iterate(None)[-1]
+        return self._iterate()[-1]
 
-    def _iterate(self, stop: Callable[[], bool] | None) -> list[dict[str, float]]:
+    def _iterate(self) -> list[dict[str, float]]:
         """The rows logged: the update's last, after any evaluation that finished with a
         newer one during this update (each evaluation is in one row)."""
         run = self.run_config
@@ -356,7 +356,7 @@ class TrainingLoop:
         metrics = self._update(progress)
         self.budget.record(UPDATE, self.clock.seconds() - begin)
         iteration = self.version
-        self.stopped = stop is not None and stop()
+        self.stopped = self.stop_requested()
         final = not self.stopped and self.iterations is not None and not self._goes_on()
         self._done = self.stopped or final
         if self.stopped or (run.checkpoint_every and iteration % run.checkpoint_every == 0):

@@ -313,9 +313,10 @@ class RayRunner(TrainingLoop):
 
     def _finished_evaluations(self, *, wait: bool) -> list[Evaluation]:
         pending = [ref for evaluation in self._pending_eval for ref in evaluation.refs.values()]
-        if wait and pending:
-            ray.wait(pending, num_returns=len(pending))
-        ready = set(ray.wait(pending, num_returns=len(pending), timeout=0)[0]) if pending else set()
+        if not pending:
+            return []
+        timeout = None if wait else 0
+        ready = set(ray.wait(pending, num_returns=len(pending), timeout=timeout)[0])
         finished: list[Evaluation] = []
         for evaluation in list(self._pending_eval):
             if all(ref in ready for ref in evaluation.refs.values()):
