@@ -52,17 +52,27 @@ COPY --chown=football:football league league
 COPY --chown=football:football rcss_bridge rcss_bridge
 COPY --chown=football:football conf conf
 
-# constraints.txt pins torch; the CPU index serves that version as +cpu (no CUDA libraries).
-# The `cluster` extra brings ray[default] (dashboard, `ray job submit`) and the Hydra launcher.
-# For a build that cannot reach that index (docker/check_cluster.sh passes both on):
-# TORCH_INDEX_URL= (empty) leaves it out, TORCH_FIND_LINKS=<folder URL> is where pip also
-# looks for wheels (the torch CPU wheel).
+# torch first, and only from where a CPU build is (the package index's torch is a CUDA build
+# of several GB): the version constraints.txt pins, from TORCH_FIND_LINKS when given (the URL
+# of a folder holding its wheel: pip --find-links; for a folder on the build machine, serve
+# it, e.g. `python -m http.server --bind 127.0.0.1 --directory <folder> 8765`, and build
+# with --network host; docker/check_cluster.sh does so), else from the CPU index. Its own
+# dependencies come with the rest below. The build stops with one line when neither has it.
+# Then the package: the `cluster` extra brings ray[default] (dashboard, `ray job submit`)
+# and the Hydra launcher; torch is already there.
 ARG TORCH_INDEX_URL=https://download.pytorch.org/whl/cpu
 ARG TORCH_FIND_LINKS=
-RUN pip install --user \
-        ${TORCH_INDEX_URL:+--extra-index-url "$TORCH_INDEX_URL"} \
-        ${TORCH_FIND_LINKS:+--find-links "$TORCH_FIND_LINKS"} \
-        -c constraints.txt ".[cluster]" \
+RUN torch="$(grep -E '^torch==' constraints.txt)" \
+    && where="${TORCH_FIND_LINKS:-$TORCH_INDEX_URL}" \
+    && if [ -n "$TORCH_FIND_LINKS" ]; then source="--no-index --find-links $TORCH_FIND_LINKS"; \
+        else source="--index-url $TORCH_INDEX_URL"; fi \
+    && { pip install --user --no-deps --quiet $source "$torch" \
+        || { echo "football-marl image: no CPU build of $torch at $where; pass" \
+            "--build-arg TORCH_FIND_LINKS=<URL of a folder with its wheel>" >&2; exit 1; }; } \
+    && python -c "import importlib.metadata as m, sys; v = m.version('torch'); \
+sys.exit(f'football-marl image: torch {v} from $where is not a CPU build' \
+if '+cu' in v or any(d.startswith('nvidia') for d in (m.requires('torch') or [])) else 0)" \
+    && pip install --user -c constraints.txt ".[cluster]" \
     && ray --version
 
 CMD ["ray", "start", "--head", "--port=6379", "--dashboard-host=127.0.0.1", "--block"]

@@ -3,7 +3,8 @@
 #   docker compose -f docker/compose.yaml exec head ray status
 #   docker compose -f docker/compose.yaml exec head \
 #     python -m mappo.train experiment=paper_polyak system=cluster
-#   docker compose -f docker/compose.yaml cp head:/home/football/app/outputs ./outputs
+#   docker cp "$(docker compose -f docker/compose.yaml ps -q head)":/home/football/app/outputs .
+# (Compose v1: `docker-compose` for `docker compose`, the same commands.)
 #   docker compose -f docker/compose.yaml down        # `down -v` also deletes the token
 # Ray 2.61 authenticates every node and client with one token per cluster: the `token`
 # service makes it once (`ray get-auth-token --generate`, printed nowhere) in the named

@@ -28,6 +28,9 @@ POLICY_LAG_MAX: Final = "train/policy_lag_max"  # largest lag in the update's ba
 DROPPED_FRAGMENTS: Final = "train/dropped_fragments"  # stale or surplus fragments dropped
 WORKER_RESTARTS: Final = "train/worker_restarts"  # dead rollout workers replaced so far
 LOST_FRAGMENTS: Final = "train/lost_fragments"  # fragments lost with their node so far
+# rollout workers whose current actor has delivered a fragment (a replacement counts once
+# its first fragment is in): the system's worker count after a lost node
+WORKERS_DELIVERING: Final = "train/workers_delivering"
 LEARNER_BUSY: Final = "train/learner_busy_fraction"
 UPDATE_SECONDS: Final = "train/update_seconds"
 WORKER_SECONDS: Final = "train/worker_fragment_seconds"

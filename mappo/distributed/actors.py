@@ -239,7 +239,8 @@ def evaluate_weights(
     return evaluate(policy, opponent, games=games, params=params, seed=seed, simulator=simulator)
 
 
-Scheduling = str | PlacementGroupSchedulingStrategy  # a Ray `scheduling_strategy`
+# a Ray `scheduling_strategy`
+Scheduling = str | PlacementGroupSchedulingStrategy | NodeAffinitySchedulingStrategy
 
 _RolloutActor = ray.remote(RolloutHost)
 _LearnerActor = ray.remote(LearnerHost)

@@ -12,21 +12,23 @@ that many waits (`idle`) until the learner takes a batch (backpressure). A worke
 is replaced in its slot and collects again.
 
 Node loss. The objects a worker made live on its node, so when a node goes, the fragments
-and worker states kept there are forgotten (`drop_lost`) and its workers' replacements wait
-until Ray has placed their bundles again (on a node left with room, or on the node when it
-comes back); the other workers go on meanwhile. A pool whose workers all stay silent for
+and worker states kept there are forgotten (`drop_lost`), and its workers' replacements start
+on the nodes left (`spawn` is told which nodes to keep off: those whose workers stopped
+answering, which Ray reports dead only some seconds later); the other workers go on
+meanwhile. A pool whose workers all stay silent for
 `timeout_s` raises `WorkersLost`, after saying every `WAIT_LOG_SECONDS` what it waits for.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import ray
 from ray.actor import ActorHandle
-from ray.exceptions import RayActorError
+from ray.exceptions import ActorUnavailableError, RayActorError
 
 from mappo.distributed.actors import FragmentInfo, Published
 from mappo.distributed.config import select_batch
@@ -35,8 +37,11 @@ log = logging.getLogger(__name__)
 
 WAIT_LOG_SECONDS = 60.0  # how often a pool that waits for fragments says so
 CHECK_SECONDS = 2.0  # how often a wait for the learner calls its `check`
+# how long a node whose worker stopped answering is kept off (Ray marks a lost node dead
+# well within it; a node that answers again is used again after it)
+SUSPECT_SECONDS = 120.0
 
-Spawn = Callable[[int, int], ActorHandle]  # (slot, index) -> a new worker actor
+Spawn = Callable[[int, int, frozenset[str]], ActorHandle]  # (slot, index, nodes to keep off)
 
 
 @dataclass(frozen=True)
@@ -64,10 +69,10 @@ class WorkersLost(RuntimeError):
 class WorkerPool:
     """Worker actors in `size` slots, their collect calls and the fragments that arrived.
 
-    `spawn(slot, index)` starts the worker of `slot`; `index` counts the actors started
-    (its seed: a replaced worker plays new games). `published()` is the driver's newest
-    `Published` weights, sent with every collect call. `timeout_s` bounds how long the pool
-    waits for any fragment (None: for ever).
+    `spawn(slot, index, avoid)` starts the worker of `slot` on a node outside `avoid`;
+    `index` counts the actors started (its seed: a replaced worker plays new games).
+    `published()` is the driver's newest `Published` weights, sent with every collect call.
+    `timeout_s` bounds how long the pool waits for any fragment (None: for ever).
     """
 
     def __init__(
@@ -99,6 +104,7 @@ class WorkerPool:
         self.dropped_fragments = 0
         self.worker_restarts = 0
         self.lost_fragments = 0  # arrived, then lost with their node before the learner read them
+        self._suspects: dict[str, float] = {}  # node -> when a worker there stopped answering
         for slot in range(size):
             self.workers.append(self._start(slot))
         for slot in range(size):
@@ -106,7 +112,9 @@ class WorkerPool:
 
     def _start(self, slot: int) -> ActorHandle:
         index, self._spawned = self._spawned, self._spawned + 1
-        return self._spawn(slot, index)
+        now = time.monotonic()
+        avoid = frozenset(n for n, t in self._suspects.items() if now - t < SUSPECT_SECONDS)
+        return self._spawn(slot, index, avoid)
 
     def _submit(self, slot: int) -> None:
         trajectories, info, state = self.workers[slot].collect.remote(self._published())
@@ -142,7 +150,12 @@ class WorkerPool:
                 self._submit(slot)
 
     def _replace(self, slot: int, error: Exception) -> None:
-        log.warning("rollout worker in slot %d died (%s); starting a new one", slot, error)
+        cause = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        log.warning("rollout worker in slot %d died (%s); starting a new one", slot, cause)
+        node = self.nodes[slot]
+        if node is not None and isinstance(error, ActorUnavailableError):
+            # it stopped answering while Ray still counts it alive: its node may be going
+            self._suspects[node] = time.monotonic()
         ray.kill(self.workers[slot], no_restart=True)
         self.workers[slot] = self._start(slot)
         self.states[slot], self.nodes[slot] = None, None  # the new worker's games are new

@@ -15,8 +15,12 @@ in the log), or gives up after `timeout_s` with an error that says why.
 Node loss. Without a GPU the learner's bundle is pinned to the driver's node (the head, for a
 `ray job submit` job), where the league actor lives too: losing any other node costs rollout
 workers only, whose bundles Ray places again on the nodes left when they have room (or when
-the node comes back), and `WorkerPool` starts their replacements there. A GPU learner goes
-where the GPU is; losing that node, or the driver's, ends the run (`resume=` continues it).
+the node comes back). `worker_placement` puts a replacement into its bundle when that is on
+a live node, and otherwise beside the group on the nodes left, sharing their cores, so the
+run keeps its worker count on a cluster that has lost the room for it; never on a node that
+is going (Ray reports a node dead some seconds after its workers stop answering). A GPU
+learner goes where the GPU is; losing that node, or the driver's, ends the run (`resume=`
+continues it).
 """
 
 from __future__ import annotations
@@ -29,8 +33,16 @@ from dataclasses import dataclass
 
 import ray
 from ray.exceptions import GetTimeoutError
-from ray.util.placement_group import PlacementGroup, placement_group, remove_placement_group
-from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+from ray.util.placement_group import (
+    PlacementGroup,
+    placement_group,
+    placement_group_table,
+    remove_placement_group,
+)
+from ray.util.scheduling_strategies import (
+    NodeAffinitySchedulingStrategy,
+    PlacementGroupSchedulingStrategy,
+)
 
 from mappo.distributed.config import (
     RESOURCE_STEP,
@@ -225,6 +237,43 @@ def in_bundle(group: PlacementGroup, index: int) -> PlacementGroupSchedulingStra
     return PlacementGroupSchedulingStrategy(
         placement_group=group, placement_group_bundle_index=index
     )
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where a rollout worker starts: a Ray `scheduling_strategy`, the CPUs it asks for, and
+    the node it goes to (None: its bundle's, once Ray has placed it)."""
+
+    scheduling: PlacementGroupSchedulingStrategy | NodeAffinitySchedulingStrategy
+    num_cpus: float
+    node: str | None
+
+
+def worker_placement(
+    group: PlacementGroup,
+    index: int,
+    *,
+    cpus: float,
+    avoid: frozenset[str] = frozenset(),
+    workers_on: Mapping[str, int] | None = None,
+) -> Placement:
+    """Where the worker of bundle `index` of `group` (`cpus` each) starts.
+
+    In its bundle while Ray has it on a live node outside `avoid` (nodes that may be going).
+    A bundle lost with its node that Ray could not place again (the nodes left lack the room)
+    would hold its worker back for good: the worker then starts beside the group, asking for
+    no CPU (it shares the cores of a node the run already uses), on the live node outside
+    `avoid` with the fewest of the run's workers per CPU (`workers_on`: node -> workers).
+    With no live node outside `avoid`, the bundle (nothing better is known).
+    """
+    nodes = alive_node_cpus()
+    home = placement_group_table(group).get("bundles_to_node_id", {}).get(index)
+    usable = {node: n for node, n in nodes.items() if node not in avoid and n > 0}
+    if (home in nodes and home not in avoid) or not usable:
+        return Placement(in_bundle(group, index), cpus, home if home in nodes else None)
+    load = workers_on or {}
+    node = min(usable, key=lambda node: (load.get(node, 0) / usable[node], node))
+    return Placement(NodeAffinitySchedulingStrategy(node_id=node, soft=False), 0.0, node)
 
 
 def release(group: PlacementGroup) -> None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +47,7 @@ from mappo.distributed.reservation import (
     release,
     reserve,
     worker_bundle,
+    worker_placement,
 )
 from mappo.distributed.session import LearnerView, connect, object_store_usage
 from mappo.evaluation.contestants import load_eval_opponents
@@ -60,7 +62,13 @@ from mappo.loop import (
     RunClock,
     TrainingLoop,
 )
-from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
+from mappo.metrics import (
+    DROPPED_FRAGMENTS,
+    LOST_FRAGMENTS,
+    POLICY_LAG_MAX,
+    WORKER_RESTARTS,
+    WORKERS_DELIVERING,
+)
 from mappo.runner import load_worker_states, merge_worker_metrics
 from mappo.spec import ExperimentSpec
 
@@ -197,12 +205,28 @@ class RayRunner(TrainingLoop):
         """The rollout worker actors, by slot."""
         return self.pool.workers if self.pool is not None else []
 
-    def _spawn(self, slot: int, index: int) -> ActorHandle:
-        """Worker actor `index` in the reservation's bundle of `slot`."""
+    def _spawn(self, slot: int, index: int, avoid: frozenset[str]) -> ActorHandle:
+        """Worker actor `index` in the reservation's bundle of `slot`, or beside it when that
+        bundle went with a node and the nodes left have no room for it (`worker_placement`)."""
         assert self._reservation is not None, "the runner reserved its resources at start"
+        workers_on = Counter(n for n in (self.pool.nodes if self.pool else []) if n is not None)
+        place = worker_placement(
+            self._reservation,
+            worker_bundle(slot),
+            cpus=self.worker_cpus,
+            avoid=avoid,
+            workers_on=workers_on,
+        )
+        if place.num_cpus == 0.0:
+            log.warning(
+                "rollout worker %d starts beside the reservation on node %s, sharing its "
+                "cores: its bundle went with a lost node and the nodes left have no room for it",
+                slot,
+                place.node,
+            )
         return start_rollout_worker(
-            num_cpus=self.worker_cpus,
-            scheduling=in_bundle(self._reservation, worker_bundle(slot)),
+            num_cpus=place.num_cpus,
+            scheduling=place.scheduling,
             league=self.league,
             spec=self.spec,
             index=index,
@@ -234,6 +258,7 @@ class RayRunner(TrainingLoop):
         metrics[DROPPED_FRAGMENTS] = float(pool.dropped_fragments)
         metrics[WORKER_RESTARTS] = float(pool.worker_restarts)
         metrics[LOST_FRAGMENTS] = float(pool.lost_fragments)
+        metrics[WORKERS_DELIVERING] = float(len(pool.nodes) - pool.nodes.count(None))
         metrics[M.AGENT_STEPS_PER_S] = (pool.collected_agent_steps - collected_before) / (
             end - begin
         )

@@ -492,7 +492,7 @@ def test_a_pool_whose_workers_stay_silent_says_so_and_gives_up(ray_cluster, monk
     silent = WorkerPool(
         size=2,
         capacity=2,
-        spawn=lambda slot, index: SilentWorker.remote(),
+        spawn=lambda slot, index, avoid: SilentWorker.remote(),
         published=lambda: None,
         timeout_s=0.5,
     )
@@ -567,7 +567,11 @@ def test_a_run_survives_losing_a_worker_node(script_report, tmp_path) -> None:
     assert report["versions"] == [1, 2, 3, 4, 5]  # no update lost, none repeated
     assert report["agent_steps"] == 5 * 2 * FRAGMENT_STEPS
     assert report["restarts"] >= 1
-    assert report["lost_node"] not in report["nodes_after"]  # the replacement runs elsewhere
+    # the nodes left had no room for the lost bundle, yet every slot delivers again, and
+    # no replacement went to the node that was going
+    assert len(report["delivering_after"]) == 3
+    assert report["lost_node"] not in report["delivering_after"]
+    assert report["lost_node"] not in report["nodes_after"]
     assert report["league_games_after"] > report["league_games_before"]
     assert report["checkpoint_version"] == 5  # a checkpoint after the loss is written
     assert report["resumed_version"] == 5  # and it resumes
@@ -578,11 +582,14 @@ def league_games(runner: RayRunner) -> int:
 
 
 def node_loss_main(out_dir: str) -> None:
-    """A head (the driver's node, 2 CPUs) and two worker nodes of 1 CPU; two rollout workers.
+    """A head (the driver's node, 2 CPUs) and two worker nodes of 1 CPU; three rollout
+    workers of 1 CPU, two fragments per update: the cluster is full.
 
-    The learner takes 1 CPU on the head, a worker each worker node. After two updates the
-    node of worker 0 is removed (its raylet and object store killed); its replacement's
-    bundle fits in the head's free CPU. Prints a JSON report.
+    The learner and a worker take the head, a worker each worker node. After two updates the
+    node of worker 0 is removed (its raylet and object store killed without warning, as a
+    machine that goes); the nodes left have no room for its bundle, so its replacement
+    starts beside the reservation. The run goes on to update 5, then until every slot has
+    delivered a fragment since the loss. Prints a JSON report.
     """
     from ray.cluster_utils import Cluster
 
@@ -596,8 +603,9 @@ def node_loss_main(out_dir: str) -> None:
     cluster.wait_for_nodes()
     report: dict[str, Any] = {}
     try:
-        spec = make_spec(run=RunConfig(eval_every=0, checkpoint_every=0))
-        runner = make_runner(RaySystemConfig(address=cluster.address), spec=spec, out_dir=out_dir)
+        spec = make_spec(3, run=RunConfig(eval_every=0, checkpoint_every=0))
+        system = RaySystemConfig(address=cluster.address, batch_fragments=2)
+        runner = make_runner(system, spec=spec, out_dir=out_dir)
         try:
             report["driver_node"] = ray.get_runtime_context().get_node_id()
             report["learner_node"] = ray.get(runner.learner_actor.node.remote())
@@ -606,18 +614,25 @@ def node_loss_main(out_dir: str) -> None:
             report["league_games_before"] = league_games(runner)
             lost = next(n for n in worker_nodes if n.node_id == report["nodes_before"][0])
             report["lost_node"] = lost.node_id
-            cluster.remove_node(lost)
+            cluster.remove_node(lost, allow_graceful=False)
             history = runner.run(iterations=5)
             report["versions"] = [1, 2] + [int(m[M.ITERATION]) for m in history]
             report["restarts"] = int(history[-1][WORKER_RESTARTS])
-            report["nodes_after"] = ray.get([w.node.remote() for w in runner.workers])
-            report["league_games_after"] = league_games(runner)
             report["agent_steps"] = runner.learner.state_dict()["agent_steps"]
             saved = runner.save()
+            pool = runner.pool
+            assert pool is not None
+            for _ in range(20):  # the replacement's first fragment, beside the others
+                if None not in pool.nodes:
+                    break
+                runner.iterate()
+            report["delivering_after"] = [n for n in pool.nodes if n is not None]
+            report["nodes_after"] = ray.get([w.node.remote() for w in runner.workers], timeout=120)
+            report["league_games_after"] = league_games(runner)
         finally:
             runner.close()
         report["checkpoint_version"] = load_checkpoint(saved)["learner"]["version"]
-        resumed = make_runner(RaySystemConfig(address=cluster.address), spec=spec)
+        resumed = make_runner(system, spec=spec)
         try:
             resumed.resume(saved)
             report["resumed_version"] = resumed.version
