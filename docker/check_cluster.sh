@@ -36,7 +36,7 @@ fail() {
 }
 server=
 cleanup() {
-    [[ -n "$server" ]] && kill "$server" 2>/dev/null
+    if [[ -n "$server" ]]; then kill "$server" 2>/dev/null || true; server=; fi
     compose down -v --remove-orphans >/dev/null 2>&1 || true
 }
 trap cleanup EXIT

@@ -220,7 +220,8 @@ class RayRunner(TrainingLoop):
         if place.num_cpus == 0.0:
             log.warning(
                 "rollout worker %d starts beside the reservation on node %s, sharing its "
-                "cores: its bundle went with a lost node and the nodes left have no room for it",
+                "cores: its bundle is on a node that is going or gone, and Ray has not placed "
+                "it on another",
                 slot,
                 place.node,
             )
