@@ -45,6 +45,7 @@ from mappo.learner import Learner
 from mappo.networks import LSTMState, Policy
 from mappo.players import PolicyPlayer
 from mappo.rollout import RolloutWorker
+from mappo.spec import ExperimentSpec, RolloutConfig
 from mappo.trajectory import Trajectory
 
 TEAM_SIZE = 11
@@ -166,14 +167,9 @@ def per_team_games(
 
 def learner_batch(num_games: int, steps: int, chunk: int) -> list[Trajectory]:
     """One self-play fragment of `num_games` 11v11 games, `steps` long."""
-    worker = RolloutWorker(
-        env_params=EnvParams.for_team_size(TEAM_SIZE),
-        num_games=num_games,
-        network=NetworkConfig(),
-        fragment_length=steps,
-        chunk_length=chunk,
-        seed=0,
-    )
+    rollout = RolloutConfig(games_per_worker=num_games, fragment_length=steps, chunk_length=chunk)
+    spec = ExperimentSpec(env=EnvParams.for_team_size(TEAM_SIZE), rollout=rollout)
+    worker = RolloutWorker(spec, index=0)
     worker.set_weights(Policy(NetworkConfig()).state_dict(), version=0)
     trajectories, _ = worker.collect()
     return trajectories
@@ -184,7 +180,7 @@ def learner_rate(trajectories: list[Trajectory], device: str, repeats: int, cloc
     CUDA is timed by the wall clock whatever `clock` is (the GPU's time is not the process's)."""
     if device.startswith("cuda"):
         clock = time.perf_counter
-    learner = Learner(network=NetworkConfig(), device=device, seed=0)
+    learner = Learner(ExperimentSpec(env=EnvParams.for_team_size(TEAM_SIZE)), device=device)
     learner.update(trajectories)
     steps = sum(t.agent_steps for t in trajectories)
     rates = []

@@ -41,6 +41,7 @@ from mappo.learner import Learner
 from mappo.networks import linear
 from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker
+from mappo.spec import ExperimentSpec, RolloutConfig
 
 NETWORKS = {
     "laptop": NetworkConfig(hidden_size=64, embed_size=32, num_heads=2, lstm_size=64),
@@ -73,15 +74,15 @@ class Row:
         return self.learn_s / (self.learn_s + self.collect_s)
 
 
-def self_play_worker(team_size: int, network: str, *, games: int, fragment: int) -> RolloutWorker:
-    """A self-play worker of `games` games and `fragment`-step fragments in 25-step chunks."""
-    return RolloutWorker(
-        env_params=EnvParams.for_team_size(team_size),
-        num_games=games,
+def self_play_spec(
+    team_size: int, network: str, *, games: int, fragment: int, ppo: PPOConfig = LAPTOP_PPO
+) -> ExperimentSpec:
+    """Self-play of `games` games and `fragment`-step fragments in 25-step chunks, seed 0."""
+    return ExperimentSpec(
+        env=EnvParams.for_team_size(team_size),
         network=NETWORKS[network],
-        fragment_length=fragment,
-        chunk_length=25,
-        seed=0,
+        ppo=ppo,
+        rollout=RolloutConfig(games_per_worker=games, fragment_length=fragment, chunk_length=25),
     )
 
 
@@ -104,8 +105,9 @@ def measure(
     device: str,
     ppo: PPOConfig = LAPTOP_PPO,
 ) -> Row:
-    worker = self_play_worker(team_size, network, games=games, fragment=fragment)
-    learner = Learner(network=NETWORKS[network], ppo=ppo, device=device, seed=0)
+    spec = self_play_spec(team_size, network, games=games, fragment=fragment, ppo=ppo)
+    worker = RolloutWorker(spec, index=0)
+    learner = Learner(spec, device=device)
     worker.set_weights(learner.weights(), learner.version)
     fragment_, _ = worker.collect()  # warm-up: numba compiles, torch allocates
     learner.update(fragment_)
@@ -130,7 +132,7 @@ def measure(
 
 def collect_rate(team_size: int, network: str, *, games: int, fragment: int) -> float:
     """Agent-steps/s of one `RolloutWorker` fragment of self-play after a warm-up one."""
-    worker = self_play_worker(team_size, network, games=games, fragment=fragment)
+    worker = RolloutWorker(self_play_spec(team_size, network, games=games, fragment=fragment), 0)
     worker.set_weights(Policy(NETWORKS[network]).state_dict(), 0)
     worker.collect()
     begin = time.perf_counter()

@@ -11,22 +11,19 @@ from league.single import SingleOpponentScheme
 
 
 class FixedOpponent(SingleOpponentScheme):
-    """Always the handcrafted team `team`; logs its win rate against the learner.
+    """Always the handcrafted team `config.team`; logs its win rate against the learner.
 
     `describe`, `opponent_weights` and `record` raise `KeyError` for any other opponent id.
     """
 
-    def __init__(self, *, team: str = "random", window: int = 1000) -> None:
-        self.config = FixedConfig(team=team, window=window)
+    def __init__(self, config: FixedConfig) -> None:
+        self.config = config
         choice = OpponentChoice(
-            opponent_id=handcrafted_id(team), kind=OpponentKind.HANDCRAFTED, team_name=team
+            opponent_id=handcrafted_id(config.team),
+            kind=OpponentKind.HANDCRAFTED,
+            team_name=config.team,
         )
-        super().__init__(choice=choice, window=window)
-
-    @classmethod
-    def from_config(cls, config: FixedConfig, *, seed: int = 0) -> FixedOpponent:
-        del seed  # nothing to draw
-        return cls(team=config.team, window=config.window)
+        super().__init__(choice=choice, window=config.window)
 
     def _unknown_opponent(self, opponent_id: str) -> str:
         return f"the fixed opponent is {self._choice.opponent_id!r}, not {opponent_id!r}"

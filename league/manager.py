@@ -1,6 +1,6 @@
 """`LeagueManager`, the one object the training system talks to about opponents.
 
-    manager = LeagueManager.from_config(LeagueConfig(), seed=cfg.seed)
+    manager = LeagueManager(make_scheme(LeagueConfig(), seed=cfg.seed))
     manager.on_learner_update(learner.weights(), iteration=0)
     # a rollout worker, caching weights by (id, version)
     choice = manager.sample()
@@ -45,13 +45,13 @@ def make_scheme(
     """The scheme a config describes; `seed` seeds its RNG (the League's draws), and a
     League writes its snapshots to `snapshot_dir` when given (`league.store`)."""
     if isinstance(config, SelfPlayConfig):
-        return SelfPlay.from_config(config, seed=seed)
+        return SelfPlay(config)
     if isinstance(config, PolyakConfig):
-        return PolyakOpponent.from_config(config, seed=seed)
+        return PolyakOpponent(config)
     if isinstance(config, LeagueConfig):
-        return League.from_config(config, seed=seed, snapshot_dir=snapshot_dir)
+        return League(config, seed=seed, snapshot_dir=snapshot_dir)
     if isinstance(config, FixedConfig):
-        return FixedOpponent.from_config(config, seed=seed)
+        return FixedOpponent(config)
     raise TypeError(
         "config must be a SelfPlayConfig, PolyakConfig, LeagueConfig or FixedConfig, "
         f"got {type(config)}"
@@ -77,12 +77,6 @@ class LeagueManager:
     def __init__(self, scheme: OpponentScheme) -> None:
         self._scheme = scheme
         self._games: Counter[str] = Counter()
-
-    @classmethod
-    def from_config(
-        cls, config: SchemeConfig, *, seed: int = 0, snapshot_dir: str | Path | None = None
-    ) -> LeagueManager:
-        return cls(make_scheme(config, seed=seed, snapshot_dir=snapshot_dir))
 
     @property
     def scheme(self) -> OpponentScheme:

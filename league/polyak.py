@@ -32,6 +32,9 @@ _STATE_KEYS = ("weights", "version", "latest_iteration", "frozen", "outcomes")
 class PolyakOpponent:
     """One opponent with its own weights θ₂, moved towards the learner's θ₁ unless frozen.
 
+    Nothing is random; `alpha`, `freeze_threshold`, `window` and `min_games` are the fields of
+    its `PolyakConfig`.
+
     - The first `on_learner_update` (iteration 0, the initial policy) copies θ₂ = θ₁; every
       later one sets θ₂ ← α·θ₁ + (1 − α)·θ₂ unless the opponent is frozen.
     - After each `record`, the opponent is frozen while the learner's mean outcome over the
@@ -42,32 +45,13 @@ class PolyakOpponent:
       a version never change afterwards, so `(POLYAK_ID, version)` is a safe cache key.
     """
 
-    def __init__(
-        self,
-        *,
-        alpha: float = 0.01,
-        freeze_threshold: float = 0.55,
-        window: int = 1000,
-        min_games: int = 100,
-    ) -> None:
-        self.config = PolyakConfig(
-            alpha=alpha, freeze_threshold=freeze_threshold, window=window, min_games=min_games
-        )
+    def __init__(self, config: PolyakConfig) -> None:
+        self.config = config
         self._weights: Weights | None = None  # θ₂
         self._version: int | None = None  # learner iteration θ₂ last changed at
         self._latest_iteration: int | None = None
         self._frozen = False
-        self._outcomes = new_window(window)  # the learner's outcomes vs θ₂, oldest first
-
-    @classmethod
-    def from_config(cls, config: PolyakConfig, *, seed: int = 0) -> PolyakOpponent:
-        del seed  # nothing to draw
-        return cls(
-            alpha=config.alpha,
-            freeze_threshold=config.freeze_threshold,
-            window=config.window,
-            min_games=config.min_games,
-        )
+        self._outcomes = new_window(config.window)  # the learner's outcomes vs θ₂, oldest first
 
     @property
     def frozen(self) -> bool:

@@ -16,14 +16,9 @@ class SelfPlay(SingleOpponentScheme):
     rate against itself over the last `window` games (near 0.5 when both sides play alike).
     """
 
-    def __init__(self, *, window: int = 1000) -> None:
-        self.config = SelfPlayConfig(window=window)
-        super().__init__(choice=_CHOICE, window=window)
-
-    @classmethod
-    def from_config(cls, config: SelfPlayConfig, *, seed: int = 0) -> SelfPlay:
-        del seed  # nothing to draw
-        return cls(window=config.window)
+    def __init__(self, config: SelfPlayConfig) -> None:
+        self.config = config
+        super().__init__(choice=_CHOICE, window=config.window)
 
     def _unknown_opponent(self, opponent_id: str) -> str:
         return f"self-play has only the opponent {LATEST_ID!r}, not {opponent_id!r}"

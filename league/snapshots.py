@@ -50,7 +50,8 @@ class _Member:
 
 
 class League:
-    """Opponent i is drawn with p_i = w_i^ψ / Σ_j w_j^ψ by the league's own seeded RNG.
+    """Opponent i is drawn with p_i = w_i^ψ / Σ_j w_j^ψ by the league's own seeded RNG; the
+    settings named below are the fields of its `LeagueConfig`.
 
     - Members: the fixed ones first — the handcrafted teams of `handcrafted` (ids
       `bot_<name>`, `OpponentKind.HANDCRAFTED`) and, with `include_latest`, the latest policy
@@ -69,32 +70,12 @@ class League:
     """
 
     def __init__(
-        self,
-        *,
-        snapshot_every: int = 10,
-        psi: float = 2.0,
-        window: int = 1000,
-        min_games: int = 100,
-        max_size: int | None = None,
-        keep_first: bool = False,
-        include_latest: bool = False,
-        handcrafted: Sequence[str] = (),
-        seed: int = 0,
-        snapshot_dir: str | Path | None = None,
+        self, config: LeagueConfig, *, seed: int = 0, snapshot_dir: str | Path | None = None
     ) -> None:
-        """`snapshot_dir`: write each snapshot there once and read it back on demand
-        (`league.store`); None keeps them in memory and in the state dict."""
+        """`seed` seeds the draws; `snapshot_dir`: write each snapshot there once and read it
+        back on demand (`league.store`), None keeps them in memory and in the state dict."""
         self._store = SnapshotStore(snapshot_dir)
-        self.config = LeagueConfig(
-            snapshot_every=snapshot_every,
-            psi=psi,
-            window=window,
-            min_games=min_games,
-            max_size=max_size,
-            keep_first=keep_first,
-            include_latest=include_latest,
-            handcrafted=tuple(handcrafted),
-        )
+        self.config = config
         self._rng = make_rng(seed)
         self._latest_iteration: int | None = None
         self._last_snapshot_iteration: int | None = None
@@ -105,23 +86,6 @@ class League:
         self._evicted: set[str] = set()  # ids of snapshots that left
         for choice in self._fixed_choices():
             self._add(choice, weights=None, outcomes=())
-
-    @classmethod
-    def from_config(
-        cls, config: LeagueConfig, *, seed: int = 0, snapshot_dir: str | Path | None = None
-    ) -> League:
-        return cls(
-            snapshot_every=config.snapshot_every,
-            psi=config.psi,
-            window=config.window,
-            min_games=config.min_games,
-            max_size=config.max_size,
-            keep_first=config.keep_first,
-            include_latest=config.include_latest,
-            handcrafted=config.handcrafted,
-            seed=seed,
-            snapshot_dir=snapshot_dir,
-        )
 
     @property
     def member_ids(self) -> list[str]:

@@ -1,6 +1,6 @@
 """`Learner`: the MA-PPO update over batches of trajectories, with versioned weights.
 
-    learner = Learner(network=NetworkConfig(), ppo=PPOConfig())
+    learner = Learner(spec, device="cpu")       # the run's `ExperimentSpec`
     worker.set_weights(learner.weights(), learner.version)
     metrics = learner.update(trajectories)      # losses/*, train/*, env/*
     learner.save(path)                          # everything needed to continue exactly
@@ -24,8 +24,8 @@ from torch import nn
 
 from mappo import losses
 from mappo.batch import Batch, chunk_minibatches, game_minibatches, gather_chunks, stack
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.curriculum import CurriculumConfig, ShapingCurriculum
+from mappo.config import PPOConfig
+from mappo.curriculum import ShapingCurriculum
 from mappo.metrics import (
     ACTION_STD,
     AGENT_STEPS,
@@ -66,19 +66,19 @@ def default_device() -> torch.device:
 class Learner:
     def __init__(
         self,
+        spec: ExperimentSpec,
         *,
-        network: NetworkConfig | None = None,
-        ppo: PPOConfig | None = None,
-        curriculum: CurriculumConfig | None = None,
         device: str | torch.device | None = None,
-        seed: int = 0,
         init: Mapping[str, Any] | None = None,
     ) -> None:
-        """`init`: a learner `state_dict` (a checkpoint's `learner`) whose policy, critic and
+        """The learner of a run: `spec`'s network, PPO settings, curriculum and seed; on
+        `device` (CUDA when there is one, if None).
+
+        `init`: a learner `state_dict` (a checkpoint's `learner`) whose policy, critic and
         value normaliser this learner starts from; optimisers, counters and the curriculum
         start fresh (`init_from=` of the trainer: fine-tuning, or a 2v2 team at 11v11)."""
-        self.network = network or NetworkConfig()
-        self.ppo = ppo or PPOConfig()
+        self.network = spec.network
+        self.ppo = spec.ppo
         self.device = torch.device(device) if device is not None else default_device()
         if self.device.type == "cuda" and not torch.cuda.is_available():
             raise RuntimeError(
@@ -88,37 +88,19 @@ class Learner:
                 "system.device=cpu)"
             )
         with torch.random.fork_rng(devices=[]):  # seeded weights; the process' RNG untouched
-            torch.manual_seed(seed)
+            torch.manual_seed(spec.seed)
             self.policy = Policy(self.network).to(self.device)
             self.critic = Critic(self.network).to(self.device)
         self.value_norm = losses.ValueNormalizer().to(self.device)
         self.policy_opt = _adam(self.policy, self.ppo)
         self.critic_opt = _adam(self.critic, self.ppo)
-        self.curriculum = ShapingCurriculum(curriculum)
-        self.generator = torch.Generator().manual_seed(seed)
+        self.curriculum = ShapingCurriculum(spec.curriculum)
+        self.generator = torch.Generator().manual_seed(spec.seed)
         self.version = 0
         self.agent_steps = 0
         self.episodes = 0
         if init is not None:
             self.load_weights(init)
-
-    @classmethod
-    def from_spec(
-        cls,
-        spec: ExperimentSpec,
-        *,
-        device: str | torch.device | None = None,
-        init: Mapping[str, Any] | None = None,
-    ) -> Learner:
-        """The learner of a run: `spec`'s network, PPO settings, curriculum and seed."""
-        return cls(
-            network=spec.network,
-            ppo=spec.ppo,
-            curriculum=spec.curriculum,
-            device=device,
-            seed=spec.seed,
-            init=init,
-        )
 
     # -- weights -------------------------------------------------------------------------
 

@@ -1,13 +1,13 @@
 """`RolloutWorker`: B games of the batched env, one forward pass per team per step.
 
-    worker = RolloutWorker(env_params=EnvParams.for_team_size(2), num_games=16, seed=0)
+    worker = RolloutWorker(ExperimentSpec(env=EnvParams.for_team_size(2)), index=0)
     worker.set_weights(learner.weights(), version=learner.version)
     worker.set_opponent(scheme.sample(), weights=None)      # self-play, a snapshot or a bot
     while True:
         trajectories, metrics = worker.collect()            # one fragment per learning side
         learner.update(trajectories)
 
-Runners build their workers with `RolloutWorker.from_spec(spec, index)` and collect with
+Runners build their workers with `RolloutWorker(spec, index)` and collect with
 `collect_fragment(worker, league, shaping=...)`: the opponent the league picks, one fragment,
 the games' results back to the league. `LocalRunner` passes the league itself; a Ray worker
 a client of the league actor.
@@ -33,18 +33,17 @@ import numpy as np
 import torch
 
 from football_env.observation import OBS_KEYS, obs_shapes
-from football_env.params import AWAY, HOME, EnvParams
+from football_env.params import AWAY, HOME
 from football_env.teams import make_team
 from football_env.vector_env import VecStep
 from league.config import FixedConfig
 from league.core import LATEST_ID, GameResult, OpponentChoice, OpponentKind, Weights
 from mappo import metrics as M
 from mappo.checkpoint import to_arrays, to_tensors
-from mappo.config import NetworkConfig
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
 from mappo.players import BotPlayer, PolicyPlayer, ScriptedPlayer, check_action_size, rcss_script
-from mappo.simulator import SimulatorConfig, make_vector_env
-from mappo.spec import ExperimentSpec, check_chunks, check_sides
+from mappo.simulator import make_vector_env
+from mappo.spec import ExperimentSpec
 from mappo.trajectory import Trajectory
 
 SELF_PLAY = OpponentChoice(LATEST_ID, OpponentKind.LATEST)
@@ -62,65 +61,38 @@ class _Side:
 class RolloutWorker:
     """Collects fixed-length `Trajectory` fragments with batched team inference."""
 
-    def __init__(
-        self,
-        *,
-        env_params: EnvParams,
-        num_games: int,
-        network: NetworkConfig | None = None,
-        fragment_length: int = 400,
-        chunk_length: int = 25,
-        both_sides: bool = False,
-        seed: int = 0,
-        worker_id: int = 0,
-        simulator: SimulatorConfig | None = None,
-        scripted_opponent: str | None = None,
-    ) -> None:
-        """`simulator` picks where the games run (`mappo.simulator`; football_env when None);
-        `scripted_opponent` names a server team (`rcss_script`) that plays the away side."""
-        check_chunks(fragment_length, chunk_length)
-        check_sides(both_sides, env_params.team_sizes)
-        self.env_params = env_params
-        self.num_games = num_games
-        self.fragment_length = fragment_length
-        self.chunk_length = chunk_length
-        self.both_sides = both_sides
-        self.worker_id = worker_id
+    def __init__(self, spec: ExperimentSpec, index: int) -> None:
+        """The run's `index`-th worker: `spec`'s env, network, simulator and rollout shape
+        (`games_per_worker` games), seed `spec.worker_seed(index)`. A fixed opponent that is a
+        server team (`scripted_opponent`) plays the away side of its games."""
+        rollout, seed = spec.rollout, spec.worker_seed(index)
+        self.env_params = spec.env
+        self.num_games = rollout.games_per_worker
+        self.fragment_length = rollout.fragment_length
+        self.chunk_length = rollout.chunk_length
+        self.both_sides = rollout.both_sides
+        self.worker_id = index
         self.seed = seed
-        network = network or NetworkConfig()
-        self.policy = Policy(network).eval()
-        self._opponent_policy = Policy(network).eval()
+        self.policy = Policy(spec.network).eval()
+        self._opponent_policy = Policy(spec.network).eval()
         self._opponent_key: tuple[str, int | None] | None = None
         self.version = -1
         self._generator = torch.Generator().manual_seed(seed)
-        self.scripted_opponent = scripted_opponent
+        self.scripted_opponent = scripted_opponent(spec)
         self.env = make_vector_env(
-            simulator, num_games, env_params, seed=seed, scripted=(None, scripted_opponent)
+            spec.simulator,
+            self.num_games,
+            spec.env,
+            seed=seed,
+            scripted=(None, self.scripted_opponent),
         )
-        self._on_server = simulator is not None and simulator.name == "rcss"
+        self._on_server = spec.simulator.name == "rcss"
         check_action_size(self.policy, self.env.action_space.shape[0])
         self._out: VecStep = self.env.reset(seed=seed)
-        self._starts = np.ones(num_games, dtype=bool)  # [B] the next step starts an episode
+        self._starts = np.ones(self.num_games, dtype=bool)  # [B] the next step starts an episode
         self._pending: tuple[OpponentChoice, Weights | None] | None = None
         self.opponent = SELF_PLAY
-        self._sides = (self._side(HOME, learning=True), self._side(AWAY, learning=both_sides))
-
-    @classmethod
-    def from_spec(cls, spec: ExperimentSpec, index: int) -> RolloutWorker:
-        """The run's `index`-th worker (its seed: `spec.worker_seed(index)`)."""
-        rollout = spec.rollout
-        return cls(
-            env_params=spec.env,
-            num_games=rollout.games_per_worker,
-            network=spec.network,
-            fragment_length=rollout.fragment_length,
-            chunk_length=rollout.chunk_length,
-            both_sides=rollout.both_sides,
-            seed=spec.worker_seed(index),
-            worker_id=index,
-            simulator=spec.simulator,
-            scripted_opponent=scripted_opponent(spec),
-        )
+        self._sides = (self._side(HOME, learning=True), self._side(AWAY, learning=self.both_sides))
 
     # -- configuration -------------------------------------------------------------------
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from league import LeagueManager
+from league import LeagueManager, make_scheme
 from mappo import metrics as M
 from mappo.evaluation.contestants import load_eval_opponents
 from mappo.evaluation.games import evaluate
@@ -94,12 +94,12 @@ class LocalRunner(TrainingLoop):
         log_fn: LogFn | None = None,
     ) -> None:
         super().__init__(spec, out_dir=out_dir, config=config, clock=clock, log_fn=log_fn)
-        self.learner = Learner.from_spec(spec, device=device, init=init)
-        self.league = LeagueManager.from_config(
-            spec.opponent, seed=spec.seed, snapshot_dir=self.checkpoints.snapshot_dir
+        self.learner = Learner(spec, device=device, init=init)
+        self.league = LeagueManager(
+            make_scheme(spec.opponent, seed=spec.seed, snapshot_dir=self.checkpoints.snapshot_dir)
         )
         self.league.on_learner_update(self.learner.weights(), self.learner.version)
-        self.workers = [RolloutWorker.from_spec(spec, i) for i in range(spec.rollout.num_workers)]
+        self.workers = [RolloutWorker(spec, i) for i in range(spec.rollout.num_workers)]
         self.eval_opponents = load_eval_opponents(spec.run.eval_opponents, spec.simulator)
         self._evaluated: list[Evaluation] = []  # finished, not yet handed to the loop
 

@@ -3,7 +3,7 @@
     spec = ExperimentSpec(env=EnvParams.for_team_size(2), opponent=FixedConfig("naive"))
     LocalRunner(spec).run(iterations=100)                   # one process
     RayRunner(spec, RaySystemConfig()).run(iterations=100)  # the same run over Ray actors
-    RolloutWorker.from_spec(spec, index=3)                  # what either runner builds
+    RolloutWorker(spec, index=3)                            # what either runner builds
 
 `mappo.schema.build` makes one from the Hydra config (`TrainSettings.spec`). The parts:
 
@@ -38,22 +38,6 @@ from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
 WORKER_SEED_STRIDE = 1000  # worker i of a run with seed s plays seed s * 1000 + i
 
 
-def check_chunks(fragment_length: int, chunk_length: int) -> None:
-    """Recurrent chunks tile a fragment (`RolloutConfig`, `RolloutWorker`)."""
-    if fragment_length % chunk_length:
-        raise ValueError(
-            f"fragment_length ({fragment_length}) must be a multiple of "
-            f"chunk_length ({chunk_length})"
-        )
-
-
-def check_sides(both_sides: bool, team_sizes: tuple[int, int]) -> None:
-    """Learning from both sides needs the same team on both (`ExperimentSpec`,
-    `RolloutWorker`)."""
-    if both_sides and team_sizes[0] != team_sizes[1]:
-        raise ValueError(f"both_sides needs equal team sizes, got {team_sizes[0]}v{team_sizes[1]}")
-
-
 @dataclass(frozen=True)
 class RolloutConfig:
     """How experience is collected: the workers, their games and the fragments' shape."""
@@ -69,7 +53,11 @@ class RolloutConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
-        check_chunks(self.fragment_length, self.chunk_length)
+        if self.fragment_length % self.chunk_length:  # recurrent chunks tile a fragment
+            raise ValueError(
+                f"fragment_length ({self.fragment_length}) must be a multiple of "
+                f"chunk_length ({self.chunk_length})"
+            )
 
 
 @dataclass(frozen=True)
@@ -105,7 +93,9 @@ class ExperimentSpec:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        check_sides(self.rollout.both_sides, self.env.team_sizes)
+        home, away = self.env.team_sizes
+        if self.rollout.both_sides and home != away:  # one policy learns both teams' games
+            raise ValueError(f"both_sides needs equal team sizes, got {home}v{away}")
         if self.network.action_size != self.simulator.action_size:
             raise ValueError(
                 f"network.action_size {self.network.action_size} differs from the "

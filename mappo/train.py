@@ -49,7 +49,6 @@ from mappo.checkpoint import (
     load_checkpoint,
 )
 from mappo.cli import Stopped, run_command
-from mappo.config import NetworkConfig
 from mappo.evaluation.contestants import Contestant
 from mappo.evaluation.games import EvalResult
 from mappo.evaluation.video import record_policy_game, record_policy_match
@@ -59,6 +58,7 @@ from mappo.loop import Evaluation, Interrupted, Interrupts, LogFn, ProcessesStop
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner
 from mappo.schema import TrainSettings
+from mappo.spec import ExperimentSpec
 from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
 
 log = logging.getLogger(__name__)
@@ -123,7 +123,7 @@ def build_runner(
     the learner starts from that checkpoint's weights."""
     init = None
     if settings.init_from is not None and settings.resume is None:
-        init = initial_weights(settings.init_from, settings.spec.network)
+        init = initial_weights(settings.init_from, settings.spec)
         log.info("policy and critic start from %s", settings.init_from)
     options: dict[str, Any] = {
         "out_dir": settings.out_dir,
@@ -262,21 +262,21 @@ def stopped(settings: TrainSettings, signum: int, *, how: str) -> Stopped:
     return Stopped(f"stopped by {name} {how}: {saved}; continue with: {go_on}", signum)
 
 
-def initial_weights(source: Path, network: NetworkConfig) -> dict[str, Any]:
+def initial_weights(source: Path, spec: ExperimentSpec) -> dict[str, Any]:
     """The learner weights of the checkpoint at `source` (`init_from=`), checked against
-    `network`: the attention networks take any team size, but not other layer sizes."""
+    `spec.network`: the attention networks take any team size, but not other layer sizes."""
     content = load_checkpoint(checkpoint_source(source))
     learner = content.get("learner")
     if not isinstance(learner, dict):
         raise CheckpointError(f"init_from: {source} holds no learner weights")
     try:
-        Learner(network=network, device="cpu", init=learner)
+        Learner(spec, device="cpu", init=learner)
     except (KeyError, RuntimeError) as error:
         trained = content.get(CONFIG_KEY, {}).get("network")
         first = str(error).strip().splitlines()[0]
         raise CheckpointError(
             f"init_from: the weights of {source} do not fit this run's network "
-            f"({network}; they were trained with {trained}): {first}"
+            f"({spec.network}; they were trained with {trained}): {first}"
         ) from None
     return learner
 

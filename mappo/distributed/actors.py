@@ -117,7 +117,7 @@ class RolloutHost:
 
     def __init__(self, *, league: ActorHandle, spec: ExperimentSpec, index: int) -> None:
         torch.set_num_threads(1)
-        self.worker = RolloutWorker.from_spec(spec, index)
+        self.worker = RolloutWorker(spec, index)
         self.worker_index = index
         self.node_id = ray.get_runtime_context().get_node_id()
         self._league = RemoteLeague(league)
@@ -170,7 +170,7 @@ class LearnerHost:
         init: Mapping[str, Any] | None = None,
     ) -> None:
         torch.set_num_threads(num_threads)
-        self.learner = Learner.from_spec(spec, device=device, init=init)
+        self.learner = Learner(spec, device=device, init=init)
         self._published: Published | None = None
 
     def device(self) -> str:

@@ -68,11 +68,14 @@ def test_invalid_values_name_key_and_allowed_values(
         config_type(**kwargs)
 
 
-def test_scheme_constructors_validate_too() -> None:
+def test_schemes_are_built_from_their_validated_config_whole() -> None:
     with pytest.raises(ValueError, match=r"LeagueConfig\.psi"):
-        League(psi=-1.0)
+        League(LeagueConfig(psi=-1.0))
     with pytest.raises(ValueError, match=r"PolyakConfig\.alpha"):
-        PolyakOpponent(alpha=2.0)
+        PolyakOpponent(PolyakConfig(alpha=2.0))
+    league, polyak = LeagueConfig(psi=1.0, snapshot_every=3), PolyakConfig(alpha=0.5)
+    assert League(league, seed=3).config is league
+    assert PolyakOpponent(polyak).config is polyak
 
 
 def test_defaults_are_the_papers() -> None:

@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import pytest
 
-from league import FixedConfig, FixedOpponent, GameResult, LeagueManager, OpponentKind
+from league import (
+    FixedConfig,
+    FixedOpponent,
+    GameResult,
+    LeagueManager,
+    OpponentKind,
+    make_scheme,
+)
 from league.config import config_from_dict
 from league.core import handcrafted_id, metric_win_rate
 
 
 def test_always_the_same_bot_and_its_win_rate():
-    scheme = FixedOpponent(team="naive", window=3)
+    scheme = FixedOpponent(FixedConfig(team="naive", window=3))
     choice = scheme.sample()
     assert choice.kind is OpponentKind.HANDCRAFTED
     assert choice.team_name == "naive"
@@ -28,10 +35,10 @@ def test_always_the_same_bot_and_its_win_rate():
 
 
 def test_state_round_trip_and_config():
-    manager = LeagueManager.from_config(config_from_dict({"name": "fixed", "team": "random"}))
+    manager = LeagueManager(make_scheme(config_from_dict({"name": "fixed", "team": "random"})))
     opponent = manager.sample().opponent_id
     manager.record([GameResult(opponent, 0.0, 0, 2, policy_version=1)])
-    restored = LeagueManager.from_config(FixedConfig(team="random"))
+    restored = LeagueManager(make_scheme(FixedConfig(team="random")))
     restored.load_state_dict(manager.state_dict())
     assert restored.metrics() == manager.metrics()
     with pytest.raises(ValueError, match=r"FixedConfig\.team must be one of"):

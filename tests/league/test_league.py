@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from league.config import LeagueConfig
 from league.core import (
     LATEST_ID,
     METRIC_SIZE,
@@ -34,8 +35,9 @@ def results(opponent_id: str, outcomes: list[float]) -> list[GameResult]:
     ]
 
 
-def league_with_snapshots(iterations: int, **kwargs: Any) -> League:
-    league = League(**kwargs)
+def league_with_snapshots(iterations: int, *, seed: int = 0, **config: Any) -> League:
+    """A league of `LeagueConfig(**config)` that saw learner iterations 0 .. `iterations` - 1."""
+    league = League(LeagueConfig(**config), seed=seed)
     for it in range(iterations):
         league.on_learner_update(weights(float(it)), iteration=it)
     return league
@@ -53,14 +55,14 @@ def test_snapshot_every_ten_iterations() -> None:
 def test_snapshot_cadence_with_skipped_iterations() -> None:
     # The learner publishes iterations 0, 7, 12, 19, 23: a snapshot once 10 have passed
     # since the last one → 0, 12 (12 − 0 >= 10), 23 (23 − 12 >= 10)
-    league = League(snapshot_every=10)
+    league = League(LeagueConfig(snapshot_every=10))
     for it in (0, 7, 12, 19, 23):
         league.on_learner_update(weights(float(it)), iteration=it)
     assert league.member_ids == [snapshot_id(i) for i in (0, 12, 23)]
 
 
 def test_snapshot_weights_are_copies() -> None:
-    league = League(snapshot_every=1)
+    league = League(LeagueConfig(snapshot_every=1))
     learner = weights(1.0)
     league.on_learner_update(learner, iteration=0)
     learner["w"].add_(5.0)  # the learner trains on in place
@@ -122,7 +124,9 @@ def test_same_seed_same_samples_different_seed_different() -> None:
 
 
 def test_handcrafted_and_latest_members() -> None:
-    league = League(handcrafted=("naive", "teamwork"), include_latest=True, min_games=1)
+    league = League(
+        LeagueConfig(handcrafted=("naive", "teamwork"), include_latest=True, min_games=1)
+    )
     # fixed members exist before any learner update and can be sampled
     assert league.member_ids == [handcrafted_id("naive"), handcrafted_id("teamwork"), LATEST_ID]
     assert league.sample().kind in (OpponentKind.HANDCRAFTED, OpponentKind.LATEST)
@@ -145,7 +149,7 @@ def test_handcrafted_and_latest_members() -> None:
 
 
 def test_max_size_evicts_the_oldest_snapshot_but_keeps_fixed_members() -> None:
-    league = League(snapshot_every=1, max_size=2, handcrafted=("naive",))
+    league = League(LeagueConfig(snapshot_every=1, max_size=2, handcrafted=("naive",)))
     for it in range(4):
         league.on_learner_update(weights(float(it)), iteration=it)
     assert league.member_ids == [handcrafted_id("naive"), snapshot_id(2), snapshot_id(3)]
@@ -158,7 +162,8 @@ def test_max_size_evicts_the_oldest_snapshot_but_keeps_fixed_members() -> None:
 
 
 def test_keep_first_keeps_the_first_snapshot_and_evicts_the_next_oldest() -> None:
-    league = League(snapshot_every=1, max_size=3, keep_first=True, handcrafted=("naive",))
+    config = LeagueConfig(snapshot_every=1, max_size=3, keep_first=True, handcrafted=("naive",))
+    league = League(config)
     for it in range(6):
         league.on_learner_update(weights(float(it)), iteration=it)
     assert league.member_ids == [
@@ -169,7 +174,7 @@ def test_keep_first_keeps_the_first_snapshot_and_evicts_the_next_oldest() -> Non
     ]
     assert torch.equal(league.opponent_weights(snapshot_id(0))["w"], weights(0.0)["w"])
     # the first snapshot stays drawable, and a restored league still keeps it
-    restored = League(snapshot_every=1, max_size=3, keep_first=True, handcrafted=("naive",))
+    restored = League(config)
     restored.load_state_dict(league.state_dict())
     restored.on_learner_update(weights(6.0), iteration=6)
     assert restored.member_ids[1:] == [snapshot_id(0), snapshot_id(5), snapshot_id(6)]
@@ -177,7 +182,7 @@ def test_keep_first_keeps_the_first_snapshot_and_evicts_the_next_oldest() -> Non
 
 def test_empty_league_fails_clearly() -> None:
     with pytest.raises(RuntimeError, match="league is empty"):
-        League().sample()
+        League(LeagueConfig()).sample()
 
 
 def test_metrics() -> None:
@@ -192,14 +197,10 @@ def test_metrics() -> None:
 
 
 def test_checkpoint_round_trip_same_table_and_samples(tmp_path: Path) -> None:
-    config: dict[str, Any] = {
-        "snapshot_every": 2,
-        "window": 30,
-        "min_games": 5,
-        "max_size": 6,
-        "handcrafted": ("naive",),
-    }
-    league = League(seed=11, **config)
+    config = LeagueConfig(
+        snapshot_every=2, window=30, min_games=5, max_size=6, handcrafted=("naive",)
+    )
+    league = League(config, seed=11)
     rng = np.random.default_rng(0)
     for it in range(20):
         league.on_learner_update(weights(float(it)), iteration=it)
@@ -208,7 +209,7 @@ def test_checkpoint_round_trip_same_table_and_samples(tmp_path: Path) -> None:
             league.record(results(choice.opponent_id, list(rng.choice([LOSS, DRAW, WIN], size=4))))
     path = tmp_path / "league.pt"
     torch.save(league.state_dict(), path)
-    restored = League(seed=999, **config)
+    restored = League(config, seed=999)
     restored.load_state_dict(torch.load(path, weights_only=True))
 
     assert restored.member_ids == league.member_ids
@@ -230,14 +231,14 @@ def test_checkpoint_round_trip_same_table_and_samples(tmp_path: Path) -> None:
 
 
 def test_checkpoint_with_different_fixed_members_is_rejected() -> None:
-    state = League(handcrafted=("naive",)).state_dict()
+    state = League(LeagueConfig(handcrafted=("naive",))).state_dict()
     with pytest.raises(ValueError, match="fixed members"):
-        League(handcrafted=("teamwork",)).load_state_dict(state)
+        League(LeagueConfig(handcrafted=("teamwork",))).load_state_dict(state)
 
 
 def test_checkpoint_with_a_smaller_window_keeps_the_last_games() -> None:
     league = league_with_snapshots(1, window=10, min_games=2)
     league.record(results(snapshot_id(0), [LOSS] * 5 + [WIN] * 2))
-    smaller = League(window=2, min_games=2)
+    smaller = League(LeagueConfig(window=2, min_games=2))
     smaller.load_state_dict(league.state_dict())
     assert smaller.win_rates() == {snapshot_id(0): 0.0}  # only the last 2 (wins) remain

@@ -59,7 +59,7 @@ def test_opponent_choice_fields_match_kind() -> None:
 
 
 def test_self_play_always_latest() -> None:
-    scheme = SelfPlay(window=4)
+    scheme = SelfPlay(SelfPlayConfig(window=4))
     scheme.on_learner_update(weights(1.0), iteration=0)
     assert {scheme.sample() for _ in range(10)} == {
         OpponentChoice(opponent_id=LATEST_ID, kind=OpponentKind.LATEST)
@@ -89,7 +89,7 @@ def test_make_scheme_rejects_other_objects() -> None:
 
 
 def test_manager_serves_choices_and_versioned_weights() -> None:
-    manager = LeagueManager.from_config(PolyakConfig(alpha=0.5))
+    manager = LeagueManager(make_scheme(PolyakConfig(alpha=0.5)))
     manager.on_learner_update(weights(0.0), iteration=0)
     choice = manager.sample()
     assert (choice.opponent_id, choice.version) == (POLYAK_ID, 0)
@@ -101,7 +101,7 @@ def test_manager_serves_choices_and_versioned_weights() -> None:
 
 
 def test_manager_counts_games_per_opponent() -> None:
-    manager = LeagueManager.from_config(LeagueConfig(snapshot_every=1))
+    manager = LeagueManager(make_scheme(LeagueConfig(snapshot_every=1)))
     manager.on_learner_update(weights(0.0), iteration=0)
     manager.on_learner_update(weights(1.0), iteration=1)
     manager.record([result(snapshot_id(0), WIN), result(snapshot_id(1), LOSS)])
@@ -126,7 +126,7 @@ def test_manager_counts_games_per_opponent() -> None:
     ],
 )
 def test_manager_checkpoint_round_trip(tmp_path: Path, config: SchemeConfig) -> None:
-    manager = LeagueManager.from_config(config, seed=5)
+    manager = LeagueManager(make_scheme(config, seed=5))
     outcomes = [WIN, LOSS, DRAW, WIN, WIN, LOSS, DRAW]
     for it in range(12):
         manager.on_learner_update(weights(float(it)), iteration=it)
@@ -135,7 +135,7 @@ def test_manager_checkpoint_round_trip(tmp_path: Path, config: SchemeConfig) -> 
             [result(c.opponent_id, outcomes[(it + k) % 7]) for k, c in enumerate(choices)]
         )
     torch.save(manager.state_dict(), tmp_path / "manager.pt")
-    restored = LeagueManager.from_config(config, seed=123)
+    restored = LeagueManager(make_scheme(config, seed=123))
     restored.load_state_dict(torch.load(tmp_path / "manager.pt", weights_only=True))
 
     assert restored.metrics() == manager.metrics()
@@ -155,8 +155,8 @@ def test_manager_checkpoint_round_trip(tmp_path: Path, config: SchemeConfig) -> 
 
 
 def test_manager_rejects_checkpoint_of_another_scheme() -> None:
-    state = LeagueManager.from_config(SelfPlayConfig()).state_dict()
+    state = LeagueManager(make_scheme(SelfPlayConfig())).state_dict()
     with pytest.raises(ValueError, match="SelfPlay"):
-        LeagueManager.from_config(LeagueConfig()).load_state_dict(state)
+        LeagueManager(make_scheme(LeagueConfig())).load_state_dict(state)
     with pytest.raises(KeyError, match="expected"):
-        LeagueManager.from_config(SelfPlayConfig()).load_state_dict({"scheme": "SelfPlay"})
+        LeagueManager(make_scheme(SelfPlayConfig())).load_state_dict({"scheme": "SelfPlay"})

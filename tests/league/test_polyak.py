@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from league.config import PolyakConfig
 from league.core import (
     METRIC_POLYAK_FROZEN,
     METRIC_POLYAK_LAG,
@@ -29,7 +30,7 @@ def results(*outcomes: float) -> list[GameResult]:
 
 
 def test_first_update_copies_then_averages() -> None:
-    scheme = PolyakOpponent(alpha=0.5, min_games=1, window=4)
+    scheme = PolyakOpponent(PolyakConfig(alpha=0.5, min_games=1, window=4))
     learner = weights(0.0)
     scheme.on_learner_update(learner, iteration=0)
     learner["w"].fill_(100.0)  # the learner changes its own tensors; the copy must not
@@ -49,7 +50,7 @@ def test_first_update_copies_then_averages() -> None:
 
 
 def test_old_versions_stay_unchanged() -> None:
-    scheme = PolyakOpponent(alpha=0.5)
+    scheme = PolyakOpponent(PolyakConfig(alpha=0.5))
     scheme.on_learner_update(weights(0.0), iteration=0)
     version_0 = scheme.opponent_weights(POLYAK_ID)
     scheme.on_learner_update(weights(4.0), iteration=1)
@@ -58,12 +59,12 @@ def test_old_versions_stay_unchanged() -> None:
 
 def test_sample_before_initial_weights_fails_clearly() -> None:
     with pytest.raises(RuntimeError, match="on_learner_update"):
-        PolyakOpponent().sample()
+        PolyakOpponent(PolyakConfig()).sample()
 
 
 def test_not_frozen_before_min_games() -> None:
     # min_games = 3: two losses are not enough evidence to freeze
-    scheme = PolyakOpponent(min_games=3, window=5)
+    scheme = PolyakOpponent(PolyakConfig(min_games=3, window=5))
     scheme.record(results(LOSS, LOSS))
     assert not scheme.frozen
     assert scheme.metrics()[metric_win_rate(POLYAK_ID)] == 0.5  # held at the prior
@@ -73,7 +74,7 @@ def test_not_frozen_before_min_games() -> None:
 
 
 def test_freeze_and_unfreeze_sequence() -> None:
-    scheme = PolyakOpponent(alpha=0.5, freeze_threshold=0.55, window=4, min_games=2)
+    scheme = PolyakOpponent(PolyakConfig(alpha=0.5, freeze_threshold=0.55, window=4, min_games=2))
     scheme.on_learner_update(weights(0.0), iteration=0)
     # [W, L]: mean 0.5 < 0.55 → frozen; learner updates leave θ₂ alone
     scheme.record(results(WIN, LOSS))
@@ -100,13 +101,13 @@ def test_freeze_and_unfreeze_sequence() -> None:
 
 def test_threshold_is_reached_at_equality() -> None:
     # threshold 0.5, [W, L] → mean exactly 0.5: reached → not frozen
-    scheme = PolyakOpponent(freeze_threshold=0.5, window=2, min_games=2)
+    scheme = PolyakOpponent(PolyakConfig(freeze_threshold=0.5, window=2, min_games=2))
     scheme.record(results(WIN, LOSS))
     assert not scheme.frozen
 
 
 def test_repeated_iteration_is_ignored() -> None:
-    scheme = PolyakOpponent(alpha=0.5)
+    scheme = PolyakOpponent(PolyakConfig(alpha=0.5))
     scheme.on_learner_update(weights(0.0), iteration=0)
     scheme.on_learner_update(weights(4.0), iteration=1)
     scheme.on_learner_update(weights(4.0), iteration=1)  # republished: no second average
@@ -114,7 +115,7 @@ def test_repeated_iteration_is_ignored() -> None:
 
 
 def test_unknown_ids_are_rejected() -> None:
-    scheme = PolyakOpponent()
+    scheme = PolyakOpponent(PolyakConfig())
     bad = GameResult(
         opponent_id="latest", outcome=WIN, goals_for=1, goals_against=0, policy_version=0
     )
@@ -125,14 +126,14 @@ def test_unknown_ids_are_rejected() -> None:
 
 
 def test_checkpoint_round_trip(tmp_path: Path) -> None:
-    scheme = PolyakOpponent(alpha=0.5, window=4, min_games=2)
+    scheme = PolyakOpponent(PolyakConfig(alpha=0.5, window=4, min_games=2))
     scheme.on_learner_update(weights(0.0), iteration=0)
     scheme.record(results(WIN, LOSS, LOSS))
     scheme.on_learner_update(weights(8.0), iteration=1)
     assert scheme.frozen
     torch.save(scheme.state_dict(), tmp_path / "polyak.pt")
     state = torch.load(tmp_path / "polyak.pt", weights_only=True)
-    restored = PolyakOpponent(alpha=0.5, window=4, min_games=2)
+    restored = PolyakOpponent(PolyakConfig(alpha=0.5, window=4, min_games=2))
     restored.load_state_dict(state)
     assert restored.frozen
     assert restored.metrics() == scheme.metrics()

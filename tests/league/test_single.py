@@ -8,6 +8,13 @@ import logging
 import pytest
 import torch
 
+from league.config import (
+    FixedConfig,
+    LeagueConfig,
+    PolyakConfig,
+    SchemeConfig,
+    SelfPlayConfig,
+)
 from league.core import (
     LATEST_ID,
     METRIC_SIZE,
@@ -36,7 +43,10 @@ def result(opponent_id: str, outcome: float) -> GameResult:
 
 def schemes(window: int) -> list[tuple[SingleOpponentScheme, str]]:
     """Each single-opponent scheme with the id of its one opponent."""
-    return [(SelfPlay(window=window), LATEST_ID), (FixedOpponent(team="naive", window=window), BOT)]
+    return [
+        (SelfPlay(SelfPlayConfig(window=window)), LATEST_ID),
+        (FixedOpponent(FixedConfig(team="naive", window=window)), BOT),
+    ]
 
 
 def test_the_base_needs_a_subclass() -> None:
@@ -76,7 +86,7 @@ def test_load_names_the_scheme_on_wrong_keys(index: int, owner: str) -> None:
 
 
 def test_self_play_rejects_other_ids() -> None:
-    scheme = SelfPlay(window=3)
+    scheme = SelfPlay(SelfPlayConfig(window=3))
     with pytest.raises(KeyError, match="self-play has only the opponent 'latest', not 'bot_x'"):
         scheme.describe("bot_x")
     with pytest.raises(KeyError, match="not 'bot_x'"):
@@ -87,7 +97,7 @@ def test_self_play_rejects_other_ids() -> None:
 
 
 def test_fixed_opponent_rejects_other_ids() -> None:
-    scheme = FixedOpponent(team="naive", window=3)
+    scheme = FixedOpponent(FixedConfig(team="naive", window=3))
     assert scheme.describe(BOT) == OpponentChoice(
         opponent_id=BOT, kind=OpponentKind.HANDCRAFTED, team_name="naive"
     )
@@ -116,13 +126,16 @@ def test_is_new_iteration_warns_on_old_ones(caplog: pytest.LogCaptureFixture) ->
 
 
 @pytest.mark.parametrize(
-    ("make", "logger_name"),
-    [(PolyakOpponent, "league.polyak"), (League, "league.snapshots")],
+    ("make", "config", "logger_name"),
+    [
+        (PolyakOpponent, PolyakConfig(), "league.polyak"),
+        (League, LeagueConfig(), "league.snapshots"),
+    ],
 )
 def test_schemes_ignore_old_iterations_on_their_logger(
-    make: type, logger_name: str, caplog: pytest.LogCaptureFixture
+    make: type, config: SchemeConfig, logger_name: str, caplog: pytest.LogCaptureFixture
 ) -> None:
-    scheme = make()
+    scheme = make(config)
     scheme.on_learner_update({"w": torch.zeros(1)}, iteration=0)
     scheme.on_learner_update({"w": torch.ones(1)}, iteration=4)
     before = scheme.state_dict()

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 
+from league.config import LeagueConfig
 from league.core import GameResult
 from league.formulas import DRAW, LOSS, WIN
 from league.snapshots import League
@@ -92,12 +93,12 @@ def play(league: League, iterations: range, rng: np.random.Generator) -> None:
             )
 
 
-CONFIG: dict[str, Any] = {"snapshot_every": 2, "window": 30, "min_games": 5, "psi": 2.0}
+CONFIG = LeagueConfig(snapshot_every=2, window=30, min_games=5, psi=2.0)
 
 
 def test_a_folder_league_checkpoint_refers_to_files_and_stays_small(tmp_path: Path) -> None:
-    in_memory = League(seed=3, **CONFIG)
-    in_folder = League(seed=3, snapshot_dir=tmp_path / "snapshots", **CONFIG)
+    in_memory = League(CONFIG, seed=3)
+    in_folder = League(CONFIG, seed=3, snapshot_dir=tmp_path / "snapshots")
     for league in (in_memory, in_folder):
         play(league, range(40), np.random.default_rng(0))
     assert len(in_folder.member_ids) == 20
@@ -113,11 +114,11 @@ def test_a_folder_league_checkpoint_refers_to_files_and_stays_small(tmp_path: Pa
 
 
 def test_a_resumed_folder_league_samples_exactly_as_before(tmp_path: Path) -> None:
-    league = League(seed=11, snapshot_dir=tmp_path / "run1", **CONFIG)
+    league = League(CONFIG, seed=11, snapshot_dir=tmp_path / "run1")
     rng = np.random.default_rng(0)
     play(league, range(20), rng)
     # resume writes into a new run folder; the old snapshots are read from the first one
-    restored = League(seed=999, snapshot_dir=tmp_path / "run2", **CONFIG)
+    restored = League(CONFIG, seed=999, snapshot_dir=tmp_path / "run2")
     restored.load_state_dict(roundtrip(league.state_dict()))
     assert restored.member_ids == league.member_ids
     assert restored.probabilities() == league.probabilities()
@@ -137,9 +138,9 @@ def test_a_resumed_folder_league_samples_exactly_as_before(tmp_path: Path) -> No
 
 
 def test_an_in_memory_checkpoint_moves_into_a_folder_league(tmp_path: Path) -> None:
-    league = League(seed=5, **CONFIG)
+    league = League(CONFIG, seed=5)
     play(league, range(6), np.random.default_rng(0))
-    moved = League(seed=5, snapshot_dir=tmp_path, **CONFIG)
+    moved = League(CONFIG, seed=5, snapshot_dir=tmp_path)
     moved.load_state_dict(roundtrip(league.state_dict()))
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "snapshot_0.pt",
@@ -150,9 +151,9 @@ def test_an_in_memory_checkpoint_moves_into_a_folder_league(tmp_path: Path) -> N
 
 
 def test_a_checkpoint_whose_snapshot_files_are_gone_fails_at_load(tmp_path: Path) -> None:
-    league = League(seed=5, snapshot_dir=tmp_path / "run", **CONFIG)
+    league = League(CONFIG, seed=5, snapshot_dir=tmp_path / "run")
     play(league, range(4), np.random.default_rng(0))
     state = roundtrip(league.state_dict())
     (tmp_path / "run" / "snapshot_2.pt").unlink()
     with pytest.raises(SnapshotError, match=r"snapshot_2\.pt is missing"):
-        League(seed=5, **CONFIG).load_state_dict(state)
+        League(CONFIG, seed=5).load_state_dict(state)

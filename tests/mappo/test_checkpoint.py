@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from specs import small_spec
 
 from mappo import checkpoint as C
 from mappo.checkpoint import (
@@ -63,9 +64,8 @@ def test_round_trip_through_a_file(tmp_path: Path) -> None:
 
 
 def test_a_learner_state_round_trips(tmp_path: Path) -> None:
-    learner = Learner(
-        network=NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8), device="cpu"
-    )
+    network = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
+    learner = Learner(small_spec(network=network), device="cpu")
     save_checkpoint(tmp_path, 0, {"learner": learner.state_dict()})
     state = load_checkpoint(tmp_path)["learner"]
     for key, value in learner.policy.state_dict().items():
@@ -191,7 +191,7 @@ def test_the_file_just_written_is_never_pruned(tmp_path: Path) -> None:
 
 def test_load_policy_restores_the_learners_policy_with_its_network_sizes(tmp_path: Path) -> None:
     network = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
-    learner = Learner(network=network, device="cpu")
+    learner = Learner(small_spec(network=network), device="cpu")
     config = {"network": dataclasses.asdict(network), "env": {"team_sizes": [2, 2]}}
     save_checkpoint(tmp_path, 5, C.with_config({"learner": learner.state_dict()}, config))
     trained = C.load_policy(tmp_path)
@@ -206,7 +206,7 @@ def test_load_policy_restores_the_learners_policy_with_its_network_sizes(tmp_pat
 
 def test_load_policy_refuses_checkpoints_it_cannot_rebuild(tmp_path: Path) -> None:
     small = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
-    learner = Learner(network=small, device="cpu")
+    learner = Learner(small_spec(network=small), device="cpu")
     save_checkpoint(tmp_path / "bare", 1, {"learner": learner.state_dict()})
     with pytest.raises(CheckpointError, match="no run config with a `network` section"):
         C.load_policy(tmp_path / "bare")

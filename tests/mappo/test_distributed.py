@@ -334,8 +334,9 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
     assert latest_checkpoint(checkpoints).name == "checkpoint_00000002.pt"
     saved_workers = load_checkpoint(checkpoints)[WORKERS_KEY]
     assert len(saved_workers) == 2
-    for saved in saved_workers:  # each worker's games after a fragment that reached the driver
-        worker = RolloutWorker(env_params=PARAMS, num_games=4, network=TINY, fragment_length=50)
+    # each worker's games after a fragment that reached the driver
+    for index, saved in enumerate(saved_workers):
+        worker = RolloutWorker(make_spec(), index)
         worker.load_state_dict(saved)
         assert worker.env.state.t.tolist() == saved["env"]["state"]["t"].tolist()
     runner = make_runner(RaySystemConfig(), out_dir=tmp_path)
@@ -391,7 +392,7 @@ def test_a_checkpoint_team_is_evaluated_on_the_cluster(ray_cluster, tmp_path) ->
     """A `label=checkpoint` evaluation opponent travels to the evaluation task as a policy
     and plays the games `evaluate` plays here."""
     torch.manual_seed(1)
-    start = Learner(network=TINY, device="cpu")
+    start = Learner(make_spec(1), device="cpu")
     state = with_config({"learner": start.state_dict()}, {"network": asdict(TINY)})
     save_checkpoint(tmp_path / "checkpoints", 1, state)
     run = RunConfig(eval_every=0, checkpoint_every=0, eval_opponents=("naive", f"start={tmp_path}"))

@@ -20,6 +20,7 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf import DictConfig, OmegaConf
 from PIL import Image
+from specs import small_spec
 
 from mappo import evaluate as E
 from mappo.checkpoint import save_checkpoint, with_config
@@ -220,7 +221,7 @@ def test_the_command_fails_cleanly(tmp_path: Path) -> None:
 
 def save_small_checkpoint(path: Path) -> Path:
     """A random-init checkpoint of the small network, "trained" at 1v1."""
-    learner = Learner(network=NET, device="cpu")
+    learner = Learner(small_spec(network=NET), device="cpu")
     config = {"network": dataclasses.asdict(NET), "env": {"team_sizes": [1, 1]}}
     save_checkpoint(path, 2, with_config({"learner": learner.state_dict()}, config))
     return path

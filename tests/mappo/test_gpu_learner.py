@@ -17,7 +17,9 @@ import time
 import pytest
 import torch
 
+from football_env.params import EnvParams
 from mappo.learner import Learner
+from mappo.spec import ExperimentSpec
 
 pytestmark = pytest.mark.skipif(
     torch.cuda.is_available(), reason="checks the CPU-only path; a CUDA machine runs the real one"
@@ -26,7 +28,7 @@ pytestmark = pytest.mark.skipif(
 
 def test_a_cuda_learner_without_cuda_says_how_to_fix_it() -> None:
     with pytest.raises(RuntimeError, match=r"sees no CUDA device.*learner_gpu=never"):
-        Learner(device="cuda")
+        Learner(ExperimentSpec(env=EnvParams.for_team_size(1)), device="cuda")
 
 
 def test_the_learner_gets_the_clusters_gpu_only_when_asked(script_report) -> None:
@@ -47,12 +49,11 @@ def fake_gpu_main() -> None:
     import ray
     from ray.util import placement_group_table
 
-    from football_env.params import EnvParams
     from mappo import metrics as M
     from mappo.config import NetworkConfig
     from mappo.distributed import RayRunner, RaySystemConfig
     from mappo.distributed.reservation import LEARNER_BUNDLE
-    from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
+    from mappo.spec import RolloutConfig, RunConfig
 
     torch.set_num_threads(1)
     ray.init(address="local", num_cpus=2, num_gpus=1, include_dashboard=False)

@@ -132,14 +132,9 @@ def test_a_worker_on_the_server_reports_its_fragments_faults_and_missed_cycles(m
     monkeypatch.setattr(vector, "RcssGame", StandInGame)
     monkeypatch.setattr(StandInGame, "fail_at", 5)
     network = dataclasses.replace(NET, action_size=HYBRID_SIZE)
-    worker = RolloutWorker(
-        env_params=PARAMS,
-        num_games=2,
-        network=network,
-        fragment_length=50,
-        chunk_length=25,
-        simulator=HYBRID,
-    )
+    rollout = RolloutConfig(games_per_worker=2, fragment_length=50, chunk_length=25)
+    spec = ExperimentSpec(env=PARAMS, network=network, rollout=rollout, simulator=HYBRID)
+    worker = RolloutWorker(spec, index=0)
     worker.set_weights(Policy(network).state_dict(), version=0)
     (trajectory,), metrics = worker.collect()
     assert metrics[M.ENV_SERVER_FAULTS] == 20.0

@@ -10,6 +10,7 @@ import io
 import numpy as np
 import pytest
 import torch
+from specs import small_spec
 
 from football_env.params import EnvParams
 from league import GameResult
@@ -33,21 +34,23 @@ CPU = torch.device("cpu")
 def batches() -> list[list[Trajectory]]:
     """Two successive both-sides self-play collections (2v2, 3 games, 50 steps, chunks of 25,
     30-step episodes), two trajectories each."""
-    worker = RolloutWorker(
-        env_params=EnvParams.for_team_size(2).replace(episode_length=30),
-        num_games=3,
+    spec = small_spec(
+        EnvParams.for_team_size(2).replace(episode_length=30),
         network=NET,
+        games_per_worker=3,
         fragment_length=50,
         chunk_length=25,
         both_sides=True,
-        seed=1,
     )
+    worker = RolloutWorker(spec, index=1)  # seed 1
     worker.set_weights(make_learner().weights(), version=0)
     return [worker.collect()[0] for _ in range(2)]
 
 
-def make_learner(seed: int = 0, **kwargs) -> Learner:
-    return Learner(network=NET, ppo=PPO, device="cpu", seed=seed, **kwargs)
+def make_learner(seed: int = 0, init: dict | None = None, **settings) -> Learner:
+    """`settings`: other `ExperimentSpec` fields (`curriculum`)."""
+    spec = small_spec(network=NET, ppo=PPO, seed=seed, **settings)
+    return Learner(spec, device="cpu", init=init)
 
 
 def parameters(learner: Learner) -> dict[str, torch.Tensor]:
@@ -158,7 +161,7 @@ def test_init_starts_from_the_weights_and_nothing_else(batches) -> None:
 
 
 def test_init_from_other_layer_sizes_fails() -> None:
-    wider = Learner(network=dataclasses.replace(NET, lstm_size=32), device="cpu")
+    wider = Learner(small_spec(network=dataclasses.replace(NET, lstm_size=32)), device="cpu")
     with pytest.raises(RuntimeError, match="size mismatch"):
         make_learner(init=wider.state_dict())
 

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from specs import small_spec
 
 from football_env.observation import G_OPPONENTS, G_TEAM, OBS_KEYS
 from football_env.params import AWAY, HOME, EnvParams
@@ -55,15 +56,15 @@ def make_worker(
     weights: Weights | None = None,
     shaping: bool = True,
 ) -> RolloutWorker:
-    worker = RolloutWorker(
-        env_params=EnvParams.for_team_size(team_size).replace(episode_length=episode),
-        num_games=num_games,
+    spec = small_spec(
+        EnvParams.for_team_size(team_size).replace(episode_length=episode),
         network=NET,
+        games_per_worker=num_games,
         fragment_length=fragment,
         chunk_length=chunk,
         both_sides=both_sides,
-        seed=seed,
     )
+    worker = RolloutWorker(spec, index=seed)  # seed `seed` (the spec's is 0)
     worker.set_weights(weights if weights is not None else sharp_weights(), version=4)
     worker.set_shaping(shaping)
     return worker
@@ -286,17 +287,17 @@ def test_shaping_switch_reaches_the_env() -> None:
 
 
 def test_errors() -> None:
-    params = EnvParams.for_team_size(1)
-    worker = RolloutWorker(env_params=params, num_games=1, network=NET, fragment_length=25)
+    worker = RolloutWorker(small_spec(network=NET, games_per_worker=1, fragment_length=25), 0)
     with pytest.raises(RuntimeError, match="set_weights"):
         worker.collect()
     weights_choice = OpponentChoice(snapshot_id(1), OpponentKind.WEIGHTS, version=1)
     with pytest.raises(ValueError, match="needs its weights"):
         worker.set_opponent(weights_choice)
+    # a worker's settings are checked by its spec, before there is a worker
     with pytest.raises(ValueError, match="multiple of chunk_length"):
-        RolloutWorker(env_params=params, num_games=1, fragment_length=50, chunk_length=20)
+        small_spec(games_per_worker=1, fragment_length=50, chunk_length=20)
     with pytest.raises(ValueError, match="equal team sizes"):
-        RolloutWorker(env_params=EnvParams(team_sizes=(1, 2)), num_games=1, both_sides=True)
+        small_spec(EnvParams(team_sizes=(1, 2)), games_per_worker=1, both_sides=True)
 
 
 def assert_same_trajectory(a: Trajectory, b: Trajectory) -> None:

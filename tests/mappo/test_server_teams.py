@@ -5,7 +5,6 @@ Also the rollout worker parking its env between fragments."""
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from pathlib import Path
 
@@ -21,7 +20,7 @@ from mappo.networks.policy import Policy
 from mappo.players import ScriptedPlayer, rcss_script
 from mappo.rollout import RolloutWorker, scripted_opponent
 from mappo.simulator import SimulatorConfig
-from mappo.spec import ExperimentSpec
+from mappo.spec import ExperimentSpec, RolloutConfig
 from rcss_bridge.env import vector
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rcss_naive_team" / "start.sh"
@@ -60,28 +59,22 @@ def test_a_fixed_server_opponent_is_checked_and_made_absolute(tmp_path, monkeypa
         FixedConfig(team="helios")
 
 
-def worker(scripted: str | None) -> RolloutWorker:
-    network = dataclasses.replace(NET, action_size=2)
-    w = RolloutWorker(
-        env_params=PARAMS,
-        num_games=2,
-        network=network,
-        fragment_length=20,
-        chunk_length=10,
-        simulator=RCSS,
-        scripted_opponent=scripted,
-    )
-    w.set_weights(Policy(network).state_dict(), version=0)
+def worker(spec: ExperimentSpec) -> RolloutWorker:
+    w = RolloutWorker(spec, index=0)
+    w.set_weights(Policy(spec.network).state_dict(), version=0)
     return w
 
 
 def test_a_worker_plays_its_server_opponent_and_parks_between_fragments(monkeypatch):
     monkeypatch.setattr(vector, "RcssGame", StandInGame)
     monkeypatch.setattr(StandInGame, "events", [])
-    spec = ExperimentSpec(env=PARAMS, network=NET, opponent=FixedConfig("rcss_naive"),
-                          simulator=RCSS)  # fmt: skip
+    rollout = RolloutConfig(games_per_worker=2, fragment_length=20, chunk_length=10)
+    opponent = FixedConfig("rcss_naive")
+    spec = ExperimentSpec(
+        env=PARAMS, network=NET, opponent=opponent, rollout=rollout, simulator=RCSS
+    )
     assert scripted_opponent(spec) == "naive"
-    w = worker(scripted_opponent(spec))
+    w = worker(spec)  # its games are built with the server's naive team on the away side
     choice = OpponentChoice(
         opponent_id=handcrafted_id("rcss_naive"),
         kind=OpponentKind.HANDCRAFTED,
@@ -113,7 +106,7 @@ def test_a_worker_plays_its_server_opponent_and_parks_between_fragments(monkeypa
         kind=OpponentKind.HANDCRAFTED,
         team_name=f"ext={EXAMPLE}",
     )
-    w = worker("naive")
+    w = worker(spec)
     with pytest.raises(ValueError, match="this worker's games were built for 'naive'"):
         w._apply_opponent(other, None)
     w.close()

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from specs import small_spec
 
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
@@ -223,7 +224,7 @@ def test_handcrafted_teams_keep_their_order_at_11v11() -> None:
 def tiny_checkpoint(directory: Path, *, team_size: int) -> Path:
     """A checkpoint as mappo.train writes it, its run config saying `team_size` a side."""
     torch.manual_seed(0)
-    learner = Learner(network=NET, device="cpu")
+    learner = Learner(small_spec(network=NET), device="cpu")
     config = {"network": dataclasses.asdict(NET), "env": {"team_sizes": [team_size] * 2}}
     return save_checkpoint(directory, 3, with_config({"learner": learner.state_dict()}, config))
 

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from specs import small_spec
 
 from football_env.observation import G_BALL, G_TEAM, OBS_KEYS, SELF
 from football_env.params import EnvParams
@@ -24,15 +25,15 @@ EPISODE, FRAGMENT, CHUNK = 30, 50, 25  # the episode ends inside chunk 1 (step 2
 def fragment() -> Trajectory:
     """The first fragment of a fresh 2v2 self-play worker, 3 games, 50 steps, chunks of 25."""
     params = EnvParams.for_team_size(TEAM_SIZE).replace(episode_length=EPISODE)
-    worker = RolloutWorker(
-        env_params=params,
-        num_games=NUM_GAMES,
+    spec = small_spec(
+        params,
         network=NET,
+        games_per_worker=NUM_GAMES,
         fragment_length=FRAGMENT,
         chunk_length=CHUNK,
-        seed=3,
     )
-    learner = Learner(network=NET, device="cpu", seed=0)
+    worker = RolloutWorker(spec, index=3)  # seed 3
+    learner = Learner(spec, device="cpu")  # seed 0
     worker.set_weights(learner.weights(), version=learner.version)
     (trajectory,), _ = worker.collect()
     return trajectory

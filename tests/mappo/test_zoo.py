@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from specs import small_spec
 
 from football_env.params import EnvParams
 from mappo import zoo
@@ -26,7 +27,7 @@ def shelf(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     monkeypatch.setattr(zoo, "ZOO_DIR", directory)
     monkeypatch.setattr(zoo, "ALIASES_FILE", directory / "aliases.json")
     torch.manual_seed(3)
-    learner = Learner(network=NET, device="cpu")
+    learner = Learner(small_spec(network=NET), device="cpu")
     config = {"network": asdict(NET), "env": asdict(EnvParams.for_team_size(2)), "seed": 0}
     state = with_config({"learner": learner.state_dict(), "seconds": 1260.0}, config)
     save_checkpoint(tmp_path / "run" / "checkpoints", 42, state)
@@ -80,7 +81,7 @@ def test_a_zoo_name_or_alias_is_a_team_wherever_teams_are_named(shelf: Path) -> 
     for key, value in restored.state_dict().items():
         assert torch.equal(team.who.state_dict()[key], value)
     # init_from: the learner's weights, as from a training checkpoint
-    Learner(network=NET, device="cpu", init=load_checkpoint(path)["learner"])
+    Learner(small_spec(network=NET), device="cpu", init=load_checkpoint(path)["learner"])
 
 
 def test_an_unknown_zoo_name_is_one_line_naming_the_zoo(shelf: Path) -> None:
