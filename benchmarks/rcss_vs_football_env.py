@@ -45,7 +45,7 @@ from football_env.vector_env import VectorEnv
 from mappo.config import NetworkConfig
 from mappo.networks.policy import Policy
 from mappo.players import PolicyPlayer
-from mappo.simulator import SimulatorConfig, make_vector_env
+from mappo.simulator import FOOTBALL_ENV, SimulatorConfig, make_vector_env
 
 ACTORS = ("random", "policy")
 SIZES = (1, 2, 11)
@@ -103,7 +103,7 @@ def steps_per_second(
 
 
 def measure(
-    simulator: SimulatorConfig | None,
+    simulator: SimulatorConfig,
     num_games: int,
     team_size: int,
     actor: str,
@@ -156,9 +156,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for size in args.sizes:
         for actor in args.actors:
-            fe = measure(None, 1, size, actor, policy, steps=args.cycles, warmup=args.warmup,
-                         min_seconds=args.min_seconds)  # fmt: skip
-            fe_batch = measure(None, BATCH, size, actor, policy, steps=args.cycles // 4,
+            fe = measure(FOOTBALL_ENV, 1, size, actor, policy, steps=args.cycles,
+                         warmup=args.warmup, min_seconds=args.min_seconds)  # fmt: skip
+            fe_batch = measure(FOOTBALL_ENV, BATCH, size, actor, policy, steps=args.cycles // 4,
                                warmup=args.warmup, min_seconds=args.min_seconds)  # fmt: skip
             server = measure(rcss, 1, size, actor, policy, steps=args.cycles, warmup=args.warmup)
             rows.append((size, actor, fe, server, fe_batch))

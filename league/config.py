@@ -13,6 +13,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from football_env.teams import TEAM_REGISTRY
+from rcss_bridge.env.config import RCSS_TEAMS, rcss_script
+from rcss_bridge.server.external import absolute, check_script, external_script
+
 
 def _check_int(owner: str, key: str, value: Any, *, low: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
@@ -113,7 +117,8 @@ class LeagueConfig:
 class FixedConfig:
     """Every game against one handcrafted team: a `football_env.teams` name or, on the
     RoboCup server, a team the env plays there (`rcss_naive`, an external team's
-    `ext=/path/to/start.sh`, `mappo.players.rcss_script`; the path is made absolute)."""
+    `ext=/path/to/start.sh`, `rcss_bridge.env.config.rcss_script`; the path is made
+    absolute)."""
 
     NAME: ClassVar[str] = "fixed"
 
@@ -121,10 +126,6 @@ class FixedConfig:
     window: int = 1000  # games in the logged win rate of the bot against the learner
 
     def __post_init__(self) -> None:
-        from football_env.teams import TEAM_REGISTRY
-        from mappo.players import RCSS_TEAMS, rcss_script
-        from rcss_bridge.server.external import absolute, check_script, external_script
-
         if self.team not in TEAM_REGISTRY and rcss_script(self.team) is None:
             raise ValueError(
                 f"FixedConfig.team must be one of {sorted(TEAM_REGISTRY)}, or on the RoboCup "

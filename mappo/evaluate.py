@@ -201,7 +201,6 @@ def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> Tourna
             one_line = " ".join(str(error).split())  # torch's messages span lines
             raise CheckpointError(f"team {spec.label!r}: {one_line}") from None
     n = settings.params.team_sizes[0]
-    simulator = settings.simulator.name
     log.info(
         "%s: %d teams, %d games per pairing, %dv%d on %s, batch %d, %s",
         settings.name,
@@ -209,12 +208,12 @@ def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> Tourna
         settings.games,
         n,
         n,
-        simulator,
+        settings.simulator.name,
         settings.batch,
         f"{settings.workers} Ray workers" if settings.workers else "in this process",
     )
     servers = min(settings.batch, settings.games) * max(settings.workers, 1)
-    if simulator == "rcss" and servers > (os.cpu_count() or 1):
+    if settings.simulator.on_server and servers > (os.cpu_count() or 1):
         log.warning("up to %d rcssserver processes at once on %d cores: lower batch", servers,
                     os.cpu_count() or 1)  # fmt: skip
     result = run_tournament(

@@ -5,9 +5,10 @@ and return actions `[B, N_team, A]` (A = 2, `[move, rotate]`; 11 for a policy of
 server's hybrid mode); a `PolicyPlayer` runs ONE forward pass for all players of
 all games and carries their LSTM states.
 
-`rcss_naive` (`RCSS_TEAMS`) is the rcss naive team (`rcss_bridge.naive`): it plays on the
-RoboCup server only, where the env runs it from its players' own server messages
-(`RcssEnvConfig.scripted`); its `ScriptedPlayer` here only fills that side's ignored actions.
+`rcss_naive` (`rcss_bridge.env.config.RCSS_TEAMS`) is the rcss naive team
+(`rcss_bridge.naive`): it plays on the RoboCup server only, where the env runs it from its
+players' own server messages (`RcssEnvConfig.scripted`, `rcss_script`); its
+`ScriptedPlayer` here only fills that side's ignored actions.
 So does an external RoboCup team, `ext=/path/to/start.sh` (`rcss_bridge.server.external`: a
 program of its own, e.g. helios-base), which the env launches against that side.
 """
@@ -24,24 +25,12 @@ from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import Team, make_team
 from mappo.networks.policy import ACTION_SIZE, LSTMState, Policy
 from mappo.simulator import BOTS_PLAY_SIMPLE
-from rcss_bridge.server.external import external_script
-
-# Teams the RoboCup server env plays itself: evaluation name -> `RcssEnvConfig.scripted` name.
-RCSS_TEAMS: Final[dict[str, str]] = {"rcss_naive": "naive"}
-
+from rcss_bridge.env.config import rcss_script
 
 SERVER_ONLY: Final = (
     "the rcss naive team and external teams (ext=) play on the RoboCup server only: set "
     "simulator.name=rcss (simulator=SimulatorConfig(name='rcss'))"
 )
-
-
-def rcss_script(who: Policy | str) -> str | None:
-    """The `RcssEnvConfig.scripted` name of a server-side team (`rcss_naive`, or an external
-    team's `ext=PATH`, kept as it is), else None."""
-    if not isinstance(who, str):
-        return None
-    return who if external_script(who) is not None else RCSS_TEAMS.get(who)
 
 
 class Player(Protocol):

@@ -41,10 +41,11 @@ from league.core import LATEST_ID, GameResult, OpponentChoice, OpponentKind, Wei
 from mappo import metrics as M
 from mappo.checkpoint import to_arrays, to_tensors
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
-from mappo.players import BotPlayer, PolicyPlayer, ScriptedPlayer, check_action_size, rcss_script
+from mappo.players import BotPlayer, PolicyPlayer, ScriptedPlayer, check_action_size
 from mappo.simulator import make_vector_env
 from mappo.spec import ExperimentSpec
 from mappo.trajectory import Trajectory
+from rcss_bridge.env.config import rcss_script
 
 SELF_PLAY = OpponentChoice(LATEST_ID, OpponentKind.LATEST)
 
@@ -86,7 +87,7 @@ class RolloutWorker:
             seed=seed,
             scripted=(None, self.scripted_opponent),
         )
-        self._on_server = spec.simulator.name == "rcss"
+        self._on_server = spec.simulator.on_server
         check_action_size(self.policy, self.env.action_space.shape[0])
         self._out: VecStep = self.env.reset(seed=seed)
         self._starts = np.ones(self.num_games, dtype=bool)  # [B] the next step starts an episode

@@ -51,10 +51,11 @@ from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
 from mappo.evaluation.contestants import TeamError, eval_opponents, with_init_team
 from mappo.networks.policy import ACTION_SIZE
-from mappo.players import SERVER_ONLY, rcss_script
+from mappo.players import SERVER_ONLY
 from mappo.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.wandb_logger import WandbConfig
+from rcss_bridge.env.config import rcss_script
 
 if TYPE_CHECKING:
     from mappo.distributed import RaySystemConfig
@@ -353,7 +354,7 @@ def check_action_mode(simulator: SimulatorConfig, opponent: SchemeConfig) -> Non
     server, and for football_env's handcrafted opponents in games of hybrid actions (they play
     `[move, rotate]`)."""
     if isinstance(opponent, FixedConfig) and rcss_script(opponent.team) is not None:
-        if simulator.name != "rcss":
+        if not simulator.on_server:
             raise ConfigError(f"opponent.team: {opponent.team!r}: {SERVER_ONLY}")
         return  # the server plays it, in any action mode
     if simulator.action_size == ACTION_SIZE:

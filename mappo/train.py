@@ -183,7 +183,7 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     history = MetricsLog(out / METRICS_FILE, clock=clock.seconds)  # whatever logger.mode is
     trained: list[Runner] = []  # the runner, once built, for the periodic videos
     # videos and replays are drawn from football_env games; a server run has none
-    videos = spec.simulator.name == "football_env"
+    videos = not spec.simulator.on_server
     if not videos:
         log.info("games run on %s: no match videos (watch with rcssmonitor)", spec.simulator.name)
 

@@ -30,13 +30,13 @@ import math
 from collections.abc import Sequence
 
 from rcss_bridge.contract.actions import NO_COMMAND, BodyCommand
-from rcss_bridge.perception.landmarks import LANDMARKS
 from rcss_bridge.perception.localisation import (
     DEFAULT_PLAYER_DECAY,
     Localiser,
     Pose,
     normalize_angle,
 )
+from rcss_bridge.protocol.landmarks import LANDMARKS
 from rcss_bridge.protocol.messages import Message, See, SenseBody, Side
 from rcss_bridge.server.clients import latest
 

@@ -37,7 +37,7 @@ from mappo.evaluation.games import EvalResult, evaluate
 from mappo.learner import Learner
 from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker, collect_fragment
-from mappo.simulator import SimulatorConfig
+from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
 from mappo.spec import ExperimentSpec
 from mappo.trajectory import Trajectory
 
@@ -229,7 +229,7 @@ def evaluate_weights(
     games: int,
     params: EnvParams,
     seed: int,
-    simulator: SimulatorConfig | None = None,
+    simulator: SimulatorConfig = FOOTBALL_ENV,
 ) -> EvalResult:
     """The games of a policy with `weights` against `opponent`, a bot name or a policy (a
     task: weights and policies come resolved)."""

@@ -417,7 +417,7 @@ class RayRunner(TrainingLoop):
                 ray.shutdown()
             return
         if self.pool is not None:
-            if self.spec.simulator.name != "football_env":
+            if self.spec.simulator.on_server:
                 # the workers stop their servers first (after the collect each may be in)
                 # (bounded: a replacement waiting for a lost node's room never answers)
                 workers = self.pool.workers

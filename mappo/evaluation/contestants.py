@@ -5,10 +5,10 @@
 
 `source` is a handcrafted team (`random`, `naive`, `teamwork`; on the RoboCup server also
 `rcss_naive`, the rcss naive team that the server env plays from its own messages,
-`mappo.players.RCSS_TEAMS`, and external RoboCup teams, `ext=/path/to/start.sh`, programs of
-their own such as helios-base that the env launches, `rcss_bridge.server.external`) or a
-checkpoint file or folder (a training run's output folder means its `checkpoints/`) or a
-team of the model zoo, `zoo:<name>` (`mappo.zoo`); the
+`rcss_bridge.env.config.RCSS_TEAMS`, and external RoboCup teams, `ext=/path/to/start.sh`,
+programs of their own such as helios-base that the env launches,
+`rcss_bridge.server.external`) or a checkpoint file or folder (a training run's output folder
+means its `checkpoints/`) or a team of the model zoo, `zoo:<name>` (`mappo.zoo`); the
 label names the team in every table (default: the whole text; `helios:ext=/opt/h/start.sh`);
 `@nearestK` shows the team only the K other players nearest the ball
 (`mappo.evaluation.filters`). On the Hydra command line `=` inside a list needs quotes, so
@@ -32,8 +32,9 @@ from football_env.teams import TEAM_REGISTRY
 from mappo import zoo
 from mappo.checkpoint import load_policy
 from mappo.networks.policy import ACTION_SIZE, Policy
-from mappo.players import RCSS_TEAMS, SERVER_ONLY, check_action_size, rcss_script
+from mappo.players import SERVER_ONLY, check_action_size
 from mappo.simulator import BOTS_PLAY_SIMPLE, FOOTBALL_ENV, SimulatorConfig
+from rcss_bridge.env.config import RCSS_TEAMS, rcss_script
 from rcss_bridge.server.external import absolute, check_script, external_script
 
 log = logging.getLogger(__name__)
@@ -136,7 +137,7 @@ def with_init_team(entries: Sequence[str], *, init_from: str | Path | None) -> t
 
 
 def eval_opponents(
-    entries: Sequence[str], simulator: SimulatorConfig | None = None
+    entries: Sequence[str], simulator: SimulatorConfig = FOOTBALL_ENV
 ) -> list[TeamSpec]:
     """The checked specs of a run's `run.eval_opponents`: entries as in a tournament (a bot,
     or `label=checkpoint`, e.g. the team an `init_from=` run started from), each label once,
@@ -152,7 +153,7 @@ def eval_opponents(
 
 
 def load_eval_opponents(
-    entries: Sequence[str], simulator: SimulatorConfig | None = None
+    entries: Sequence[str], simulator: SimulatorConfig = FOOTBALL_ENV
 ) -> list[Contestant]:
     """`eval_opponents` loaded: bots by name, checkpoints as their policies."""
     teams = [load_contestant(spec) for spec in eval_opponents(entries, simulator)]
@@ -161,7 +162,7 @@ def load_eval_opponents(
     return teams
 
 
-def check_contestant(contestant: Contestant, simulator: SimulatorConfig | None) -> None:
+def check_contestant(contestant: Contestant, simulator: SimulatorConfig) -> None:
     """`TeamError` for a team that cannot play on `simulator`: a bot as `check_simulator`
     says, a policy whose actions are not the simulator's (`action_mode`)."""
     who = contestant.who
@@ -169,7 +170,7 @@ def check_contestant(contestant: Contestant, simulator: SimulatorConfig | None) 
         check_simulator(TeamSpec(contestant.label, who), simulator)
         return
     try:
-        check_action_size(who, (simulator or FOOTBALL_ENV).action_size)
+        check_action_size(who, simulator.action_size)
     except ValueError as error:
         raise TeamError(f"team {contestant.label!r}: {error}") from None
 
@@ -192,18 +193,14 @@ def check_source(spec: TeamSpec) -> None:
         )
 
 
-def check_simulator(spec: TeamSpec, simulator: SimulatorConfig | None) -> None:
+def check_simulator(spec: TeamSpec, simulator: SimulatorConfig) -> None:
     """`TeamError` for a server-only team (`rcss_naive`, `ext=`) off the server, and for a
     football_env bot in games of hybrid actions."""
-    if rcss_script(spec.source) is not None and not _on_server(simulator):
+    if rcss_script(spec.source) is not None and not simulator.on_server:
         raise TeamError(f"team {spec.label!r}: {SERVER_ONLY}")
-    hybrid = (simulator or FOOTBALL_ENV).action_size != ACTION_SIZE
+    hybrid = simulator.action_size != ACTION_SIZE
     if hybrid and spec.source in TEAM_REGISTRY:
         raise TeamError(f"team {spec.label!r}: {spec.source!r} {BOTS_PLAY_SIMPLE}")
-
-
-def _on_server(simulator: SimulatorConfig | None) -> bool:
-    return simulator is not None and simulator.name == "rcss"
 
 
 def check_labels(labels: Sequence[str]) -> None:

@@ -12,8 +12,8 @@ it returns the final scores and can filter what each side sees and watch every s
                        filters=(None, nearest_to_ball(3)), on_step=stats.update)
 
 On the RoboCup server (`simulator=SimulatorConfig(name="rcss")`) football_env's policies and
-bots play through `rcss_bridge`, and `rcss_naive` (`mappo.players.RCSS_TEAMS`) is the rcss
-naive team, which the server env plays from its own server messages:
+bots play through `rcss_bridge`, and `rcss_naive` (`rcss_bridge.env.config.RCSS_TEAMS`) is
+the rcss naive team, which the server env plays from its own server messages:
 
     result = evaluate(policy, "rcss_naive", games=4, team_size=2,
                       simulator=SimulatorConfig(name="rcss"))
@@ -35,8 +35,9 @@ from football_env.vector_env import VectorEnv
 from mappo import metrics as M
 from mappo.evaluation.filters import ObservationFilter
 from mappo.networks.policy import Policy
-from mappo.players import Player, make_players, rcss_script
+from mappo.players import Player, make_players
 from mappo.simulator import FOOTBALL_ENV, SimulatorConfig, make_vector_env
+from rcss_bridge.env.config import rcss_script
 
 # Called once per step with the state the actions were chosen in (`VectorEnv.snapshot`:
 # world frame, football_env's pitch; the server's true state mapped onto it) and the actions
@@ -156,7 +157,7 @@ def play_match(
     deterministic: bool = False,
     filters: tuple[ObservationFilter | None, ObservationFilter | None] = (None, None),
     on_step: StepHook | None = None,
-    simulator: SimulatorConfig | None = None,
+    simulator: SimulatorConfig = FOOTBALL_ENV,
 ) -> Played:
     """Final scores [games, 2] of `games` full episodes of `home` against `away`, in one batch,
     and which games were void (`play_episode`).
@@ -164,7 +165,7 @@ def play_match(
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
     team name, or on the server `rcss_naive`. Shaping is switched off (it changes no game,
     only rewards). The env plays from `seed`, the side `s` player from `seed + 7 s`, on
-    `simulator` (football_env when None).
+    `simulator`.
     """
     params = params.replace(shaping=False)
     players = make_players(
@@ -174,8 +175,8 @@ def play_match(
         num_games=games,
         seed=seed,
         deterministic=deterministic,
-        on_server=simulator is not None and simulator.name == "rcss",
-        action_size=(simulator or FOOTBALL_ENV).action_size,
+        on_server=simulator.on_server,
+        action_size=simulator.action_size,
     )  # before any server starts: `rcss_naive` off the server fails here
     env = make_vector_env(
         simulator, games, params, seed=seed, scripted=(rcss_script(home), rcss_script(away))
@@ -195,15 +196,15 @@ def evaluate(
     params: EnvParams | None = None,
     seed: int = 0,
     deterministic: bool = False,
-    simulator: SimulatorConfig | None = None,
+    simulator: SimulatorConfig = FOOTBALL_ENV,
 ) -> EvalResult:
     """Play `games` full episodes of `team` (home) against `opponent` (away).
 
     Each side is a `Policy` (sampling its actions unless `deterministic`) or a handcrafted
     team name (`random`, `naive`, `teamwork`; on the server also `rcss_naive`). Give
-    `team_size` for n-vs-n, or full `params`. The games run on `simulator` (football_env
-    when None, all in one batch); on the server `simulator.eval_servers` at a time (one
-    server each), and `rcss_naive` elsewhere is a `ValueError`.
+    `team_size` for n-vs-n, or full `params`. The games run on `simulator` (on football_env
+    all in one batch); on the server `simulator.eval_servers` at a time (one server each),
+    and `rcss_naive` elsewhere is a `ValueError`.
     """
     if params is None:
         if team_size is None:
@@ -211,8 +212,7 @@ def evaluate(
         params = EnvParams.for_team_size(team_size)
     finals: list[np.ndarray] = []
     voided = 0
-    on_server = simulator is not None and simulator.name == "rcss"
-    at_once = simulator.eval_servers if simulator is not None and on_server else games
+    at_once = simulator.eval_servers if simulator.on_server else games
     for index, start in enumerate(range(0, games, at_once)):
         batch_games = min(at_once, games - start)
         counted = 0

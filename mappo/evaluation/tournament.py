@@ -18,7 +18,7 @@ not depend on the other teams, the team order or where they run: here, or wherev
 While a chunk plays, each side's `team_metrics.step_metrics` and `heatmaps.position_counts`
 are reduced every step in its canonical frame (it attacks +x): what comes back per game is a
 final score and one mean per metric, per team the position counts. On the RoboCup server
-(`simulator.name == "rcss"`) they are reduced from the trainer's true state, mapped onto
+(`simulator.on_server`) they are reduced from the trainer's true state, mapped onto
 football_env's pitch (`RCSSVectorEnv.state`: x · 50 / 52.5, y · 35 / 34, so distances are
 in football_env's units), and the actions as played (`rcss_naive`'s: the `[move, rotate]`
 equivalents of its commands); every game of a chunk runs its own server.
@@ -42,7 +42,7 @@ from mappo.evaluation.filters import ObservationFilter, nearest_to_ball
 from mappo.evaluation.games import MAX_REPLAYS, ServerFaultError, play_match, replay_seed
 from mappo.evaluation.positions import PositionCounts
 from mappo.evaluation.team_metrics import MetricSums, step_metrics
-from mappo.simulator import SimulatorConfig
+from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
 
 # -- the schedule --------------------------------------------------------------------------
 
@@ -192,13 +192,13 @@ def play_chunk(
     params: EnvParams,
     deterministic: bool = False,
     progress: Callable[[float], None] | None = None,
-    simulator: SimulatorConfig | None = None,
+    simulator: SimulatorConfig = FOOTBALL_ENV,
 ) -> tuple[SideRecord, SideRecord]:
-    """Play `chunk` between the pair's `first` and `second` teams on `simulator` (None:
-    football_env); their records, in that order. `progress` hears the games' share played
-    after every step. A chunk in which a server fault cut a game short is played again from
-    the next replay seed (its statistics are of whole games only; `SideRecord.voided` counts
-    the void games); a `ServerFaultError` when that keeps happening."""
+    """Play `chunk` between the pair's `first` and `second` teams on `simulator`; their
+    records, in that order. `progress` hears the games' share played after every step. A
+    chunk in which a server fault cut a game short is played again from the next replay seed
+    (its statistics are of whole games only; `SideRecord.voided` counts the void games); a
+    `ServerFaultError` when that keeps happening."""
     home, away = (first, second) if chunk.first_home else (second, first)
     voided = 0
     for attempt in range(MAX_REPLAYS + 1):
@@ -241,7 +241,7 @@ def _play_once(
     params: EnvParams,
     deterministic: bool,
     progress: Callable[[float], None] | None,
-    simulator: SimulatorConfig | None,
+    simulator: SimulatorConfig,
 ) -> tuple[np.ndarray, np.ndarray, list[SideStats]]:
     """One batch of `games`: final scores [G, 2] (home, away), void games [G], each side's
     per-step statistics."""
@@ -278,10 +278,10 @@ def run_tournament(
     deterministic: bool = False,
     dispatch: Dispatch | None = None,
     progress: bool = False,
-    simulator: SimulatorConfig | None = None,
+    simulator: SimulatorConfig = FOOTBALL_ENV,
 ) -> TournamentResult:
     """Every pair of `contestants` plays `games` games (see the module docstring) on
-    `simulator` (None: football_env).
+    `simulator`.
 
     `dispatch` runs the chunks elsewhere (None: one after another here); `progress` shows a
     bar with an ETA on stderr.

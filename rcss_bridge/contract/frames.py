@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rcss_bridge.perception.landmarks import HALF_LENGTH, HALF_WIDTH
+from rcss_bridge.protocol.landmarks import HALF_LENGTH, HALF_WIDTH
 from rcss_bridge.protocol.messages import ParamValue, Side
 
 
@@ -92,12 +92,6 @@ def egocentric(rel: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return np.stack(
         [rel[..., 0] * cos + rel[..., 1] * sin, rel[..., 0] * sin - rel[..., 1] * cos], axis=-1
     )
-
-
-def polar_offset(distance: float, direction: float) -> tuple[float, float]:
-    """The server vector of something seen at `distance` in global direction `direction`."""
-    radians = math.radians(direction)
-    return distance * math.cos(radians), distance * math.sin(radians)
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,10 @@
 """What passes between the policy and the players of an `RcssGame` in one cycle.
 
-- `player_command`: one player's action, or its scripted player's decision from its own
-  messages of the last cycle, as the one body command it sends (`contract.actions`), with
-  the football_env `[move, rotate]` equivalent that the observations report as its last
-  action, the rotation a `simple` action still owes and the body turn its `Localiser` is told
+- `player_command`: one player's action, or its script's decision from its own messages of
+  the last cycle (a `PlayerScript` such as `rcss_bridge.naive.NaivePlayer`), as the one body
+  command it sends (`contract.actions`), with the football_env `[move, rotate]` equivalent
+  that the observations report as its last action, the rotation a `simple` action still
+  owes and the body turn its `Localiser` is told
 - `team_observation`: one team's observation from what its players know (their estimated
   poses and, for `vision="see"`, what they saw within the last view period) and the critic's
   global state from the trainer's true state (`rcss_bridge.contract.observe`)
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -30,10 +32,15 @@ from rcss_bridge.contract.observe import (
     see_view,
     self_features,
 )
-from rcss_bridge.naive import NaivePlayer
 from rcss_bridge.perception.localisation import Pose
 from rcss_bridge.perception.see import PlayerKey, SeenWorld
 from rcss_bridge.protocol.messages import Message, Side
+
+
+class PlayerScript(Protocol):
+    """A player that decides its own command each cycle from its messages of the last one."""
+
+    def decide(self, messages: Sequence[Message]) -> A.BodyCommand: ...
 
 
 @dataclass(frozen=True)
@@ -49,7 +56,7 @@ class Sent:
 def player_command(
     *,
     action: np.ndarray,
-    script: NaivePlayer | None,
+    script: PlayerScript | None,
     messages: Sequence[Message],
     mode: A.ActionMode,
     speed: float,

@@ -16,12 +16,16 @@ server messages (`SCRIPTS`: "naive" is `rcss_bridge.naive.NaivePlayer`), or an e
 RoboCup team, `"ext=/path/to/start.sh"` (`rcss_bridge.server.external`; at most one side):
 
     config = RcssEnvConfig(scripted=(None, "ext=/opt/helios-base/src/start.sh"))
+
+Where a team is named beside football_env's (evaluations, a fixed training opponent), the
+scripted rcss teams go by their `RCSS_TEAMS` names (`rcss_naive`); `rcss_script` maps such a
+name, or an `ext=` team, to its `scripted` entry.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, TypeAlias
+from typing import Final, Literal, TypeAlias
 
 from football_env.params import EnvParams
 from rcss_bridge.contract.actions import ACTION_MODES, ActionMode
@@ -36,6 +40,20 @@ VIEW_PERIODS: dict[str, int] = {"narrow": 1, "normal": 2, "wide": 3}  # cycles b
 TEAM_NAMES = ("home", "away")
 Script: TypeAlias = str  # a SCRIPTS name or EXTERNAL_PREFIX + a start script's path
 SCRIPTS: tuple[str, ...] = ("naive",)  # scripted rcss teams (`rcss_bridge.naive`)
+# the scripted rcss teams by the names they go by beside football_env's: name -> SCRIPTS name
+RCSS_TEAMS: Final[dict[str, Script]] = {"rcss_naive": "naive"}
+
+
+def rcss_script(who: object) -> Script | None:
+    """The `scripted` entry of a team the server env plays itself (an `RCSS_TEAMS` name, or an
+    external team's `ext=PATH`, kept as it is), else None (a football_env team, a policy).
+
+    >>> rcss_script("rcss_naive"), rcss_script("ext=/opt/h/start.sh"), rcss_script("naive")
+    ('naive', 'ext=/opt/h/start.sh', None)
+    """
+    if not isinstance(who, str):
+        return None
+    return who if external_script(who) is not None else RCSS_TEAMS.get(who)
 
 
 @dataclass(frozen=True)

@@ -63,12 +63,12 @@ from rcss_bridge.contract.episode import (
     skips_set_pieces,
     spawn,
 )
-from rcss_bridge.contract.frames import Scales, polar_offset
+from rcss_bridge.contract.frames import Scales
 from rcss_bridge.contract.observe import Truth, truth_from_view
 from rcss_bridge.contract.policy_io import player_command, team_observation
 from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.perception.localisation import Localiser
+from rcss_bridge.perception.localisation import Localiser, polar_offset
 from rcss_bridge.perception.see import SeenWorld, seen_world
 from rcss_bridge.protocol import commands
 from rcss_bridge.protocol.messages import Message, See, SeeGlobal, SenseBody, Side

@@ -1,3 +1,2 @@
-"""Where a player is and what it sees: the flags and lines of the pitch (`landmarks`), the
-player's pose from them (`localisation`: `Localiser`), and the ball and players one `see`
-shows (`see`)."""
+"""Where a player is and what it sees: the player's pose from the flags and lines of the
+pitch (`localisation`: `Localiser`), and the ball and players one `see` shows (`see`)."""

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rcss_bridge.perception.landmarks import (
+from rcss_bridge.protocol.landmarks import (
     HALF_LENGTH,
     HALF_WIDTH,
     LANDMARKS,
@@ -58,6 +58,12 @@ def normalize_angle(degrees: float) -> float:
     (-170.0, -180.0)
     """
     return (degrees + 180.0) % 360.0 - 180.0
+
+
+def polar_offset(distance: float, direction: float) -> tuple[float, float]:
+    """The server vector of something seen at `distance` in global direction `direction`."""
+    radians = math.radians(direction)
+    return distance * math.cos(radians), distance * math.sin(radians)
 
 
 def fit_pose(

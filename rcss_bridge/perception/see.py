@@ -17,8 +17,7 @@ from typing import TypeAlias
 
 import numpy as np
 
-from rcss_bridge.contract.frames import polar_offset
-from rcss_bridge.perception.localisation import Pose
+from rcss_bridge.perception.localisation import Pose, polar_offset
 from rcss_bridge.protocol.messages import See
 
 PlayerKey: TypeAlias = tuple[str, int]  # (team name, uniform number)

@@ -131,7 +131,7 @@ class SenseBody:
 class SeenLandmark:
     """A flag `(f c t)` or goal `(g r)`; `name` is None for the unnamed close ones `(F)`, `(G)`.
 
-    `name` keys `perception.landmarks.LANDMARKS`. Distance changes come only for near flags.
+    `name` keys `protocol.landmarks.LANDMARKS`. Distance changes come only for near flags.
     """
 
     name: str | None
@@ -145,7 +145,7 @@ class SeenLandmark:
 @dataclass(frozen=True)
 class SeenLine:
     """A pitch line `(l b)`: distance along the line of sight to where it meets the line, and
-    the angle between sight and line (see `perception.landmarks.line_head_direction`)."""
+    the angle between sight and line (see `protocol.landmarks.line_head_direction`)."""
 
     name: str
     distance: float

@@ -19,7 +19,7 @@ Protocol 3-6 long names (`(flag c t)`, `(player Alpha 1)`, `(Ball)`) are read as
 
 from __future__ import annotations
 
-from rcss_bridge.perception.landmarks import LANDMARKS, LINES
+from rcss_bridge.protocol.landmarks import LANDMARKS, LINES
 from rcss_bridge.protocol.messages import (
     ArmState,
     Card,

@@ -197,8 +197,8 @@ def test_on_the_server_an_evaluation_plays_eval_servers_games_at_a_time(monkeypa
 
     batches: list[tuple[str, int, int]] = []
 
-    def make(simulator: SimulatorConfig | None, num_games: int, params, *, seed, **_) -> Any:
-        batches.append(((simulator or SimulatorConfig()).name, num_games, seed))
+    def make(simulator: SimulatorConfig, num_games: int, params, *, seed, **_) -> Any:
+        batches.append((simulator.name, num_games, seed))
         return VectorFootballEnv(num_games, params, seed=seed)  # football_env stands in
 
     monkeypatch.setattr(games, "make_vector_env", make)

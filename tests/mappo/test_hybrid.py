@@ -82,7 +82,7 @@ def test_teams_that_cannot_play_hybrid_games_are_named() -> None:
     with pytest.raises(ValueError, match="a policy of 2 action values cannot play games of 11"):
         make_player(simple_policy, params=PARAMS, team=0, num_games=2, action_size=11)
     with pytest.raises(TeamError, match="team 'mine': a policy of 11 action values"):
-        check_contestant(Contestant("mine", hybrid_policy), None)  # football_env games
+        check_contestant(Contestant("mine", hybrid_policy), SimulatorConfig())  # football_env
     check_contestant(Contestant("mine", hybrid_policy), HYBRID)
     check_contestant(Contestant("server", "rcss_naive"), HYBRID)
     scripted = make_player(

@@ -17,11 +17,12 @@ from league.core import OpponentChoice, OpponentKind, handcrafted_id
 from mappo.config import NetworkConfig
 from mappo.evaluation.contestants import TeamError, check_source, eval_opponents, parse_team
 from mappo.networks.policy import Policy
-from mappo.players import ScriptedPlayer, rcss_script
+from mappo.players import ScriptedPlayer
 from mappo.rollout import RolloutWorker, scripted_opponent
 from mappo.simulator import SimulatorConfig
 from mappo.spec import ExperimentSpec, RolloutConfig
 from rcss_bridge.env import vector
+from rcss_bridge.env.config import rcss_script
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rcss_naive_team" / "start.sh"
 RCSS = SimulatorConfig(name="rcss")

@@ -270,7 +270,7 @@ def test_rcss_naive_is_a_handcrafted_team_of_the_server_only() -> None:
     check_source(spec)  # no checkpoint path needed
     check_simulator(spec, RCSS)
     with pytest.raises(TeamError, match="team 'rcss_naive': the rcss naive team and external"):
-        check_simulator(spec, None)
+        check_simulator(spec, SimulatorConfig())  # football_env
     with pytest.raises(TeamError, match=r"simulator\.name=rcss"):
         run_tournament(bots("rcss_naive", "naive"), params=SHORT_1V1, games=2, batch=2)
 

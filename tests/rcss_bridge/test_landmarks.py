@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import numpy as np
 import pytest
 
-from rcss_bridge.perception.landmarks import GOALS, LANDMARKS, LINES, line_head_direction
+from rcss_bridge.protocol.landmarks import GOALS, LANDMARKS, LINES, line_head_direction
 from rcss_bridge.protocol.messages import FullState, See, SeeGlobal
 from rcss_bridge.protocol.parse import parse_message
 

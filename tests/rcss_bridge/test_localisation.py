@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from rcss_bridge.perception.landmarks import LANDMARKS
 from rcss_bridge.perception.localisation import (
     Localiser,
     Pose,
@@ -17,6 +16,7 @@ from rcss_bridge.perception.localisation import (
     normalize_angle,
     turn_angle,
 )
+from rcss_bridge.protocol.landmarks import LANDMARKS
 from rcss_bridge.protocol.messages import FullState, See, SeenLandmark, SeenLine, SenseBody, Think
 from rcss_bridge.protocol.parse import parse_message
 

@@ -10,8 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rcss_bridge.perception import landmarks
-from rcss_bridge.protocol import commands, playmodes, sexp
+from rcss_bridge.protocol import commands, landmarks, playmodes, sexp
 from rcss_bridge.protocol.sexp import (
     CLIP_CHARS,
     ProtocolError,
