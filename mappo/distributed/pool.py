@@ -25,13 +25,20 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import ray
 from ray.actor import ActorHandle
-from ray.exceptions import ActorUnavailableError, RayActorError
+from ray.exceptions import ActorUnavailableError, ObjectLostError, RayActorError
 
 from mappo.distributed.actors import FragmentInfo, Published
 from mappo.distributed.config import select_batch
+from mappo.metrics import (
+    DROPPED_FRAGMENTS,
+    LOST_FRAGMENTS,
+    WORKER_RESTARTS,
+    WORKERS_DELIVERING,
+)
 
 log = logging.getLogger(__name__)
 
@@ -252,6 +259,28 @@ class WorkerPool:
             if batch:
                 return batch
             self.wait()
+
+    def metrics(self) -> dict[str, float]:
+        """The pool's counters so far, and how many workers deliver now."""
+        return {
+            DROPPED_FRAGMENTS: float(self.dropped_fragments),
+            WORKER_RESTARTS: float(self.worker_restarts),
+            LOST_FRAGMENTS: float(self.lost_fragments),
+            WORKERS_DELIVERING: float(len(self.nodes) - self.nodes.count(None)),
+        }
+
+    def saved_states(self) -> list[Any]:
+        """Per slot, the worker's state after its newest fragment that arrived, for a
+        checkpoint; None (new games on resume) for a worker with none yet, a replaced one,
+        or one whose state went with its node."""
+        self.drop_lost()
+        saved: list[Any] = []
+        for ref in self.states:
+            try:
+                saved.append(None if ref is None else ray.get(ref))
+            except ObjectLostError:  # lost after `drop_lost` looked
+                saved.append(None)
+        return saved
 
     def restart(self) -> None:
         """A new generation after a resume: the calls in flight have finished (the caller

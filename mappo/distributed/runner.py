@@ -14,42 +14,25 @@ package docstring for the whole data flow.
 from __future__ import annotations
 
 import logging
-import threading
 import time
-from collections import Counter
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import ray
 from ray.actor import ActorHandle
 from ray.exceptions import ObjectLostError
-from ray.util.placement_group import PlacementGroup
 
-from league import make_scheme
 from mappo import metrics as M
 from mappo.distributed.actors import (
     Published,
     UpdateResult,
-    start_league,
-    start_learner,
-    start_rollout_worker,
-    submit_evaluation,
 )
 from mappo.distributed.config import RaySystemConfig
+from mappo.distributed.evaluations import EvaluationTasks
 from mappo.distributed.pool import Fragment, WorkerPool
-from mappo.distributed.reservation import (
-    LEARNER_BUNDLE,
-    alive_node_cpus,
-    in_bundle,
-    plan_resources,
-    release,
-    reserve,
-    worker_bundle,
-    worker_placement,
-)
-from mappo.distributed.session import LearnerView, connect, object_store_usage
+from mappo.distributed.session import LearnerView, node_answers, store_metrics
+from mappo.distributed.system import RayActors
 from mappo.evaluation.contestants import load_eval_opponents
 from mappo.loop import (
     CLOCK_KEY,
@@ -62,47 +45,13 @@ from mappo.loop import (
     RunClock,
     TrainingLoop,
 )
-from mappo.metrics import (
-    DROPPED_FRAGMENTS,
-    LOST_FRAGMENTS,
-    POLICY_LAG_MAX,
-    WORKER_RESTARTS,
-    WORKERS_DELIVERING,
-)
+from mappo.metrics import POLICY_LAG_MAX
 from mappo.runner import load_worker_states, merge_worker_metrics
 from mappo.spec import ExperimentSpec
 
 log = logging.getLogger(__name__)
 
-CLOSE_TIMEOUT_S = 60.0  # how long `close` lets the workers stop their simulators
 NODES_TIMEOUT_S = 10.0  # a stopping run's cluster that does not answer this fast is gone
-
-
-MIB = 1024 * 1024
-
-
-def store_metrics(batch: list[Fragment]) -> dict[str, float]:
-    """How large the batch's fragments are per agent-step, and the object store now."""
-    metrics = {
-        M.FRAGMENT_BYTES_PER_STEP: sum(f.info.nbytes for f in batch)
-        / max(1, sum(f.info.agent_steps for f in batch))
-    }
-    usage = object_store_usage()
-    if usage is not None:
-        metrics[M.OBJECT_STORE_MIB] = usage.used_bytes / MIB
-        metrics[M.OBJECT_STORE_OBJECTS] = float(usage.objects)
-        metrics[M.OBJECT_STORE_SPILLED_MIB] = usage.spilled_bytes / MIB
-    return metrics
-
-
-@dataclass(frozen=True)
-class PendingEvaluation:
-    """An evaluation in flight: its tasks by opponent label, for the policy of update
-    `iteration` (at `seconds` on the run's clock)."""
-
-    iteration: int
-    seconds: float
-    refs: dict[str, ray.ObjectRef]
 
 
 class RayRunner(TrainingLoop):
@@ -126,64 +75,16 @@ class RayRunner(TrainingLoop):
     ) -> None:
         super().__init__(spec, out_dir=out_dir, config=config, clock=clock, log_fn=log_fn)
         self.system = system = system or RaySystemConfig()
-        self.eval_opponents = eval_teams = load_eval_opponents(
-            spec.run.eval_opponents, spec.simulator
-        )
-        self._owns_ray = connect(system)
-        self._closed = False
-        self._node_lost = False  # this node's raylet died under a stopping run
-        num_workers = spec.rollout.num_workers
-        plan = plan_resources(
-            system,
-            num_workers=num_workers,
-            cluster_resources=ray.cluster_resources(),
-            node_cpus=alive_node_cpus(),
-            driver_node=ray.get_runtime_context().get_node_id(),
-        )
-        self.worker_cpus = plan.worker_cpus
-        self._reservation: PlacementGroup | None = None
-        self._services: list[ActorHandle] = []  # the league and learner actors once started
-        self.pool: WorkerPool | None = None
-        self._pending_eval: list[PendingEvaluation] = []
-        self._eval_opponents: list[tuple[str, str | ray.ObjectRef]] = []
+        self.eval_opponents = load_eval_opponents(spec.run.eval_opponents, spec.simulator)
         self._last_end: float | None = None  # when the previous iteration ended
         self.learner_seconds = 0.0  # summed `UpdateResult.seconds`
-        try:  # anything that fails on the way leaves no actor, reservation or cluster behind
-            self._reservation = group = reserve(
-                plan.bundles,
-                timeout_s=system.reserve_timeout_s,
-                label_selectors=plan.label_selectors,
-            )
-            # bots by name, checkpoint teams put once into the object store for every evaluation
-            self._eval_opponents = [
-                (team.label, team.who if isinstance(team.who, str) else ray.put(team.who))
-                for team in eval_teams
-            ]
-            scheme = make_scheme(
-                spec.opponent, seed=spec.seed, snapshot_dir=self.checkpoints.snapshot_dir
-            )
-            self.league = start_league(scheme)
-            self._services.append(self.league)
-            self.learner_actor = start_learner(
-                num_cpus=plan.learner_cpus,
-                num_gpus=plan.learner_gpus,
-                scheduling=in_bundle(group, LEARNER_BUNDLE),
-                spec=spec,
-                device=device or ("cuda" if plan.learner_gpus else "cpu"),
-                num_threads=max(1, int(plan.learner_cpus)),
-                init=init,
-            )
-            self._services.append(self.learner_actor)
-            self._published: Published = ray.get(self.learner_actor.publish.remote())
-            # the league must know the initial policy before any worker samples from it
-            ray.get(self.league.on_learner_update.remote(self._published.weights, 0))
-            self.pool = WorkerPool(
-                size=num_workers,
-                capacity=system.fragments_per_update(num_workers),
-                spawn=self._spawn,
-                published=lambda: self._published,
-                timeout_s=system.worker_timeout_s,
-            )
+        self.actors = RayActors(
+            spec, system, snapshot_dir=self.checkpoints.snapshot_dir, device=device, init=init
+        )
+        self.league, self.learner_actor = self.actors.league, self.actors.learner
+        self.pool, self.worker_cpus = self.actors.pool, self.actors.worker_cpus
+        try:
+            self._evaluations: EvaluationTasks | None = EvaluationTasks(spec, self.eval_opponents)
         except BaseException:
             self.close()
             raise
@@ -191,47 +92,23 @@ class RayRunner(TrainingLoop):
     # -- the learner, as far as the driver knows it ------------------------------------------
 
     @property
+    def _published(self) -> Published:
+        return self.actors.published
+
+    @property
     def learner(self) -> LearnerView:
         """`version`, `shaping`, `weights()`, `state_dict()`, as `LocalRunner.learner` has them."""
-        return LearnerView(self.learner_actor, lambda: self._published)
+        return LearnerView(self.learner_actor, lambda: self.actors.published)
 
     @property
     def version(self) -> int:
         """The learner's version (updates done), as last published."""
-        return self._published.version
+        return self.actors.published.version
 
     @property
     def workers(self) -> list[ActorHandle]:
         """The rollout worker actors, by slot."""
         return self.pool.workers if self.pool is not None else []
-
-    def _spawn(self, slot: int, index: int, avoid: frozenset[str]) -> ActorHandle:
-        """Worker actor `index` in the reservation's bundle of `slot`, or beside it when that
-        bundle went with a node and the nodes left have no room for it (`worker_placement`)."""
-        assert self._reservation is not None, "the runner reserved its resources at start"
-        workers_on = Counter(n for n in (self.pool.nodes if self.pool else []) if n is not None)
-        place = worker_placement(
-            self._reservation,
-            worker_bundle(slot),
-            cpus=self.worker_cpus,
-            avoid=avoid,
-            workers_on=workers_on,
-        )
-        if place.num_cpus == 0.0:
-            log.warning(
-                "rollout worker %d starts beside the reservation on node %s, sharing its "
-                "cores: its bundle is on a node that is going or gone, and Ray has not placed "
-                "it on another",
-                slot,
-                place.node,
-            )
-        return start_rollout_worker(
-            num_cpus=place.num_cpus,
-            scheduling=place.scheduling,
-            league=self.league,
-            spec=self.spec,
-            index=index,
-        )
 
     @property
     def _pool(self) -> WorkerPool:
@@ -246,7 +123,7 @@ class RayRunner(TrainingLoop):
         begin = self._last_end if self._last_end is not None else time.perf_counter()
         collected_before = pool.collected_agent_steps
         batch, result = self._learn(pool, progress)
-        self._published = result.published
+        self.actors.published = result.published
         self.learner_seconds += result.seconds
         self.league.on_learner_update.remote(result.published.weights, self.version)
         league_metrics = self.league.metrics.remote()  # runs after on_learner_update
@@ -256,10 +133,7 @@ class RayRunner(TrainingLoop):
         lags = [self.version - 1 - f.info.policy_version for f in batch]
         end = time.perf_counter()
         metrics[POLICY_LAG_MAX] = float(max(lags))
-        metrics[DROPPED_FRAGMENTS] = float(pool.dropped_fragments)
-        metrics[WORKER_RESTARTS] = float(pool.worker_restarts)
-        metrics[LOST_FRAGMENTS] = float(pool.lost_fragments)
-        metrics[WORKERS_DELIVERING] = float(len(pool.nodes) - pool.nodes.count(None))
+        metrics.update(pool.metrics())
         metrics[M.AGENT_STEPS_PER_S] = (pool.collected_agent_steps - collected_before) / (
             end - begin
         )
@@ -301,57 +175,23 @@ class RayRunner(TrainingLoop):
         """While a stop waits for the update in flight: a `ProcessesStopped` when this
         node is gone or the cluster does not answer within `NODES_TIMEOUT_S` (the signal
         reached Ray's own processes: the update will never finish)."""
-        if not self.stop_requested():
-            return
-        here = ray.get_runtime_context().get_node_id()
-        answer: list[list[dict]] = []
-        # ray.nodes() blocks for good once this node's raylet has died: ask in a daemon
-        # thread, which the interpreter does not wait for at exit
-        asking = threading.Thread(target=lambda: answer.append(ray.nodes()), daemon=True)
-        asking.start()
-        asking.join(NODES_TIMEOUT_S)
-        alive = bool(answer) and any(n["NodeID"] == here and n["Alive"] for n in answer[0])
-        if not alive:
-            self._node_lost = True
+        if self.stop_requested() and not node_answers(NODES_TIMEOUT_S):
+            self.actors.node_lost = True
             raise ProcessesStopped("the signal stopped Ray's own processes too")
 
     # -- evaluation: tasks beside the training ------------------------------------------------
 
     def _start_evaluation(self, games: int) -> None:
-        refs = [
-            submit_evaluation(
-                self._published.weights,
-                network=self.spec.network,
-                opponent=opponent,
-                games=games,
-                params=self.spec.env,
-                seed=self.spec.seed + self.version,
-                simulator=self.spec.simulator,
-            )
-            for _, opponent in self._eval_opponents
-        ]
-        labels = [label for label, _ in self._eval_opponents]
-        self._pending_eval.append(
-            PendingEvaluation(
-                self.version, self.clock.seconds(), dict(zip(labels, refs, strict=True))
-            )
+        assert self._evaluations is not None, "the runner started its evaluations"
+        self._evaluations.start(
+            self._published.weights,
+            iteration=self.version,
+            seconds=self.clock.seconds(),
+            games=games,
         )
 
     def _finished_evaluations(self, *, wait: bool) -> list[Evaluation]:
-        pending = [ref for evaluation in self._pending_eval for ref in evaluation.refs.values()]
-        if not pending:
-            return []
-        timeout = None if wait else 0
-        ready = set(ray.wait(pending, num_returns=len(pending), timeout=timeout)[0])
-        finished: list[Evaluation] = []
-        for evaluation in list(self._pending_eval):
-            if all(ref in ready for ref in evaluation.refs.values()):
-                self._pending_eval.remove(evaluation)
-                results = dict(
-                    zip(evaluation.refs, ray.get(list(evaluation.refs.values())), strict=True)
-                )
-                finished.append(Evaluation(evaluation.iteration, evaluation.seconds, results))
-        return finished
+        return self._evaluations.finished(wait=wait) if self._evaluations is not None else []
 
     # -- checkpoints ---------------------------------------------------------------------
 
@@ -366,8 +206,7 @@ class RayRunner(TrainingLoop):
         learner, league = ray.get(
             [self.learner_actor.state_dict.remote(), self.league.state_dict.remote()]
         )
-        self._pool.drop_lost()
-        workers = [_saved_state(ref) for ref in self._pool.states]
+        workers = self._pool.saved_states()
         return {
             LEARNER_KEY: learner,
             LEAGUE_KEY: league,
@@ -398,7 +237,7 @@ class RayRunner(TrainingLoop):
                 self.league.load_state_dict.remote(state[LEAGUE_KEY]),
             ]
         )
-        self._published = ray.get(self.learner_actor.publish.remote())
+        self.actors.published = ray.get(self.learner_actor.publish.remote())
         pool.restart()
         if CLOCK_KEY in state:  # older checkpoints have none: the clock counts from now on
             self.clock.set(state[CLOCK_KEY])
@@ -407,47 +246,12 @@ class RayRunner(TrainingLoop):
 
     def close(self) -> None:
         """Kill the actors, give their reservation back, and shut Ray down if this runner
-        started or joined it (only that, once this node is gone). A second call does
-        nothing."""
-        if self._closed:
-            return
-        self._closed = True
-        if self._node_lost:  # no call to the cluster would return; shutting an embedded
-            if self._owns_ray:  # cluster down reaps its raylet, and its workers then exit
-                ray.shutdown()
-            return
-        if self.pool is not None:
-            if self.spec.simulator.on_server:
-                # the workers stop their servers first (after the collect each may be in)
-                # (bounded: a replacement waiting for a lost node's room never answers)
-                workers = self.pool.workers
-                ray.wait(
-                    [w.close.remote() for w in workers],
-                    num_returns=len(workers),
-                    timeout=CLOSE_TIMEOUT_S,
-                )
-            self.pool.close()
-        for actor in self._services:
-            ray.kill(actor, no_restart=True)
-        if self._reservation is not None:
-            release(self._reservation)
-        self._pending_eval = []
-        if self._owns_ray:
-            ray.shutdown()
+        started or joined it (`RayActors.close`). A second call does nothing."""
+        self._evaluations = None
+        self.actors.close()
 
     def __enter__(self) -> RayRunner:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _saved_state(ref: ray.ObjectRef | None) -> Any:
-    """A worker's state for a checkpoint; None (new games on resume) when there is none or
-    it was lost with its node after `drop_lost` looked."""
-    if ref is None:
-        return None
-    try:
-        return ray.get(ref)
-    except ObjectLostError:
-        return None

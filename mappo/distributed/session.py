@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -11,8 +12,10 @@ from typing import Any
 import ray
 from ray.actor import ActorHandle
 
+from mappo import metrics as M
 from mappo.distributed.actors import Published
 from mappo.distributed.config import RaySystemConfig
+from mappo.distributed.pool import Fragment
 
 log = logging.getLogger(__name__)
 
@@ -34,6 +37,36 @@ def connect(system: RaySystemConfig) -> bool:
     else:
         ray.init(address=system.address)
     return True
+
+
+def node_answers(timeout_s: float) -> bool:
+    """Whether the cluster says, within `timeout_s`, that this process's node is alive
+    (False once a signal has stopped Ray's own processes here too)."""
+    here = ray.get_runtime_context().get_node_id()
+    answer: list[list[dict]] = []
+    # ray.nodes() blocks for good once this node's raylet has died: ask in a daemon thread,
+    # which the interpreter does not wait for at exit
+    asking = threading.Thread(target=lambda: answer.append(ray.nodes()), daemon=True)
+    asking.start()
+    asking.join(timeout_s)
+    return bool(answer) and any(n["NodeID"] == here and n["Alive"] for n in answer[0])
+
+
+MIB = 1024 * 1024
+
+
+def store_metrics(batch: list[Fragment]) -> dict[str, float]:
+    """How large the batch's fragments are per agent-step, and the object store now."""
+    metrics = {
+        M.FRAGMENT_BYTES_PER_STEP: sum(f.info.nbytes for f in batch)
+        / max(1, sum(f.info.agent_steps for f in batch))
+    }
+    usage = object_store_usage()
+    if usage is not None:
+        metrics[M.OBJECT_STORE_MIB] = usage.used_bytes / MIB
+        metrics[M.OBJECT_STORE_OBJECTS] = float(usage.objects)
+        metrics[M.OBJECT_STORE_SPILLED_MIB] = usage.spilled_bytes / MIB
+    return metrics
 
 
 class LearnerView:

@@ -139,7 +139,7 @@ def test_a_runner_on_a_busy_cluster_fails_with_the_reason(all_cpus_held) -> None
 
 def test_the_runners_actors_live_in_its_reservation_until_close(ray_cluster) -> None:
     runner = RayRunner(SPEC, RaySystemConfig())
-    group = runner._reservation
+    group = runner.actors.reservation
     try:
         assert state(group) == "CREATED"
         bundles = placement_group_table(group)["bundles"]
