@@ -47,7 +47,7 @@ curriculum:  # reward shaping stays on until the team scores in > threshold of `
   window: 100
   count: all  # which games fill the window: all, or `policies` (not the handcrafted teams)
 
-run:  # mappo.runner.RunConfig (the worker counts and lengths are in `system`)
+run:  # mappo.spec.RunConfig (the worker counts and lengths are in `system`)
   both_sides: false  # self-play: learn from both teams' experience
   eval_every: 10  # iterations between evaluations against eval_opponents; 0: never
   eval_games: 50  # per opponent, here and in the final evaluation

@@ -4,8 +4,8 @@ The loops over games and players live here, in numba, and nowhere else. The Pyth
 (`football_env.core`) allocates outputs, validates input, and hands every kernel the same
 two things: the state's arrays as one tuple (`EnvState.arrays()`, `STATE_FIELDS` order) and
 the params as one record (`kernel_params`), which each kernel reads by name as a
-`KernelParams` named tuple (`named`). A step is one
-compiled helper per phase of DESIGN.md's order, inlined into `step_kernel`:
+`KernelParams` named tuple (`named`). A step is one compiled helper per phase, in the
+paper's order (each helper's docstring states its rule), inlined into `step_kernel`:
 
     _move_players -> _ball_contacts -> _cap_speed -> _move_ball -> _goal_or_walls
     -> _add_team_rewards -> (kick-off after a goal) -> the clock
@@ -348,7 +348,7 @@ def _add_team_rewards(b, rewards, kp, scorer, b_home, b_away):
 
 @njit(cache=True, error_model="numpy")
 def step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done, final_score):
-    """Advance every game one step, in DESIGN.md's order (see the module docstring).
+    """Advance every game one step, phase by phase in the module docstring's order.
 
     Writes per-player rewards [B, P], goals scored this step [B, 2], done [B] and the score
     at the end of finished episodes [B, 2]. Goals restart play; finished episodes restart

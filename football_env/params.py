@@ -1,7 +1,8 @@
 """Constants of the simulator (`EnvParams`) and the layout of what agents see.
 
 All lengths are in pitch units (the pitch is 100 x 70), all times in steps. The numbers follow
-the paper's public environment; see DESIGN.md for the physics table.
+the paper's public environment; `football_env.kernels` applies them, one helper per phase of a
+step, and README.md ("The simulator") tabulates them.
 """
 
 from __future__ import annotations

@@ -187,7 +187,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
     )
 
 
-def evaluate(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> TournamentResult:
+def evaluate_teams(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> TournamentResult:
     """Load the teams, play, write the report into `settings.out`, log it to wandb."""
     torch.set_num_threads(settings.torch_threads)
     contestants = []
@@ -305,7 +305,7 @@ def main(cfg: DictConfig) -> None:
     def work() -> str:
         settings = build(cfg, out=HydraConfig.get().runtime.output_dir)
         config = OmegaConf.to_container(cfg, resolve=True)
-        result = evaluate(settings, config=config)  # type: ignore[arg-type]
+        result = evaluate_teams(settings, config=config)  # type: ignore[arg-type]
         return summary(settings, result, time.perf_counter() - begin)
 
     run_command(work)

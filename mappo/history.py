@@ -35,7 +35,7 @@ class HistoryError(ValueError):
 class MetricsLog:
     """Appends one JSON object per call to a `.jsonl` file (created with its folder).
 
-    `SECONDS_KEY` is `clock()` when given (the run's clock, `mappo.runner.RunClock`, which
+    `SECONDS_KEY` is `clock()` when given (the run's clock, `mappo.loop.RunClock`, which
     a resumed run sets from its checkpoint); otherwise seconds since this log was opened,
     after the last row's of a file that exists.
     """

@@ -3,7 +3,9 @@
     learner = Learner(spec, device="cpu")       # the run's `ExperimentSpec`
     worker.set_weights(learner.weights(), learner.version)
     metrics = learner.update(trajectories)      # losses/*, train/*, env/*
-    learner.save(path)                          # everything needed to continue exactly
+    state = learner.state_dict()                # everything needed to continue exactly
+    learner.load_state_dict(state)              # goes on exactly where `state` was taken
+    Learner(spec, init=state)                   # a fresh learner from its weights (`init_from=`)
 
 Advantages: the critic gives one value per player, V(s, i) from the team's global state (see
 `mappo.networks.critic`), so each player's GAE uses its own reward, shaping terms included.
@@ -194,7 +196,7 @@ class Learner:
         obs = {key: gather_chunks(value, ks, ms, L) for key, value in batch.obs.items()}
         state = batch.lstm_states[ks.to(self.device), :, :, ms.to(self.device)]  # [C, 2, l, S]
         h, c = state[:, 0].transpose(0, 1).contiguous(), state[:, 1].transpose(0, 1).contiguous()
-        log_probs, entropy = self.policy.evaluate(
+        log_probs, entropy = self.policy.evaluate_actions(
             obs,
             gather_chunks(batch.actions, ks, ms, L),
             (h, c),

@@ -334,7 +334,7 @@ class TrainingLoop:
         if self.stopped:
             return history
         if self.final_evaluation is None:  # no update ran: evaluate what was trained before
-            self.final_evaluation = self._evaluate_now()
+            self.final_evaluation = self._current_evaluation()
         return history
 
     def stop_requested(self) -> bool:
@@ -420,7 +420,7 @@ class TrainingLoop:
         latest = self._latest
         return latest if latest is not None and latest.iteration == iteration else None
 
-    def _evaluate_now(self) -> Evaluation:
+    def _current_evaluation(self) -> Evaluation:
         """An evaluation of `version`, waited for: the newest finished one when it is of
         this version, else a new one."""
         self._timed_evaluations(wait=True)
@@ -431,7 +431,7 @@ class TrainingLoop:
         assert latest is not None, "the evaluation of the current version finished"
         return latest
 
-    def evaluate(self, games: int | None = None) -> dict[str, float]:
+    def evaluate_now(self, games: int | None = None) -> dict[str, float]:
         """`eval/<team>/*` of the policy of `version` against every evaluation opponent,
         made now (waits; pending scheduled evaluations finish first)."""
         self._timed_evaluations(wait=True)

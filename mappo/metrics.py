@@ -1,4 +1,4 @@
-"""Metric names, each defined once. Namespaces follow DESIGN.md: `losses/*`, `train/*`, `env/*`,
+"""Metric names, each defined once, by namespace: `losses/*`, `train/*`, `env/*`,
 `eval/<team>/*`, `league/*` (the league's own names live in `league.core`)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Weights & Biases logging of a training run: config, metrics, tables, videos.
 
-    logger = WandbLogger(WandbConfig(mode="offline"), name="smoke", config=resolved, out_dir=out)
+    logger = WandbLogger(WandbConfig(mode="offline"), name="smoke", run_config=config, out_dir=out)
     runner = LocalRunner(spec, log_fn=logger.log)      # metrics per iteration, step=iteration
     logger.log_table(EVAL_TABLE, columns, rows, iteration)
     logger.log_video(VIDEO, out / "match.mp4", iteration)

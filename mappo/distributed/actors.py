@@ -1,5 +1,6 @@
-"""The actors: plain-class hosts for `RolloutWorker`, `Learner` and `LeagueManager`, wrapped
-with `ray.remote` here and nowhere else.
+"""The actors: plain-class hosts for `RolloutWorker`, `Learner` and `LeagueManager`, and the
+tasks (an evaluation's games, a tournament's chunks), wrapped with `ray.remote` here and
+nowhere else.
 
     league = start_league(make_scheme(config, seed=0))
     learner = start_learner(num_cpus=1, num_gpus=0, spec=spec, device="cpu", num_threads=1)
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 import time
 from collections import OrderedDict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -284,3 +285,9 @@ def start_league(scheme: OpponentScheme) -> ActorHandle:
 def submit_evaluation(weights: ray.ObjectRef, **kwargs: Any) -> ray.ObjectRef:
     """`evaluate_weights` as a task; the `weights` reference is resolved on its node."""
     return cast(ray.ObjectRef, _evaluate_task.remote(weights, **kwargs))  # type: ignore[call-arg]
+
+
+def as_task(function: Callable[..., Any], *, num_cpus: float) -> Any:
+    """`function` as a Ray task of `num_cpus` CPUs: `.remote(*args, **kwargs)` submits a call
+    and returns its `ObjectRef` (a tournament's chunks, `mappo.distributed.tournament`)."""
+    return ray.remote(num_cpus=num_cpus)(function)

@@ -17,6 +17,7 @@ from typing import Any, TypeVar
 
 import ray
 
+from mappo.distributed.actors import as_task
 from mappo.distributed.config import RaySystemConfig
 from mappo.distributed.session import connect
 
@@ -48,8 +49,7 @@ class RayChunks:
         contestants of a chunk, `done(chunk)` is called once its result was handed on."""
         started = connect(RaySystemConfig(address=self.address))
         try:
-            # Ray's stubs type keyword-only tasks loosely
-            task: Any = ray.remote(num_cpus=1)(play)
+            task = as_task(play, num_cpus=1)
             teams = [ray.put(c) for c in contestants]
             waiting, running = list(chunks), dict[Any, Chunk]()
             while waiting or running:

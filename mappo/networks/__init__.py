@@ -1,7 +1,7 @@
 """Policy and critic networks of MA-PPO (paper Fig. 2).
 
 - `Policy`: egocentric observation → entity encoder → `out_ff` → 2-layer LSTM → tanh-squashed
-  Gaussian over `[move, rotate]`; `act`, `evaluate`, `initial_state`.
+  Gaussian over `[move, rotate]`; `act`, `evaluate_actions`, `initial_state`.
 - `Critic`: a team's global state → one value per player, `[..., N_team]`.
 - `NetworkConfig` (in `mappo.config`) picks sizes, the activation and the encoder
   ("attention" or the "feedforward" pooling ablation).

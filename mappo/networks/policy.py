@@ -15,8 +15,8 @@ M = B·N_team rows (row-major, m = b·N_team + i) and calls `act` once per team 
 
 Episode starts. `starts[t, m] = 1` when step t is the first step of a new episode for player m.
 The LSTM state of that player is zeroed *before* step t is processed, in `act` (`starts` of the
-current step) and in `evaluate` (`starts` over the sequence). With `dones[t]` = "the episode
-ended at step t", `starts[t] = dones[t - 1]` for t ≥ 1 (`starts_from_dones`).
+current step) and in `evaluate_actions` (`starts` over the sequence). With `dones[t]` = "the
+episode ended at step t", `starts[t] = dones[t - 1]` for t ≥ 1 (`starts_from_dones`).
 
     state = policy.initial_state(M)
     starts = torch.ones(M)
@@ -24,7 +24,7 @@ ended at step t", `starts[t] = dones[t - 1]` for t ≥ 1 (`starts_from_dones`).
         action, log_prob, state_next = policy.act(obs[t], state, starts=starts)
         ...step the games, store obs[t], action, log_prob, starts...
         state, starts = state_next, done_per_player
-    log_probs, entropy = policy.evaluate(obs_seq, actions, state_at_fragment_start, starts_seq)
+    log_probs, entropy = policy.evaluate_actions(obs_seq, actions, state_at_start, starts_seq)
 """
 
 from __future__ import annotations
@@ -66,12 +66,12 @@ def starts_from_dones(*, dones: torch.Tensor, first: torch.Tensor) -> torch.Tens
 
 
 class Policy(nn.Module):
-    """π(a | o, h) for one player, batched over players (and steps in `evaluate`).
+    """π(a | o, h) for one player, batched over players (and steps in `evaluate_actions`).
 
     Observations are dicts with the `football_env.observation` keys, float tensors:
         self  [..., 9], ball [..., 5], teammates [..., N_team - 1, 8], teammates_mask
         [..., N_team - 1], opponents [..., N_opp, 8], opponents_mask [..., N_opp].
-    `...` is `[M]` in `act` and `[T, M]` in `evaluate`. N_team - 1 may be 0.
+    `...` is `[M]` in `act` and `[T, M]` in `evaluate_actions`. N_team - 1 may be 0.
     """
 
     def __init__(self, config: NetworkConfig | None = None):
@@ -157,7 +157,7 @@ class Policy(nn.Module):
         lstm_state  # (h, c), each [2, M, lstm_size]
         starts      # [M] or None: 1 where this step starts an episode (state zeroed first)
         Deterministic actions are tanh(mean); `log_prob` is that of the returned action.
-        Runs without gradients (rollout inference); `evaluate` is the differentiable path.
+        Runs without gradients (rollout inference); `evaluate_actions` is the differentiable path.
         """
         obs_seq = {key: value.unsqueeze(0) for key, value in obs.items()}  # [1, M, ...]
         if starts is None:
@@ -173,7 +173,7 @@ class Policy(nn.Module):
         log_prob = dist.squashed_log_prob(action=action, mean=mean, log_std=log_std)
         return action, log_prob, new_state
 
-    def evaluate(
+    def evaluate_actions(
         self,
         obs_seq: Mapping[str, torch.Tensor],
         actions: torch.Tensor,

@@ -3,7 +3,7 @@
     game = RcssGame(RcssEnvConfig(params=EnvParams.for_team_size(2)))
     out = game.reset(rng)                       # starts the server on the first call
     while not out.done:
-        out = game.step(actions)                # [P, A]: home players, then away
+        out = game.step(actions, rng)           # [P, A]: home players, then away
     game.close()
 
 Players are home (the left team, unums 1..N) then away; one `step` is one server cycle.

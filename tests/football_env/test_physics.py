@@ -1,4 +1,5 @@
-"""Hand-worked physics cases, each against DESIGN.md's table.
+"""Hand-worked physics cases, each against a rule of the paper's environment (the table in
+README.md, "The simulator"; one helper per rule in `football_env.kernels`).
 
 Every case is a 1v1 game with the away player parked far from the ball, zero actions unless
 stated, and shaping off unless the reward is the subject.

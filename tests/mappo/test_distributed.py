@@ -398,7 +398,7 @@ def test_a_checkpoint_team_is_evaluated_on_the_cluster(ray_cluster, tmp_path) ->
     run = RunConfig(eval_every=0, checkpoint_every=0, eval_opponents=("naive", f"start={tmp_path}"))
     spec = make_spec(1, run=run)
     with make_runner(RaySystemConfig(), 1, spec=spec) as runner:
-        metrics = runner.evaluate(games=2)
+        metrics = runner.evaluate_now(games=2)
         weights = ray.get(runner._published.weights)
     policy = Policy(TINY)
     policy.load_state_dict(weights)

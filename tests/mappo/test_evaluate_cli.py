@@ -138,7 +138,7 @@ def test_an_offline_wandb_run_holds_the_tables(
     monkeypatch.setenv("WANDB_SILENT", "true")
     cfg = composed(*SMALL, "teams=[random,naive]", "logger=wandb_offline")
     s = E.build(cfg, out=tmp_path)
-    result = E.evaluate(s, config=OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
+    result = E.evaluate_teams(s, config=OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
     assert result.record("naive", "random").games == 4
     assert (tmp_path / report.OUTCOMES_CSV).is_file()
     run = read_run(tmp_path)

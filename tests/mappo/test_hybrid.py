@@ -49,7 +49,7 @@ def test_the_head_has_the_simulators_action_size() -> None:
     assert (action.abs() <= 1.0).all()
     # log π of the actions it took, as the learner recomputes them along a sequence
     steps = {key: value[None] for key, value in observations(6).items()}
-    log_probs, entropy = policy.evaluate(
+    log_probs, entropy = policy.evaluate_actions(
         steps, action[None], policy.initial_state(6), torch.zeros(1, 6)
     )
     assert log_probs.shape == (1, 6)

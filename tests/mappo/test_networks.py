@@ -187,7 +187,7 @@ def test_nothing_visible_gives_finite_outputs_and_gradients(encoder, team_sizes)
     assert torch.isfinite(h).all()
     assert torch.isfinite(c).all()
     sequence = stack([obs, obs])
-    log_probs, entropy = policy.evaluate(
+    log_probs, entropy = policy.evaluate_actions(
         sequence,
         torch.stack([action, action]),
         policy.initial_state(num_players),
@@ -217,7 +217,7 @@ def test_weights_built_at_2v2_run_at_any_team_size(encoder):
         values = critic(glob)
         assert values.shape == (2, team_sizes[0])
         assert torch.isfinite(values).all()
-        log_probs, entropy = policy.evaluate(
+        log_probs, entropy = policy.evaluate_actions(
             stack([obs] * 3),
             action.expand(3, -1, -1),
             policy.initial_state(num_players),
@@ -310,24 +310,26 @@ def test_sequence_matches_step_by_step_with_scattered_resets(encoder):
     means, final_state = policy(stack(sequence), start_state, starts)
     torch.testing.assert_close(means, step_means, atol=1e-5, rtol=0)
     torch.testing.assert_close(final_state, step_state, atol=1e-5, rtol=0)
-    # stochastic `act` step by step, then `evaluate` of its actions: the same log-probs
+    # stochastic `act` step by step, then `evaluate_actions` of its actions: the same log-probs
     state, actions, log_probs = start_state, [], []
     for obs, start in zip(sequence, starts, strict=True):
         action, log_prob, state = policy.act(obs, state, starts=start, generator=generator)
         actions.append(action)
         log_probs.append(log_prob)
-    evaluated, _ = policy.evaluate(stack(sequence), torch.stack(actions), start_state, starts)
+    evaluated, _ = policy.evaluate_actions(
+        stack(sequence), torch.stack(actions), start_state, starts
+    )
     torch.testing.assert_close(evaluated, torch.stack(log_probs), atol=1e-5, rtol=0)
     # and of other actions: log-probs move with the mean, not only with the action
     other = torch.rand(7, num_players, 2, generator=generator) * 1.8 - 0.9
-    evaluated, _ = policy.evaluate(stack(sequence), other, start_state, starts)
+    evaluated, _ = policy.evaluate_actions(stack(sequence), other, start_state, starts)
     expected = dist.squashed_log_prob(
         action=other, mean=step_means, log_std=policy.action_log_std()
     )
     torch.testing.assert_close(evaluated, expected, atol=1e-5, rtol=0)
 
 
-def test_sampled_log_probs_match_evaluate_even_when_saturated():
+def test_sampled_log_probs_match_evaluate_actions_even_when_saturated():
     policy, _ = build("attention")
     obs, _ = play((3, 3))
     num_players = obs[SELF].shape[0]
@@ -339,7 +341,7 @@ def test_sampled_log_probs_match_evaluate_even_when_saturated():
             obs, policy.initial_state(num_players), generator=generator
         )
         assert action.abs().max() <= 1 - dist.ACTION_EPS
-        evaluated, _ = policy.evaluate(
+        evaluated, _ = policy.evaluate_actions(
             stack([obs]),
             action[None],
             policy.initial_state(num_players),
@@ -431,7 +433,7 @@ def test_sample_entropy_mode_has_gradient_to_the_mean():
     policy, _ = build("attention", entropy="sample")
     obs, _ = play((2, 2))
     num_players = obs[SELF].shape[0]
-    _, entropy = policy.evaluate(
+    _, entropy = policy.evaluate_actions(
         stack([obs]),
         torch.zeros(1, num_players, 2),
         policy.initial_state(num_players),

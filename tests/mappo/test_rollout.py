@@ -1,5 +1,6 @@
-"""`RolloutWorker`: stored data against an env replay, log-probs against `Policy.evaluate` from
-the stored chunk states, game results, opponent switching and kinds, both sides, errors."""
+"""`RolloutWorker`: stored data against an env replay, log-probs against
+`Policy.evaluate_actions` from the stored chunk states, game results, opponent switching and
+kinds, both sides, errors."""
 
 from __future__ import annotations
 
@@ -108,7 +109,7 @@ def evaluate_chunk(
     span = slice(k * traj.chunk_length, (k + 1) * traj.chunk_length)
     h, c = torch.from_numpy(traj.lstm_states[k] if state is None else state)
     with torch.no_grad():
-        log_probs, _ = policy.evaluate(
+        log_probs, _ = policy.evaluate_actions(
             {key: torch.from_numpy(traj.obs[key][span]) for key in OBS_KEYS},
             torch.from_numpy(traj.actions[span]),
             (h, c),
@@ -117,7 +118,7 @@ def evaluate_chunk(
     return log_probs.numpy()
 
 
-def test_log_probs_match_evaluate_from_the_stored_chunk_states() -> None:
+def test_log_probs_match_evaluate_actions_from_the_stored_chunk_states() -> None:
     """Each chunk re-evaluated from its stored LSTM state gives the stored log-probs. Episodes
     (30 steps) end inside chunks and fragments (50 steps) end mid-episode, so this covers the
     resets at episode starts and the states carried across chunks and fragments."""

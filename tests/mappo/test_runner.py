@@ -110,7 +110,7 @@ def test_a_checkpoint_team_is_an_evaluation_opponent(trained, tmp_path: Path) ->
     runner = make_runner(None, eval_opponents=("random", f"start={out}"))
     assert [team.label for team in runner.eval_opponents] == ["random", "start"]
     assert not isinstance(runner.eval_opponents[1].who, str)  # the checkpoint's policy
-    metrics = runner.evaluate(games=3)
+    metrics = runner.evaluate_now(games=3)
     for label in ("random", "start"):
         win, draw, loss = (metrics[M.eval_metric(label, k)] for k in ("win", "draw", "loss"))
         assert win + draw + loss == pytest.approx(1.0)
