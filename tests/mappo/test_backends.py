@@ -1,9 +1,10 @@
 """The contract of the two backends: `LocalRunner` and `RayRunner` run one spec with the same
 checkpoint layout and metric names (Ray adds only its system's own), and a checkpoint of
-either resumes in the other (a run moves from a laptop to a cluster and back)."""
+either resumes in the other: a run moves from a laptop to a cluster and back."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +14,7 @@ import torch
 from football_env.params import EnvParams
 from league import LeagueConfig
 from mappo import metrics as M
-from mappo.checkpoint import latest_checkpoint, load_checkpoint
+from mappo.checkpoint import load_checkpoint
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.distributed import RayRunner, RaySystemConfig
 from mappo.loop import TrainingLoop
@@ -58,58 +59,74 @@ def keys(tree: Any, prefix: str = "") -> set[str]:
     return set().union(*(keys(value, f"{prefix}{key}.") for key, value in tree.items()))
 
 
+PER_MEMBER = ("league/p/", "league/win_rate/", "league/games/")  # + the member's id
+
+
+def names(row: dict[str, float]) -> set[str]:
+    """A row's metric names, those of the league's members by prefix only (members join as
+    the run goes)."""
+    return {next((p for p in PER_MEMBER if key.startswith(p)), key) for key in row}
+
+
+@dataclass
+class Leg:
+    """One backend's part of the chain: its rows, the version it resumed from (None: from
+    scratch) and the checkpoint it saved at its end."""
+
+    history: list[dict[str, float]]
+    resumed_at: int | None
+    saved: Path
+
+
 @pytest.fixture(scope="module")
-def runs(ray_cluster, tmp_path_factory) -> dict[str, tuple[list[dict[str, float]], Path]]:
-    """Two updates of `SPEC` on each backend: their history and their last checkpoint."""
+def chain(ray_cluster, tmp_path_factory) -> dict[str, Leg]:
+    """One run of `SPEC` over both backends: updates 1-2 locally, 3 on Ray (resumed from the
+    local checkpoint), 4 locally again (resumed from Ray's), each leg in a folder of its own
+    (one Ray start for the whole module)."""
     torch.manual_seed(0)
-    done = {}
-    for name in ("local", "ray"):
-        out_dir = tmp_path_factory.mktemp(name)
-        runner = backend(name, out_dir)
+    legs: dict[str, Leg] = {}
+    source: Path | None = None
+    for name, until in (("local", 2), ("ray", 3), ("local again", 4)):
+        out_dir = tmp_path_factory.mktemp(name.replace(" ", "_"))
+        runner = backend(name.split()[0], out_dir)
         try:
-            history = runner.run(iterations=2)
+            resumed_at = None
+            if source is not None:
+                runner.resume(source)
+                resumed_at = runner.version
+            history = runner.run(iterations=until)
+            saved = runner.save()
         finally:
             runner.close()
-        saved = latest_checkpoint(out_dir / "checkpoints")
         assert saved is not None
-        done[name] = (history, saved)
-    return done
+        assert saved.parent == out_dir / "checkpoints"
+        legs[name] = Leg(history, resumed_at, saved)
+        source = saved
+    return legs
 
 
-def test_both_backends_write_the_same_checkpoint_layout(runs) -> None:
-    local, ray_ = (load_checkpoint(runs[name][1]) for name in ("local", "ray"))
+def test_both_backends_write_the_same_checkpoint_layout(chain) -> None:
+    local, ray_ = (load_checkpoint(chain[name].saved) for name in ("local", "ray"))
     assert keys(local) - {"config."} == keys(ray_) - {"config."}
-    assert local["learner"]["version"] == ray_["learner"]["version"] == 2
     assert len(local["workers"]) == len(ray_["workers"]) == SPEC.rollout.num_workers
 
 
-def test_both_backends_log_the_same_metrics_and_ray_only_its_own(runs) -> None:
-    local, ray_ = (set(runs[name][0][-1]) for name in ("local", "ray"))
+def test_both_backends_log_the_same_metrics_and_ray_only_its_own(chain) -> None:
+    local, ray_ = (names(chain[name].history[-1]) for name in ("local", "ray"))
     assert local <= ray_
     assert ray_ - local <= RAY_ONLY
-    for name in ("local", "ray"):  # the schedule's evaluation, in the row of its update
-        history = runs[name][0]
-        assert [row[M.ITERATION] for row in history] == [1, 2]
-        assert history[-1]["eval/random/score"] >= 0.0
-        assert history[-1][M.EVAL_ITERATION] == 2
+    for name in ("local", "ray"):  # the last update's row holds its (final) evaluation
+        last = chain[name].history[-1]
+        assert last["eval/random/score"] >= 0.0
+        assert last[M.EVAL_ITERATION] == last[M.ITERATION]
 
 
-@pytest.mark.parametrize(("first", "then"), [("local", "ray"), ("ray", "local")])
-def test_a_checkpoint_of_either_backend_resumes_in_the_other(runs, first, then, tmp_path):
-    saved = runs[first][1]
-    runner = backend(then, tmp_path)
-    try:
-        runner.resume(saved)
-        assert runner.version == 2
-        assert (
-            runner.learner.state_dict()["agent_steps"]
-            == load_checkpoint(saved)["learner"]["agent_steps"]
-        )
-        history = runner.run(iterations=3)
-        saved_again = runner.save()
-    finally:
-        runner.close()
-    assert [row[M.ITERATION] for row in history] == [3]
-    assert saved_again is not None
-    assert saved_again.parent == tmp_path / "checkpoints"
-    assert load_checkpoint(saved_again)["learner"]["version"] == 3
+def test_a_checkpoint_of_either_backend_resumes_in_the_other(chain) -> None:
+    learners = [load_checkpoint(leg.saved)["learner"] for leg in chain.values()]
+    assert [learner["version"] for learner in learners] == [2, 3, 4]
+    assert chain["ray"].resumed_at == 2
+    assert chain["local again"].resumed_at == 3
+    rows = [[int(row[M.ITERATION]) for row in leg.history] for leg in chain.values()]
+    assert rows == [[1, 2], [3], [4]]  # no update twice, none lost
+    steps = [learner["agent_steps"] for learner in learners]
+    assert steps == [2 * steps[0] // 2, 3 * steps[0] // 2, 4 * steps[0] // 2]
