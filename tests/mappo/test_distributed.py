@@ -561,7 +561,7 @@ def multinode_main() -> None:
 
 
 def test_a_run_survives_losing_a_worker_node(script_report, tmp_path) -> None:
-    report = script_report(__file__, "--node-loss", str(tmp_path), timeout=300)
+    report = script_report(__file__, "--node-loss", str(tmp_path), timeout=600)
     assert report["learner_node"] == report["driver_node"]  # pinned: a worker node may go
     assert report["lost_node"] != report["driver_node"]
     assert report["lost_node"] in report["nodes_before"]

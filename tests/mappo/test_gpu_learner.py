@@ -83,13 +83,13 @@ def fake_gpu_main() -> None:
 
     report: dict[str, dict] = {"auto": {}, "never": {}}
     seen: list[dict[str, float]] = []
-    real_reserve = sys.modules["mappo.distributed.runner"].reserve
+    real_reserve = sys.modules["mappo.distributed.system"].reserve
 
     def spying_reserve(bundles, **kw):
         seen.append(bundles[LEARNER_BUNDLE])
         return real_reserve(bundles, **kw)
 
-    sys.modules["mappo.distributed.runner"].reserve = spying_reserve
+    sys.modules["mappo.distributed.system"].reserve = spying_reserve
     try:
         RayRunner(spec, RaySystemConfig(learner_gpu="auto"))
     except Exception as error:  # the learner actor's constructor error, wrapped by Ray

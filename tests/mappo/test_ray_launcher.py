@@ -41,6 +41,9 @@ TINY = (
 )
 LAUNCHER = (
     "hydra/launcher=ray",
+    # a Ray of the sweep's own, even when another cluster runs on this machine (Ray would
+    # join the newest one, which refuses num_cpus)
+    "hydra.launcher.ray.init.address=local",
     "+hydra.launcher.ray.init.num_cpus=2",  # one job task per CPU of this 2-core machine
     "+hydra.launcher.ray.init.include_dashboard=false",
 )
