@@ -27,6 +27,7 @@ import contextlib
 import csv
 import logging
 import os
+import shlex
 import signal
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -258,8 +259,23 @@ def stopped(settings: TrainSettings, signum: int, *, how: str) -> Stopped:
         saved = "no checkpoint was saved"
     else:
         saved = f"its newest checkpoint is {os.path.relpath(newest, settings.out_dir)}"
-    go_on = f"python -m mappo.train resume={settings.out_dir}"
-    return Stopped(f"stopped by {name} {how}: {saved}; continue with: {go_on}", signum)
+    go_on = shlex.join(["python", "-m", "mappo.train", *run_overrides()])
+    return Stopped(
+        f"stopped by {name} {how}: {saved}; continue with: {go_on} resume={settings.out_dir}",
+        signum,
+    )
+
+
+def run_overrides() -> list[str]:
+    """The command-line overrides this run was started with, but `resume=` and Hydra's own:
+    a resumed run composes its config from its command line again (the checkpoint's
+    weights fit only the network they were made with), so the command to go on repeats them."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return []
+    task = HydraConfig.get().overrides.task
+    return [o for o in task if not o.startswith(("resume=", "hydra.", "+hydra.", "~hydra."))]
 
 
 def initial_weights(source: Path, spec: ExperimentSpec) -> dict[str, Any]:

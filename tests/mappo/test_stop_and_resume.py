@@ -81,7 +81,11 @@ def test_a_stopped_run_saves_its_last_update_and_resumes_in_its_folder(
     assert "Traceback" not in stderr
     (line,) = [ln for ln in stderr.splitlines() if ln.startswith("stopped by")]
     assert line.startswith(f"stopped by {signum.name} after its update in progress: ")
-    assert f"continue with: python -m mappo.train resume={out}" in line
+    # the command to go on repeats the run's own overrides (not Hydra's), then resume=
+    assert "continue with: python -m mappo.train " in line
+    assert " iterations=1000 run.checkpoint_every=100" in line
+    assert "hydra.run.dir" not in line
+    assert line.endswith(f" resume={out}")
     rows = read_history(out)
     last = rows[-1]["iteration"]
     assert [row["iteration"] for row in rows] == list(range(1, last + 1))
