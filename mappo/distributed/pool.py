@@ -157,7 +157,8 @@ class WorkerPool:
                 self._submit(slot)
 
     def _replace(self, slot: int, error: Exception) -> None:
-        cause = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        lines = str(error).strip().splitlines()  # Ray's errors run over several lines
+        cause = lines[0] if lines else type(error).__name__
         log.warning("rollout worker in slot %d died (%s); starting a new one", slot, cause)
         node = self.nodes[slot]
         if node is not None and isinstance(error, ActorUnavailableError):
