@@ -74,6 +74,35 @@ def with_config(payload: dict[str, Any], config: dict[str, Any] | None) -> dict[
     return payload if config is None else {**payload, CONFIG_KEY: config}
 
 
+RUN_DEFINING = ("env", "network", "opponent")  # a resumed run keeps these as they were
+
+
+def resume_conflicts(content: dict[str, Any], config: dict[str, Any]) -> list[str]:
+    """Where `config` (a command's resolved config) differs from the run config saved in
+    `content` in the sections that define the run (`RUN_DEFINING`: the weights fit only
+    their network; the league, its opponent scheme), as `key: saved -> new`, dotted.
+    Empty when they agree or the checkpoint has no config (nothing to compare)."""
+    saved = content.get(CONFIG_KEY)
+    if not isinstance(saved, dict):
+        return []
+    before = _flatten({k: saved.get(k) for k in RUN_DEFINING})
+    after = _flatten({k: config.get(k) for k in RUN_DEFINING})
+    return [
+        f"{key}: {before.get(key)!r} -> {after.get(key)!r}"
+        for key in sorted(before.keys() | after.keys())
+        if before.get(key) != after.get(key)
+    ]
+
+
+def _flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
+    if not isinstance(tree, dict):
+        return {prefix: tree}
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        flat.update(_flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+    return flat
+
+
 def list_checkpoints(directory: str | Path) -> list[Path]:
     """Checkpoint files in `directory`, oldest first."""
     directory = Path(directory)

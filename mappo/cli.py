@@ -63,9 +63,13 @@ def run_command(work: Callable[[], str], *, out_dir: Path | None = None) -> None
 
 
 def _discard(out_dir: Path | None) -> None:
-    """Remove a run folder that holds only Hydra's files and empty logs."""
+    """Remove a run folder that holds only Hydra's files and empty logs; of a resumed run's
+    folder, only the config Hydra wrote for this command (`.hydra/resumed_<time>/`)."""
     if out_dir is None or not out_dir.is_dir():
         return
+    own = _own_config_dir()
+    if own is not None and own.parent.name == HYDRA_DIR:
+        shutil.rmtree(out_dir / own, ignore_errors=True)
     for path in out_dir.rglob("*"):
         if path.is_dir() or HYDRA_DIR in path.relative_to(out_dir).parts:
             continue
@@ -73,3 +77,14 @@ def _discard(out_dir: Path | None) -> None:
             continue
         return
     shutil.rmtree(out_dir, ignore_errors=True)
+
+
+def _own_config_dir() -> Path | None:
+    """Where Hydra wrote this command's config, relative to its output folder (None
+    outside a Hydra app)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return None
+    subdir = HydraConfig.get().output_subdir
+    return None if subdir is None else Path(subdir)

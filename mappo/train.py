@@ -27,8 +27,6 @@ import contextlib
 import csv
 import logging
 import os
-import shlex
-import signal
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
@@ -42,24 +40,17 @@ from omegaconf import DictConfig, OmegaConf
 from football_env.replay.render import render_recording, write_video
 from football_env.replay.viewer import write_viewer
 from mappo import schema
-from mappo.checkpoint import (
-    CONFIG_KEY,
-    CheckpointError,
-    checkpoint_file,
-    latest_checkpoint,
-    load_checkpoint,
-)
-from mappo.cli import Stopped, run_command
+from mappo.checkpoint import checkpoint_file, load_checkpoint
+from mappo.cli import run_command
 from mappo.evaluation.contestants import Contestant
 from mappo.evaluation.games import EvalResult
 from mappo.evaluation.video import record_policy_game, record_policy_match
 from mappo.history import METRICS_FILE, MetricsLog
-from mappo.learner import Learner
 from mappo.loop import Evaluation, Interrupted, Interrupts, LogFn, ProcessesStopped, RunClock
 from mappo.networks.policy import Policy
+from mappo.resume import check_resumable, checkpoint_source, initial_weights, stopped
 from mappo.runner import LocalRunner
 from mappo.schema import TrainSettings
-from mappo.spec import ExperimentSpec
 from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
 
 log = logging.getLogger(__name__)
@@ -164,6 +155,8 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     # a checkpoint that does not load stops the run here, before any process starts
     resume_from = None if settings.resume is None else checkpoint_source(settings.resume)
     resumed = None if resume_from is None else load_checkpoint(resume_from)
+    if resumed is not None:
+        check_resumable(settings, resumed, config)
     torch.manual_seed(spec.seed)  # every part also seeds its own generators from it
     if settings.system.torch_threads is not None:
         torch.set_num_threads(settings.system.torch_threads)
@@ -248,59 +241,6 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
                 VIDEO, out / VIDEO_FILE, iteration, caption=f"policy vs {VIDEO_OPPONENT}"
             )
     return TrainResult(iteration, results, checkpoint, logger.run_dir, videos)
-
-
-def stopped(settings: TrainSettings, signum: int, *, how: str) -> Stopped:
-    """The one line a run stopped by `signum` ends with: what was saved, how to go on."""
-    name = signal.Signals(signum).name
-    checkpoints = settings.out_dir / "checkpoints"
-    newest = latest_checkpoint(checkpoints)
-    if newest is None:
-        saved = "no checkpoint was saved"
-    else:
-        saved = f"its newest checkpoint is {os.path.relpath(newest, settings.out_dir)}"
-    go_on = shlex.join(["python", "-m", "mappo.train", *run_overrides()])
-    return Stopped(
-        f"stopped by {name} {how}: {saved}; continue with: {go_on} resume={settings.out_dir}",
-        signum,
-    )
-
-
-def run_overrides() -> list[str]:
-    """The command-line overrides this run was started with, but `resume=` and Hydra's own:
-    a resumed run composes its config from its command line again (the checkpoint's
-    weights fit only the network they were made with), so the command to go on repeats them."""
-    from hydra.core.hydra_config import HydraConfig
-
-    if not HydraConfig.initialized():
-        return []
-    task = HydraConfig.get().overrides.task
-    return [o for o in task if not o.startswith(("resume=", "hydra.", "+hydra.", "~hydra."))]
-
-
-def initial_weights(source: Path, spec: ExperimentSpec) -> dict[str, Any]:
-    """The learner weights of the checkpoint at `source` (`init_from=`), checked against
-    `spec.network`: the attention networks take any team size, but not other layer sizes."""
-    content = load_checkpoint(checkpoint_source(source))
-    learner = content.get("learner")
-    if not isinstance(learner, dict):
-        raise CheckpointError(f"init_from: {source} holds no learner weights")
-    try:
-        Learner(spec, device="cpu", init=learner)
-    except (KeyError, RuntimeError) as error:
-        trained = content.get(CONFIG_KEY, {}).get("network")
-        first = str(error).strip().splitlines()[0]
-        raise CheckpointError(
-            f"init_from: the weights of {source} do not fit this run's network "
-            f"({spec.network}; they were trained with {trained}): {first}"
-        ) from None
-    return learner
-
-
-def checkpoint_source(path: Path) -> Path:
-    """A checkpoint file or folder; an earlier run's output folder means its checkpoints/."""
-    nested = path / "checkpoints"
-    return nested if path.is_dir() and nested.is_dir() else path
 
 
 # -- the evaluation table ------------------------------------------------------------------

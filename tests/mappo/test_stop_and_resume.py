@@ -176,3 +176,35 @@ def test_a_config_error_leaves_no_run_folder(tmp_path: Path) -> None:
     assert done.returncode == 1
     assert done.stderr.strip().startswith("config error: ppo.lr")
     assert not out.exists()
+
+
+def test_resuming_with_another_network_stops_with_the_command_that_goes_on(
+    two_updates: Path, tmp_path: Path
+) -> None:
+    """`resume=` with a command whose network differs from the run's: one line, before
+    anything starts, naming the difference and the run's own overrides; the folder as it was."""
+    out = copied(two_updates, tmp_path / "run")
+    before = sorted(p.relative_to(out) for p in out.rglob("*"))
+    done = run_train(
+        tmp_path / "cwd", f"resume={out}", "network=feedforward", "iterations=3", check=False
+    )
+    assert done.returncode == 1
+    (line,) = done.stderr.strip().splitlines()
+    assert line.startswith(f"config error: resume={out}: a resumed run keeps its env, network")
+    assert "network.encoder: 'attention' -> 'feedforward'" in line
+    go_on = line.split("; continue with: ", 1)[1].split()
+    assert go_on[:3] == ["python", "-m", "mappo.train"]
+    # the run's own overrides (its network), with this command's others (iterations=3)
+    assert sorted(go_on[3:]) == sorted(
+        [*TINY, "run.checkpoint_every=1", "iterations=3", f"resume={out}"]
+    )
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == before  # nothing added
+    # the command it names goes on
+    subprocess.run(
+        [sys.executable, *go_on[1:], "logger=disabled"],
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    assert [row["iteration"] for row in read_history(out)] == [1, 2, 3]

@@ -24,13 +24,13 @@ from mappo.evaluation.games import EvalResult, evaluate
 from mappo.evaluation.video import record_policy_game, record_policy_match
 from mappo.history import read_history
 from mappo.networks.policy import Policy
+from mappo.resume import checkpoint_source
 from mappo.runner import LocalRunner
 from mappo.schema import TrainSettings
 from mappo.train import (
     CONFIG_DIR,
     EVAL_COLUMNS,
     build_runner,
-    checkpoint_source,
     format_eval_table,
     train,
     write_eval_tables,
