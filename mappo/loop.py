@@ -8,9 +8,10 @@ within the wall-clock budget, and stop cleanly when asked.
 
     history = runner.run(iterations=1000)     # rows as logged; runner.final_evaluation
 
-One row per update goes to `log_fn(metrics, iteration)`. An evaluation measures the policy
-of one update (`Evaluation.iteration`) and is logged in the row of the update during which
-it finished, with `eval/iteration` and `eval/seconds` naming the update it measured (a Ray
+One row per update goes to `hooks.row(metrics, iteration)`, and then `hooks.update` is told
+of the update (`Hooks`: what the caller does). An evaluation measures the policy of one
+update (`Evaluation.iteration`) and is logged in the row of the update during which it
+finished, with `eval/iteration` and `eval/seconds` naming the update it measured (a Ray
 run's evaluations run beside the training; a local run's finish in their own update). The
 last update's row always holds an evaluation of that update, the run's final evaluation
 (`final_evaluation`): the one the schedule made, or one made then.
@@ -19,21 +20,18 @@ last update's row always holds an evaluation of that update, the run's final eva
 final evaluation after it, the budget cannot hold, and no in-training evaluation starts
 that it cannot hold, both estimated from the slowest of the last few.
 
-`Interrupts` turns SIGINT and SIGTERM into a stop after the update in progress (its
-checkpoint written, no evaluation); a second signal stops at once (`Interrupted`).
+`run(stop=...)` stops after the update in progress when `stop()` says so (its checkpoint
+written, no evaluation): `mappo.interrupts` asks it on SIGINT and SIGTERM.
 """
 
 from __future__ import annotations
 
 import logging
-import signal
-import threading
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
 from typing import Any, Protocol
 
 from league.store import SnapshotError
@@ -45,7 +43,24 @@ from mappo.spec import ExperimentSpec
 log = logging.getLogger(__name__)
 
 LogFn = Callable[[dict[str, float], int], None]
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+WeightsFn = Callable[[], dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Hooks:
+    """What the caller of a run does at the loop's moments (`mappo.train` hands these; the
+    loop calls them, the caller never holds the runner for them):
+
+        Hooks(row=logger.log)                       # every row: (metrics, iteration)
+        Hooks(update=lambda iteration, weights: ...)  # after each update's row; `weights()`
+                                                    # fetches that update's policy when asked
+    """
+
+    row: LogFn | None = None
+    update: Callable[[int, WeightsFn], None] | None = None
+
+
+NO_HOOKS = Hooks()
 
 
 @dataclass(frozen=True)
@@ -97,53 +112,6 @@ class Budget:
         if self.minutes is None:
             return True
         return self.seconds() + sum(map(self.estimate, kinds)) <= 60.0 * self.minutes
-
-
-class Interrupted(Exception):
-    """A second stop signal: the run stops at once, in the middle of what it was doing."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-class ProcessesStopped(RuntimeError):
-    """The run's own processes stopped under it after a stop was asked (a SIGTERM sent to
-    the whole process group reaches the embedded Ray cluster's processes too)."""
-
-
-class Interrupts:
-    """SIGINT and SIGTERM while the `with` block runs: the first is remembered (`signum`;
-    the loop stops after the update in progress), a second raises `Interrupted`. Outside
-    the main thread, where Python cannot handle signals, it does nothing."""
-
-    def __init__(self) -> None:
-        self.signum: int | None = None
-        self._previous: dict[int, Any] = {}
-
-    @property
-    def requested(self) -> bool:
-        return self.signum is not None
-
-    def _handle(self, signum: int, frame: FrameType | None) -> None:
-        if self.signum is not None:
-            raise Interrupted(signum)
-        self.signum = signum
-        log.warning(
-            "%s: stopping after the update in progress and saving it (again to stop at once)",
-            signal.Signals(signum).name,
-        )
-
-    def __enter__(self) -> Interrupts:
-        if threading.current_thread() is threading.main_thread():
-            for signum in STOP_SIGNALS:
-                self._previous[signum] = signal.signal(signum, self._handle)
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        for signum, handler in self._previous.items():
-            signal.signal(signum, handler)
-        self._previous = {}
 
 
 class RunClock:
@@ -260,13 +228,13 @@ class TrainingLoop:
         out_dir: str | Path | None = None,
         config: dict[str, Any] | None = None,
         clock: RunClock | None = None,
-        log_fn: LogFn | None = None,
+        hooks: Hooks = NO_HOOKS,
     ) -> None:
         self.spec = spec
         self.checkpoints = Checkpointer(out_dir, keep=spec.run.keep_checkpoints, config=config)
         self.run_config = spec.run
         self.clock = clock or RunClock()
-        self.log_fn = log_fn
+        self.hooks = hooks
         self.iterations: int | None = None  # the run's updates, once `run` is called
         self.budget = Budget(spec.run.max_minutes, self.clock.seconds)
         self.final_evaluation: Evaluation | None = None  # of the last update, after `run`
@@ -294,6 +262,10 @@ class TrainingLoop:
 
     def _finished_evaluations(self, *, wait: bool) -> list[Evaluation]:
         """The evaluations that finished since the last call, oldest first (`wait`: all)."""
+        raise NotImplementedError
+
+    def weights(self) -> dict[str, Any]:
+        """The policy weights of `version` (`Policy.state_dict()`)."""
         raise NotImplementedError
 
     def state_dict(self) -> dict[str, Any]:
@@ -370,7 +342,10 @@ class TrainingLoop:
             metrics.update(finished[-1].metrics())
         if final:
             self.final_evaluation = self._latest_at(iteration)
-        return [*rows, self._log(metrics)]
+        rows.append(self._log(metrics))
+        if self.hooks.update is not None:
+            self.hooks.update(iteration, self.weights)
+        return rows
 
     def _evaluation_due(self, iteration: int) -> bool:
         every = self.run_config.eval_every
@@ -440,6 +415,6 @@ class TrainingLoop:
         return evaluation.metrics()
 
     def _log(self, metrics: dict[str, float]) -> dict[str, float]:
-        if self.log_fn is not None:
-            self.log_fn(metrics, self.version)
+        if self.hooks.row is not None:
+            self.hooks.row(metrics, self.version)
         return metrics

@@ -29,9 +29,10 @@ from mappo.loop import (
     CLOCK_KEY,
     LEAGUE_KEY,
     LEARNER_KEY,
+    NO_HOOKS,
     WORKERS_KEY,
     Evaluation,
-    LogFn,
+    Hooks,
     RunClock,
     TrainingLoop,
 )
@@ -78,8 +79,8 @@ class LocalRunner(TrainingLoop):
     `out_dir`: where checkpoints and league snapshots go (None: nowhere); `config`: the
     resolved run config, saved with every checkpoint; `device`: the learner's; `init`: a
     learner state dict to start the policy and critic from (`Learner`); `clock`: the run's
-    clock (a resumed run sets it from the checkpoint); `log_fn(metrics, iteration)` after
-    every iteration.
+    clock (a resumed run sets it from the checkpoint); `hooks`: what the caller does with
+    every row and after every update (`Hooks`).
     """
 
     def __init__(
@@ -91,9 +92,9 @@ class LocalRunner(TrainingLoop):
         device: str | None = None,
         init: Mapping[str, Any] | None = None,
         clock: RunClock | None = None,
-        log_fn: LogFn | None = None,
+        hooks: Hooks = NO_HOOKS,
     ) -> None:
-        super().__init__(spec, out_dir=out_dir, config=config, clock=clock, log_fn=log_fn)
+        super().__init__(spec, out_dir=out_dir, config=config, clock=clock, hooks=hooks)
         self.learner = Learner(spec, device=device, init=init)
         self.league = LeagueManager(
             make_scheme(spec.opponent, seed=spec.seed, snapshot_dir=self.checkpoints.snapshot_dir)
@@ -166,6 +167,9 @@ class LocalRunner(TrainingLoop):
         return finished
 
     # -- checkpoints ---------------------------------------------------------------------
+
+    def weights(self) -> dict[str, Any]:
+        return self.learner.weights()
 
     def state_dict(self) -> dict[str, Any]:
         """Learner, league, the workers' games in progress and the run's clock: resuming

@@ -46,7 +46,14 @@ from mappo.evaluation.contestants import Contestant
 from mappo.evaluation.games import EvalResult
 from mappo.evaluation.video import record_policy_game, record_policy_match
 from mappo.history import METRICS_FILE, MetricsLog
-from mappo.loop import Evaluation, Interrupted, Interrupts, LogFn, ProcessesStopped, RunClock
+from mappo.interrupts import Interrupted, Interrupts, ProcessesStopped
+from mappo.loop import (
+    NO_HOOKS,
+    Evaluation,
+    Hooks,
+    RunClock,
+    WeightsFn,
+)
 from mappo.networks.policy import Policy
 from mappo.resume import check_resumable, checkpoint_source, initial_weights, stopped
 from mappo.runner import LocalRunner
@@ -105,9 +112,9 @@ class Runner(Protocol):
 def build_runner(
     settings: TrainSettings,
     *,
-    log_fn: LogFn,
+    hooks: Hooks = NO_HOOKS,
     clock: RunClock | None = None,
-    config: dict[str, Any] | None = None,
+    config: Mapping[str, Any] | None = None,
 ) -> Iterator[Runner]:
     """The training system `settings.system.runner` names, writing under `out_dir` (with
     `config`, the resolved run config, in every checkpoint); closed (Ray actors killed) when
@@ -119,11 +126,11 @@ def build_runner(
         log.info("policy and critic start from %s", settings.init_from)
     options: dict[str, Any] = {
         "out_dir": settings.out_dir,
-        "config": config,
+        "config": None if config is None else dict(config),
         "device": settings.system.device,
         "init": init,
         "clock": clock,
-        "log_fn": log_fn,
+        "hooks": hooks,
     }
     if settings.ray is None:
         with LocalRunner(settings.spec, **options) as local:
@@ -175,29 +182,32 @@ def train(settings: TrainSettings, *, config: Mapping[str, Any]) -> TrainResult:
     logger = WandbLogger(settings.logger, name=settings.name, run_config=config, out_dir=out)
     clock = RunClock()  # the run's wall clock; a resumed run goes on from its checkpoint's
     history = MetricsLog(out / METRICS_FILE, clock=clock.seconds)  # whatever logger.mode is
-    trained: list[Runner] = []  # the runner, once built, for the periodic videos
     # videos and replays are drawn from football_env games; a server run has none
     videos = not spec.simulator.on_server
     if not videos:
         log.info("games run on %s: no match videos (watch with rcssmonitor)", spec.simulator.name)
 
-    def log_iteration(metrics: Mapping[str, float], iteration: int) -> None:
+    def log_row(metrics: Mapping[str, float], iteration: int) -> None:
         logger.log(metrics, iteration)
         history.append(metrics, iteration=iteration)
+
+    def record_video(iteration: int, weights: WeightsFn) -> None:
         every = settings.logger.video_every
-        if videos and every and iteration % every == 0 and trained:
-            policy = Policy(spec.network)
-            policy.load_state_dict(trained[0].learner.weights())
-            path = out / "videos" / f"match_{iteration:08d}.mp4"
-            record_policy_match(policy, VIDEO_OPPONENT, params=spec.env, path=path, seed=spec.seed)
-            logger.log_video(VIDEO, path, iteration, caption=f"policy vs {VIDEO_OPPONENT}")
+        if not (videos and every and iteration % every == 0):
+            return
+        policy = Policy(spec.network)
+        policy.load_state_dict(weights())
+        path = out / "videos" / f"match_{iteration:08d}.mp4"
+        record_policy_match(policy, VIDEO_OPPONENT, params=spec.env, path=path, seed=spec.seed)
+        logger.log_video(VIDEO, path, iteration, caption=f"policy vs {VIDEO_OPPONENT}")
 
     with (
         logger,
-        build_runner(settings, log_fn=log_iteration, clock=clock, config=dict(config)) as runner,
+        build_runner(
+            settings, hooks=Hooks(row=log_row, update=record_video), clock=clock, config=config
+        ) as runner,
         Interrupts() as interrupts,  # after Ray's start, which sets handlers of its own
     ):
-        trained.append(runner)
         if resume_from is not None and resumed is not None:
             runner.resume(resumed)
             dropped = history.keep_until(runner.learner.version)

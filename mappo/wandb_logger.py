@@ -1,7 +1,7 @@
 """Weights & Biases logging of a training run: config, metrics, tables, videos.
 
     logger = WandbLogger(WandbConfig(mode="offline"), name="smoke", run_config=config, out_dir=out)
-    runner = LocalRunner(spec, log_fn=logger.log)      # metrics per iteration, step=iteration
+    runner = LocalRunner(spec, hooks=Hooks(row=logger.log))  # every row, step=iteration
     logger.log_table(EVAL_TABLE, columns, rows, iteration)
     logger.log_video(VIDEO, out / "match.mp4", iteration)
     logger.finish()                                    # or use it as a context manager
@@ -156,7 +156,7 @@ class WandbLogger:
         return Path(self.run.dir).parent
 
     def log(self, metrics: Mapping[str, float], iteration: int) -> None:
-        """Scalars at `step=iteration` (the `LocalRunner` `log_fn`), plus the league table."""
+        """Scalars at `step=iteration` (a `Hooks.row`), plus the league table."""
         data: dict[str, Any] = dict(metrics)
         every = self.config.table_every
         rows = league_table_rows(metrics) if every and iteration % every == 0 else []

@@ -34,14 +34,15 @@ from mappo.distributed.pool import Fragment, WorkerPool
 from mappo.distributed.session import LearnerView, node_answers, store_metrics
 from mappo.distributed.system import RayActors
 from mappo.evaluation.contestants import load_eval_opponents
+from mappo.interrupts import ProcessesStopped
 from mappo.loop import (
     CLOCK_KEY,
     LEAGUE_KEY,
     LEARNER_KEY,
+    NO_HOOKS,
     WORKERS_KEY,
     Evaluation,
-    LogFn,
-    ProcessesStopped,
+    Hooks,
     RunClock,
     TrainingLoop,
 )
@@ -71,9 +72,9 @@ class RayRunner(TrainingLoop):
         device: str | None = None,
         init: Mapping[str, Any] | None = None,
         clock: RunClock | None = None,
-        log_fn: LogFn | None = None,
+        hooks: Hooks = NO_HOOKS,
     ) -> None:
-        super().__init__(spec, out_dir=out_dir, config=config, clock=clock, log_fn=log_fn)
+        super().__init__(spec, out_dir=out_dir, config=config, clock=clock, hooks=hooks)
         self.system = system = system or RaySystemConfig()
         self.eval_opponents = load_eval_opponents(spec.run.eval_opponents, spec.simulator)
         self._last_end: float | None = None  # when the previous iteration ended
@@ -194,6 +195,9 @@ class RayRunner(TrainingLoop):
         return self._evaluations.finished(wait=wait) if self._evaluations is not None else []
 
     # -- checkpoints ---------------------------------------------------------------------
+
+    def weights(self) -> dict[str, Any]:
+        return self.learner.weights()
 
     def state_dict(self) -> dict[str, Any]:
         """Learner, league, workers and clock, the layout of `LocalRunner.state_dict`.

@@ -51,6 +51,7 @@ from mappo.distributed.pool import WorkerPool, WorkersLost
 from mappo.distributed.session import StoreUsage, object_store_usage
 from mappo.evaluation.games import evaluate
 from mappo.learner import Learner
+from mappo.loop import Hooks
 from mappo.networks.policy import Policy
 from mappo.rollout import RolloutWorker
 from mappo.runner import WORKERS_KEY, LocalRunner
@@ -369,7 +370,7 @@ def test_slow_evaluations_are_logged_once_naming_the_update_they_measured(ray_cl
     logged: list[tuple[dict[str, float], int]] = []
     spec = make_spec(1, run=run)
     with make_runner(
-        RaySystemConfig(), 1, spec=spec, log_fn=lambda m, i: logged.append((m, i))
+        RaySystemConfig(), 1, spec=spec, hooks=Hooks(row=lambda m, i: logged.append((m, i)))
     ) as runner:
         history = runner.run(iterations=6)
         final = runner.final_evaluation
@@ -423,7 +424,7 @@ def test_killed_worker_is_replaced_and_training_continues(ray_cluster) -> None:
             ray.kill(runner.workers[0])
 
     spec = make_spec(run=RunConfig(eval_every=0))
-    runner = make_runner(RaySystemConfig(), spec=spec, log_fn=kill_first_worker)
+    runner = make_runner(RaySystemConfig(), spec=spec, hooks=Hooks(row=kill_first_worker))
     try:
         history = runner.run(iterations=4)
         assert runner.version == 4

@@ -22,7 +22,7 @@ from mappo.checkpoint import (
 )
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.evaluation.games import evaluate
-from mappo.loop import CLOCK_KEY, Budget, RunClock, run_progress
+from mappo.loop import CLOCK_KEY, Budget, Hooks, RunClock, run_progress
 from mappo.networks.policy import Policy
 from mappo.runner import LocalRunner
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
@@ -165,8 +165,9 @@ def test_resume_from_a_file(trained, tmp_path: Path) -> None:
     assert fresh.league.games_played() == {BOT: 2}
 
 
-def test_log_fn_gets_every_iteration_and_no_out_dir_writes_nothing(tmp_path: Path) -> None:
+def test_hooks_see_every_row_and_update_and_no_out_dir_writes_nothing(tmp_path: Path) -> None:
     logged: list[tuple[dict[str, float], int]] = []
+    updates: list[tuple[int, dict[str, torch.Tensor]]] = []
     spec = ExperimentSpec(
         env=EnvParams.for_team_size(1).replace(episode_length=25),
         network=NET,
@@ -181,12 +182,21 @@ def test_log_fn_gets_every_iteration_and_no_out_dir_writes_nothing(tmp_path: Pat
         spec,
         out_dir=None,
         device="cpu",
-        log_fn=lambda metrics, step: logged.append((metrics, step)),
+        hooks=Hooks(
+            row=lambda metrics, step: logged.append((metrics, step)),
+            update=lambda iteration, weights: updates.append((iteration, weights())),
+        ),
     )
     assert runner.save() is None
     history = runner.run(iterations=2)
     assert [step for _, step in logged] == [1, 2]
     assert [m for m, _ in logged] == history
+    # after each update, that update's policy (the second differs from the first)
+    assert [iteration for iteration, _ in updates] == [1, 2]
+    first, second = (weights for _, weights in updates)
+    assert first.keys() == runner.learner.weights().keys()
+    assert any(not torch.equal(first[k], second[k]) for k in first)
+    assert all(torch.equal(second[k], v) for k, v in runner.learner.weights().items())
     # both sides learn: 2 trajectories of 2 games x 25 steps per iteration
     assert history[1][M.AGENT_STEPS] == 200.0
     # no evaluations on the schedule (eval_every=0); the last row has the final one

@@ -169,7 +169,7 @@ def tiny_settings(tmp_path_factory: pytest.TempPathFactory) -> TrainSettings:
 
 
 def test_build_runner_wires_the_local_runner(tiny_settings):
-    with build_runner(tiny_settings, log_fn=lambda metrics, iteration: None) as runner:
+    with build_runner(tiny_settings) as runner:
         assert isinstance(runner, LocalRunner)
         assert runner.checkpoints.checkpoint_dir == tiny_settings.out_dir / "checkpoints"
         assert runner.spec.env.episode_length == EPISODE
