@@ -3,7 +3,7 @@ on rcssserver 19, the README's first command against the `rcss_2v2_polyak` prese
 
     python benchmarks/rcss_training.py                  # about 6 minutes, rcssserver on PATH
     python benchmarks/rcss_training.py --runs "4 games=experiment=rcss_2v2_polyak \\
-        system.games_per_worker=4:20"           # label=overrides:iterations
+        rollout.games_per_worker=4:20"           # label=overrides:iterations
 
 Each run is `python -m mappo.train <overrides> iterations=N run.eval_every=0
 run.eval_opponents=[] logger=disabled` (no evaluation at all) in a fresh output folder
@@ -38,7 +38,7 @@ from mappo import metrics as M
 
 # label=overrides:iterations; the first is the reference of the "x first" column
 DEFAULT_RUNS = (  # the label ends at the first "="
-    "env:rcss_2v2, 1 game, paper network, 5 epochs=env=rcss_2v2 system.games_per_worker=1:3",
+    "env:rcss_2v2, 1 game, paper network, 5 epochs=env=rcss_2v2 rollout.games_per_worker=1:3",
     "rcss_2v2_polyak: 8 games, laptop network, 2 epochs, hybrid=experiment=rcss_2v2_polyak:20",
 )
 GOAL_FACTOR = 10.0

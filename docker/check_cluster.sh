@@ -79,7 +79,7 @@ done
 step "3 nodes joined with one token"
 
 # 4 rollout workers on 6 CPUs; losing a worker node (2 CPUs) leaves room for 3 of them
-train=(python -m mappo.train experiment=smoke system=cluster system.num_workers=4
+train=(python -m mappo.train experiment=smoke system=cluster rollout.num_workers=4
     "hydra.run.dir=$run_dir")
 log="/tmp/$project.train.log"
 in_head "${train[@]}" iterations=40 >"$log" 2>&1 &

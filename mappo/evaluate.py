@@ -94,8 +94,8 @@ class EvaluateSchema:
 
     name: str = "evaluate"  # names the output folder and the wandb run
     teams: List[str] = field(default_factory=lambda: list(TEAM_REGISTRY))  # noqa: UP006
-    games: int = 500  # per pairing, sides swapped for half
-    team_size: int = 11  # players per side
+    games: int = 500  # per pairing, sides swapped for half (the paper plays 500)
+    team_size: int = 11  # players per side; checkpoints play at this size whatever they trained at
     batch: int = 250  # games played at once (memory grows with it)
     workers: int = 0  # 0: play here; > 0: Ray tasks, at most this many at a time
     address: Optional[str] = None  # noqa: UP045 (Ray: None starts a local cluster, "auto" joins)
@@ -103,7 +103,10 @@ class EvaluateSchema:
     reference: str = "naive"  # the opponent of the team-metrics table
     deterministic: bool = False  # policies play their mean action instead of sampling
     progress: bool = True  # a progress bar with an ETA on stderr
-    torch_threads: int = 1  # of this process; the policies' batched inference is small
+    # torch threads of this process: the policies' batched inference is small, and more
+    # threads only contend with other processes (with two tournaments running, a third on
+    # a 2-core machine took 2.4x as long with torch's default of 2 threads as with 1)
+    torch_threads: int = 1
     out: str = MISSING  # everything is written here
     env: Any = field(default_factory=EnvSchema)  # game settings (team sizes: `team_size`)
     simulator: Any = field(default_factory=SimulatorSchema)  # football_env or rcss

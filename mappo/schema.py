@@ -6,7 +6,8 @@ Two checks stand between a command line and a training run:
    in Hydra's ConfigStore (`defaults: [/schema/<group>@_here_, _self_]`), so `ppo.clipp=0.2`
    or `ppo.lr=fast` fails before anything runs. The schemas are generated from the real
    config dataclasses (`EnvParams`, `NetworkConfig`, `PPOConfig`, `CurriculumConfig`,
-   `RunConfig`, the league configs, `SystemConfig`, `WandbConfig`), so every field of those is
+   `RolloutConfig`, `RunConfig`, the league configs, `SystemConfig`, `RaySystemConfig`,
+   `WandbConfig`), so every field of those is
    a config key with the same default, and a field added there is a key here at once.
    OmegaConf knows fewer types: `Literal[...]` becomes `str` and `X | None` `Optional[X]`.
 2. Values, in `build`: it constructs the real dataclasses, whose `__post_init__` checks
@@ -20,13 +21,13 @@ Groups and where their values go:
 | `env`        | `EnvParams`                     | `EnvParams`                                 |
 | `network`    | `NetworkConfig`                 | `NetworkConfig`                             |
 | `opponent`   | the league config of its `name` | `SelfPlayConfig`, `PolyakConfig`, ...       |
-| `system`     | `SystemConfig` and the worker   | `SystemConfig`, `RolloutConfig` (the worker |
-|              | fields of `RolloutConfig`       | fields) and `RaySystemConfig` when `runner` |
-|              |                                 | is "ray"                                    |
+| `system`     | `SystemConfig`,                 | `SystemConfig`, and `RaySystemConfig` when  |
+|              | `RaySystemConfig`               | `runner` is "ray"                           |
+| `rollout`    | `RolloutConfig`                 | `RolloutConfig`                             |
 | `logger`     | `WandbConfig`                   | `WandbConfig`                               |
 | `ppo`        | `PPOConfig`                     | `PPOConfig`                                 |
 | `curriculum` | `CurriculumConfig`              | `CurriculumConfig`                          |
-| `run`        | `RunConfig`, `both_sides`       | `RunConfig`; `both_sides` `RolloutConfig`'s |
+| `run`        | `RunConfig`                     | `RunConfig`                                 |
 | `simulator`  | `SimulatorConfig`               | `SimulatorConfig` (football_env or rcss)    |
 """
 
@@ -39,7 +40,7 @@ import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, Optional, TypeVar
+from typing import Any, Literal, Optional, TypeVar
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
@@ -54,64 +55,34 @@ from mappo.networks.policy import ACTION_SIZE
 from mappo.players import SERVER_ONLY
 from mappo.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
 from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.system import RaySystemConfig, SystemConfig
 from mappo.wandb_logger import WandbConfig
 from rcss_bridge.env.config import rcss_script
-
-if TYPE_CHECKING:
-    from mappo.distributed import RaySystemConfig
 
 T = TypeVar("T")
 
 SCHEMA_GROUP = "schema"  # ConfigStore group of the schemas (conf/ files name `/schema/<x>`)
 
-RunnerKind = Literal["local", "ray"]
-RUNNERS: tuple[RunnerKind, ...] = ("local", "ray")
+
+RAY_FIELDS = tuple(f.name for f in dataclasses.fields(RaySystemConfig))
+# keys that moved, and where to: an old key on the command line is a one-line error
+MOVED_KEYS = {
+    **{f"system.{k}": f"rollout.{k}" for k in ("num_workers", "games_per_worker")},
+    **{f"system.{k}": f"rollout.{k}" for k in ("fragment_length", "chunk_length")},
+    "run.both_sides": "rollout.both_sides",
+}
 
 
-@dataclass(frozen=True)
-class SystemConfig:
-    """The `system` config group: how many workers, where they and the learner run.
-
-    `runner="local"` wires workers, learner and league in this process (`LocalRunner`);
-    `runner="ray"` runs them as Ray actors (`mappo.distributed.RayRunner`). The group also
-    holds the worker fields of `RolloutConfig` (`ROLLOUT_SYSTEM_FIELDS`: `num_workers`,
-    `games_per_worker`, `fragment_length`, `chunk_length`), declared there only; the Ray
-    fields (`address` .. `worker_timeout_s`) go to `mappo.distributed.RaySystemConfig`, which
-    checks them, and the local runner ignores them.
-    """
-
-    runner: RunnerKind = "local"
-    device: str | None = None  # the learner's torch device; None: cuda if present, else cpu
-    torch_threads: int | None = None  # torch threads of this process; None: torch's default
-    address: str | None = None  # Ray: None starts a cluster here, "auto" joins a running one
-    num_cpus: int | None = None  # Ray: CPUs of a cluster started here; None: the machine's
-    batch_fragments: int | None = None  # Ray: fragments per update; None: num_workers
-    max_policy_lag: int = 4  # Ray: older fragments (in learner versions) are dropped
-    learner_gpu: str = "auto"  # Ray: "auto" (a GPU when the cluster has one), always, never
-    reserve_timeout_s: float | None = None  # Ray: wait this long for free resources; None: ever
-    worker_timeout_s: float | None = 1800.0  # Ray: stop after this long with no fragment at all
-
-    def __post_init__(self) -> None:
-        if self.runner not in RUNNERS:
-            raise ValueError(f"SystemConfig.runner must be one of {RUNNERS}, got {self.runner!r}")
-        if self.torch_threads is not None and self.torch_threads < 1:
-            raise ValueError(
-                f"SystemConfig.torch_threads must be >= 1 or null, got {self.torch_threads}"
-            )
-
-
-RAY_FIELDS = (
-    "address",
-    "num_cpus",
-    "batch_fragments",
-    "max_policy_lag",
-    "learner_gpu",
-    "reserve_timeout_s",
-    "worker_timeout_s",
-)
-# the `RolloutConfig` fields set in the `system` group, and the one set in `run`
-ROLLOUT_SYSTEM_FIELDS = ("num_workers", "games_per_worker", "fragment_length", "chunk_length")
-ROLLOUT_RUN_FIELDS = ("both_sides",)
+def moved_key(overrides: list[str]) -> str | None:
+    """The one-line message for the first override of a key that moved (`MOVED_KEYS`), or
+    None. Checked on the command line before Hydra composes (it would reject the key with
+    its own multi-line error)."""
+    for override in overrides:
+        key = override.lstrip("+~").split("=", 1)[0]
+        if key in MOVED_KEYS:
+            value = override.split("=", 1)[1] if "=" in override else ""
+            return f"{key} is now {MOVED_KEYS[key]} ({MOVED_KEYS[key]}={value})"
+    return None
 
 
 @dataclass(frozen=True)
@@ -137,32 +108,28 @@ class ConfigError(ValueError):
 
 
 def mirror(
-    cls: type, *, exclude: tuple[str, ...] = (), first: dict[str, Any] | None = None
+    *classes: type, exclude: tuple[str, ...] = (), first: dict[str, Any] | None = None
 ) -> type:
-    """A structured-config dataclass with the fields and defaults of dataclass `cls`.
+    """A structured-config dataclass with the fields and defaults of the dataclasses
+    `classes`, in order (one group may configure several).
 
     `exclude` leaves fields out; `first` maps extra field names to defaults placed first.
     """
-    hints = typing.get_type_hints(cls)
     fields: list[tuple[str, Any, Any]] = [
         (name, type(default), dataclasses.field(default=default))
         for name, default in (first or {}).items()
     ]
-    for f in dataclasses.fields(cls):
-        if f.name in exclude:
-            continue
-        if f.default is not dataclasses.MISSING:
-            default = dataclasses.field(default=f.default)
-        else:
-            default = dataclasses.field(default_factory=f.default_factory)
-        fields.append((f.name, _omegaconf_type(hints[f.name]), default))
-    return dataclasses.make_dataclass(f"{cls.__name__}Schema", fields)
-
-
-def defaults(cls: type, names: tuple[str, ...]) -> dict[str, Any]:
-    """The defaults of some fields of dataclass `cls`, for `mirror(..., first=...)`."""
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    return {name: fields[name].default for name in names}
+    for cls in classes:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            if f.name in exclude:
+                continue
+            if f.default is not dataclasses.MISSING:
+                default = dataclasses.field(default=f.default)
+            else:
+                default = dataclasses.field(default_factory=f.default_factory)
+            fields.append((f.name, _omegaconf_type(hints[f.name]), default))
+    return dataclasses.make_dataclass(f"{classes[0].__name__}Schema", fields)
 
 
 def _omegaconf_type(hint: Any) -> Any:
@@ -189,8 +156,9 @@ DERIVED_FIELDS: dict[type, tuple[str, ...]] = {NetworkConfig: ("action_size",)} 
 NetworkSchema = mirror(NetworkConfig, exclude=DERIVED_FIELDS[NetworkConfig])
 PPOSchema = mirror(PPOConfig)
 CurriculumSchema = mirror(CurriculumConfig)
-RunSchema = mirror(RunConfig, first=defaults(RolloutConfig, ROLLOUT_RUN_FIELDS))
-SystemSchema = mirror(SystemConfig, first=defaults(RolloutConfig, ROLLOUT_SYSTEM_FIELDS))
+RolloutSchema = mirror(RolloutConfig)
+RunSchema = mirror(RunConfig)
+SystemSchema = mirror(SystemConfig, RaySystemConfig)
 LoggerSchema = mirror(WandbConfig)
 SimulatorSchema = mirror(SimulatorConfig)
 OPPONENT_SCHEMAS = {name: mirror(cls, first={NAME_KEY: name}) for name, cls in CONFIG_TYPES.items()}
@@ -202,8 +170,13 @@ class TrainSchema:
 
     name: str = "train"  # names the run (output folder, wandb run)
     seed: int = 0
-    iterations: int = 100
+    iterations: int = 100  # learner updates; a resumed run continues up to this number
+    # a checkpoint file, a checkpoints/ folder or an earlier run's output folder: the run
+    # goes on in that folder (hydra.run.dir=<other> for a new one); `auto`: this job's own
+    # folder's newest checkpoint, if any (a sweep run in parts)
     resume: Optional[str] = None  # noqa: UP045 (OmegaConf needs Optional)
+    # the same kinds of source, or a zoo team (zoo:<name>): the policy and critic start from
+    # its weights (optimisers, counters, league fresh), e.g. a 2v2 team trained on at 11v11
     init_from: Optional[str] = None  # noqa: UP045 (OmegaConf needs Optional)
     out_dir: str = MISSING  # `${hydra:runtime.output_dir}`: everything the run writes
     env: Any = MISSING
@@ -213,6 +186,7 @@ class TrainSchema:
     logger: Any = MISSING
     ppo: Any = dataclasses.field(default_factory=PPOSchema)
     curriculum: Any = dataclasses.field(default_factory=CurriculumSchema)
+    rollout: Any = dataclasses.field(default_factory=RolloutSchema)
     run: Any = dataclasses.field(default_factory=RunSchema)
     simulator: Any = dataclasses.field(default_factory=SimulatorSchema)
 
@@ -293,22 +267,18 @@ def build(cfg: DictConfig) -> TrainSettings:
     for key in ("resume", "init_from"):
         if values[key] is not None and not Path(values[key]).exists():
             raise ConfigError(f"{key}: no checkpoint file or folder at {values[key]}")
-    system_values, run_values = values["system"], values["run"]
-    rollout_values = {k: system_values.pop(k) for k in ROLLOUT_SYSTEM_FIELDS}
-    rollout_values.update({k: run_values.pop(k) for k in ROLLOUT_RUN_FIELDS})
-    rollout_paths = {
-        **{k: f"system.{k}" for k in ROLLOUT_SYSTEM_FIELDS},
-        **{k: f"run.{k}" for k in ROLLOUT_RUN_FIELDS},
-    }
     opponent_values = {k: v for k, v in values["opponent"].items() if k != NAME_KEY}
-    system = make_config("system", SystemConfig, system_values)
+    system_values = values["system"]
+    system = make_config(
+        "system", SystemConfig, {k: v for k, v in system_values.items() if k not in RAY_FIELDS}
+    )
     env = make_config("env", EnvParams, values["env"])
     network = make_config("network", NetworkConfig, values["network"])
     ppo = make_config("ppo", PPOConfig, values["ppo"])
     curriculum = make_config("curriculum", CurriculumConfig, values["curriculum"])
     opponent = make_config("opponent", _opponent_type(values["opponent"]), opponent_values)
-    rollout = make_config("system", RolloutConfig, rollout_values, paths=rollout_paths)
-    run = make_config("run", RunConfig, run_values)
+    rollout = make_config("rollout", RolloutConfig, values["rollout"])
+    run = make_config("run", RunConfig, values["run"])
     simulator = make_config("simulator", SimulatorConfig, values["simulator"])
     check_server(simulator)
     network = dataclasses.replace(network, action_size=simulator.action_size)
@@ -335,7 +305,7 @@ def build(cfg: DictConfig) -> TrainSettings:
             seed=values["seed"],
         )
     except ValueError as error:  # parts that do not fit together: both_sides and the sizes
-        raise ConfigError(f"run.both_sides: {error}") from None
+        raise ConfigError(f"rollout.both_sides: {error}") from None
     return TrainSettings(
         name=values["name"],
         iterations=values["iterations"],
@@ -345,7 +315,9 @@ def build(cfg: DictConfig) -> TrainSettings:
         spec=spec,
         system=system,
         logger=make_config("logger", WandbConfig, values["logger"]),
-        ray=_ray_config(system) if system.runner == "ray" else None,
+        ray=make_config("system", RaySystemConfig, {k: system_values[k] for k in RAY_FIELDS})
+        if system.runner == "ray"
+        else None,
     )
 
 
@@ -392,17 +364,6 @@ def check_server(simulator: SimulatorConfig) -> None:
         simulator.find_server()
     except ValueError as error:
         raise ConfigError(f"simulator.{error}") from None
-
-
-def _ray_config(system: SystemConfig) -> RaySystemConfig:
-    try:
-        from mappo.distributed import RaySystemConfig
-    except ImportError as error:
-        raise ConfigError(
-            f"system.runner: 'ray' needs mappo.distributed, which cannot be imported ({error}); "
-            "use system=local"
-        ) from None
-    return make_config("system", RaySystemConfig, {k: getattr(system, k) for k in RAY_FIELDS})
 
 
 def _opponent_type(values: Mapping[str, Any]) -> Callable[..., SchemeConfig]:

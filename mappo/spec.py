@@ -14,15 +14,13 @@
 | `ppo`        | `PPOConfig`        | `ppo.*`                                             |
 | `curriculum` | `CurriculumConfig` | `curriculum.*`                                      |
 | `opponent`   | a league config    | `opponent.*`                                        |
-| `rollout`    | `RolloutConfig`    | `system.num_workers`, `system.games_per_worker`,    |
-|              |                    | `system.fragment_length`, `system.chunk_length`,    |
-|              |                    | `run.both_sides`                                    |
+| `rollout`    | `RolloutConfig`    | `rollout.*` (workers, games, fragments, both sides) |
 | `run`        | `RunConfig`        | `run.*` (evaluations, checkpoints, the budget)      |
 | `simulator`  | `SimulatorConfig`  | `simulator.*`                                       |
 | `seed`       | int                | `seed`                                              |
 
-Where the learner runs (`device`) and how the Ray system is laid out (`RaySystemConfig`) are
-not part of the experiment: the same spec runs on a laptop or a cluster.
+Where the learner runs (`device`) and how the Ray system is laid out (`system.*`:
+`mappo.system`) are not part of the experiment: the same spec runs on a laptop or a cluster.
 """
 
 from __future__ import annotations

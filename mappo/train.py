@@ -27,6 +27,7 @@ import contextlib
 import csv
 import logging
 import os
+import sys
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
@@ -361,4 +362,6 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    if (moved := schema.moved_key(sys.argv[1:])) is not None:
+        sys.exit(f"config error: {moved}")
     main()

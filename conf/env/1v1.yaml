@@ -4,10 +4,4 @@ defaults:
   - _self_
 
 team_sizes: [1, 1]
-episode_length: 400
 spawn: random  # anywhere in the own half (formations exist for 11 a side only)
-ball_spawn: random
-shaping: true  # the curriculum switches it off for good once the team scores often
-goal_reward: 1.0
-ball_reward_weight: 0.1  # times the ball's velocity towards the opponents' goal
-player_reward_weight: 0.05  # times the player's velocity towards the ball

@@ -13,10 +13,6 @@ defaults:
 name: ablation_feedforward
 iterations: 10000
 
-system:
-  num_workers: 10
-  fragment_length: 400
-
 ppo:
   clip: 0.1
   epochs: 5
@@ -26,3 +22,7 @@ run:
   eval_games: 100
   checkpoint_every: 50
   keep_checkpoints: 5
+
+rollout:
+  num_workers: 10
+  fragment_length: 400

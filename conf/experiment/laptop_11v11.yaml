@@ -63,11 +63,13 @@ ppo:
 curriculum:
   threshold: 1.0  # shaping stays on for the whole run (see laptop_2v2)
 
-system:
+rollout:
   num_workers: 2  # one after the other in one process: two opponents per update
   games_per_worker: 24
   fragment_length: 100
   chunk_length: 25
+
+system:
   device: cpu
   torch_threads: 1
 

@@ -33,11 +33,13 @@ ppo:
 curriculum:
   threshold: 1.0  # shaping stays on for the whole run (see laptop_2v2)
 
-system:
+rollout:
   num_workers: 1
   games_per_worker: 128  # see above
   fragment_length: 100
   chunk_length: 25
+
+system:
   device: cpu
   torch_threads: 1
 

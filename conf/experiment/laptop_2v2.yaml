@@ -50,11 +50,13 @@ ppo:
 curriculum:
   threshold: 1.0  # shaping stays on for the whole run (no window can score in > 100 %)
 
-system:
+rollout:
   num_workers: 1
   games_per_worker: 128
   fragment_length: 100
   chunk_length: 25
+
+system:
   device: cpu
   torch_threads: 1
 

@@ -42,11 +42,13 @@ curriculum:
   window: 100
   count: all  # every training game is against a policy
 
-system:
+rollout:
   num_workers: 1
   games_per_worker: 128
   fragment_length: 100
   chunk_length: 25
+
+system:
   device: cpu
   torch_threads: 1
 

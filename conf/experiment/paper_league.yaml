@@ -15,10 +15,6 @@ defaults:
 name: paper_league
 iterations: 10000
 
-system:
-  num_workers: 10
-  fragment_length: 400  # one full episode per fragment
-
 ppo:
   clip: 0.1
   epochs: 5
@@ -28,3 +24,7 @@ run:
   eval_games: 100
   checkpoint_every: 50
   keep_checkpoints: 5
+
+rollout:
+  num_workers: 10
+  fragment_length: 400  # one full episode per fragment

@@ -22,11 +22,6 @@ iterations: 10000
 simulator:
   action_mode: hybrid
 
-system:
-  num_workers: 10
-  games_per_worker: 2  # servers per worker, stepped together
-  fragment_length: 400  # one full episode per fragment
-
 ppo:
   clip: 0.1
   epochs: 5
@@ -37,3 +32,8 @@ run:
   eval_opponents: [rcss_naive]
   checkpoint_every: 50
   keep_checkpoints: 5
+
+rollout:
+  num_workers: 10
+  games_per_worker: 2  # servers per worker, stepped together
+  fragment_length: 400  # one full episode per fragment

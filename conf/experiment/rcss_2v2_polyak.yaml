@@ -35,11 +35,13 @@ ppo:
 curriculum:
   threshold: 1.0  # shaping (and with it the skipped set pieces) stays on, as in laptop_2v2
 
-system:
+rollout:
   num_workers: 1
   games_per_worker: 8  # 8 servers, each running its cycle while the others are sent to
   fragment_length: 100
   chunk_length: 25
+
+system:
   device: cpu
   torch_threads: 1
 

@@ -43,11 +43,13 @@ ppo:
 curriculum:
   threshold: 1.0  # shaping stays on
 
-system:
+rollout:
   num_workers: 1
   games_per_worker: 8
   fragment_length: 100
   chunk_length: 25
+
+system:
   device: cpu
   torch_threads: 1
 

@@ -28,11 +28,13 @@ ppo:
   num_minibatches: 8
   entropy_coef: 0.0
 
-system:
+rollout:
   num_workers: 2
   games_per_worker: 16
   fragment_length: 100  # a quarter episode per update; episodes go on across updates
   chunk_length: 25
+
+system:
   device: cpu
   torch_threads: 1  # small networks run fastest on one thread
 

@@ -4,10 +4,3 @@ defaults:
   - /schema/logger@_here_
   - _self_
 
-mode: offline
-project: football-marl
-entity: null
-group: null
-tags: []
-table_every: 10  # iterations between league win-rate tables
-video_every: 0  # iterations between match videos (policy vs naive); 0: only at the end

@@ -5,9 +5,3 @@ defaults:
   - _self_
 
 mode: online
-project: football-marl
-entity: null  # your wandb user or team; null: your default entity
-group: null
-tags: []
-table_every: 10  # iterations between league win-rate tables
-video_every: 0  # iterations between match videos (policy vs naive); 0: only at the end

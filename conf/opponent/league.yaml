@@ -5,10 +5,3 @@ defaults:
   - _self_
 
 name: league
-snapshot_every: 10  # a snapshot joins every this many learner iterations
-psi: 2.0  # >= 0; 0 samples uniformly
-window: 1000  # w_i is over each opponent's last `window` games
-min_games: 100  # w_i is held at 0.5 until this many games are played
-max_size: null  # most snapshots kept (the oldest leaves); null: no limit
-include_latest: false  # the latest policy is a member too (self-play games)
-handcrafted: []  # fixed members from football_env.teams, e.g. [random, naive]

@@ -8,9 +8,6 @@ defaults:
   - _self_
 
 name: league
-snapshot_every: 10
-psi: 2.0
-window: 1000
 min_games: 20
 max_size: 20  # the oldest snapshot leaves: the bots keep a share of the games
 include_latest: true

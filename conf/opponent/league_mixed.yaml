@@ -6,10 +6,6 @@ defaults:
   - _self_
 
 name: league
-snapshot_every: 10
-psi: 2.0
-window: 1000
 min_games: 20
-max_size: null
 include_latest: true
 handcrafted: [random, naive]

@@ -4,4 +4,3 @@ defaults:
   - _self_
 
 name: self_play
-window: 1000  # games in the logged win rate of the latest policy against itself

@@ -1,20 +1,13 @@
+# @package _global_
 # Rollout workers, learner and league as Ray actors (mappo.distributed.RayRunner) on a running
 # cluster: `ray start --head` (and `ray start --address=<head>` on more nodes) first.
+# The Ray keys (system.address .. system.worker_timeout_s): mappo/system.py, RaySystemConfig.
 defaults:
-  - /schema/system@_here_
+  - /schema/system@system
   - _self_
 
-runner: ray
-address: auto  # join the running cluster; null: start one in this process
-num_cpus: null  # CPUs of a cluster started here (address null); null: the machine's
-num_workers: 10  # rollout worker actors, one CPU each
-games_per_worker: 16  # games each worker plays at once (one batched forward pass per team)
-fragment_length: 400  # steps per trajectory fragment (400: one full episode)
-chunk_length: 25  # steps per recurrent training chunk; divides fragment_length
-batch_fragments: null  # fragments per learner update; null: num_workers
-max_policy_lag: 4  # fragments collected more than this many versions ago are dropped
-learner_gpu: auto  # auto: a GPU when the cluster has one; always; never
-reserve_timeout_s: null  # seconds to wait while other jobs hold the CPUs; null: wait
-worker_timeout_s: 1800  # stop when no worker delivers a fragment this long (lost nodes); null: wait
-device: null  # the learner's torch device; null: cuda with a GPU, else cpu
-torch_threads: null  # torch threads of the driver process; null: torch's default
+system:
+  runner: ray
+  address: auto  # join the running cluster; null: start one in this process
+rollout:
+  num_workers: 10  # rollout worker actors, one CPU each (the paper's 10)

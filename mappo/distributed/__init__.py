@@ -31,7 +31,6 @@ object store instead of filling it with fragments that would age out.
 """
 
 from mappo.distributed.config import (
-    RaySystemConfig,
     learner_num_gpus,
     select_batch,
     split_cpus,
@@ -39,6 +38,7 @@ from mappo.distributed.config import (
 from mappo.distributed.runner import RayRunner
 from mappo.distributed.session import LearnerView, connect
 from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
+from mappo.system import RaySystemConfig
 
 __all__ = [
     "DROPPED_FRAGMENTS",

@@ -46,10 +46,10 @@ from ray.util.scheduling_strategies import (
 
 from mappo.distributed.config import (
     RESOURCE_STEP,
-    RaySystemConfig,
     learner_num_gpus,
     split_cpus,
 )
+from mappo.system import RaySystemConfig
 
 log = logging.getLogger(__name__)
 

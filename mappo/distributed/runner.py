@@ -28,7 +28,6 @@ from mappo.distributed.actors import (
     Published,
     UpdateResult,
 )
-from mappo.distributed.config import RaySystemConfig
 from mappo.distributed.evaluations import EvaluationTasks
 from mappo.distributed.pool import Fragment, WorkerPool
 from mappo.distributed.session import LearnerView, node_answers, store_metrics
@@ -49,6 +48,7 @@ from mappo.loop import (
 from mappo.metrics import POLICY_LAG_MAX
 from mappo.runner import load_worker_states, merge_worker_metrics
 from mappo.spec import ExperimentSpec
+from mappo.system import RaySystemConfig
 
 log = logging.getLogger(__name__)
 

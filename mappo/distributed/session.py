@@ -14,8 +14,8 @@ from ray.actor import ActorHandle
 
 from mappo import metrics as M
 from mappo.distributed.actors import Published
-from mappo.distributed.config import RaySystemConfig
 from mappo.distributed.pool import Fragment
+from mappo.system import RaySystemConfig
 
 log = logging.getLogger(__name__)
 

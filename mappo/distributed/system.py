@@ -24,7 +24,6 @@ from ray.util.placement_group import PlacementGroup
 
 from league import make_scheme
 from mappo.distributed.actors import Published, start_league, start_learner, start_rollout_worker
-from mappo.distributed.config import RaySystemConfig
 from mappo.distributed.pool import WorkerPool
 from mappo.distributed.reservation import (
     LEARNER_BUNDLE,
@@ -38,6 +37,7 @@ from mappo.distributed.reservation import (
 )
 from mappo.distributed.session import connect
 from mappo.spec import ExperimentSpec
+from mappo.system import RaySystemConfig
 
 log = logging.getLogger(__name__)
 

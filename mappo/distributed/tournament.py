@@ -18,8 +18,8 @@ from typing import Any, TypeVar
 import ray
 
 from mappo.distributed.actors import as_task
-from mappo.distributed.config import RaySystemConfig
 from mappo.distributed.session import connect
+from mappo.system import RaySystemConfig
 
 Chunk = TypeVar("Chunk")
 

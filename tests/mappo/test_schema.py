@@ -22,8 +22,9 @@ from league import FixedConfig, LeagueConfig, PolyakConfig, SelfPlayConfig
 from mappo import schema
 from mappo.config import NetworkConfig, PPOConfig
 from mappo.curriculum import CurriculumConfig
-from mappo.schema import ConfigError, SystemConfig, TrainSettings
+from mappo.schema import ConfigError, TrainSettings
 from mappo.spec import RolloutConfig, RunConfig
+from mappo.system import RaySystemConfig, SystemConfig
 from mappo.train import CONFIG_DIR
 from mappo.wandb_logger import WandbConfig
 
@@ -169,17 +170,17 @@ def test_groups_set_what_they_promise(hydra_context):
     assert local.system.runner == "local"
     assert local.ray is None
     cfg = composed("system=cluster")
-    assert (cfg.system.runner, cfg.system.address, cfg.system.num_workers) == ("ray", "auto", 10)
+    assert (cfg.system.runner, cfg.system.address, cfg.rollout.num_workers) == ("ray", "auto", 10)
     assert cfg.system.learner_gpu == "auto"
 
 
-def test_system_worker_fields_reach_the_rollout_config(hydra_context):
+def test_rollout_keys_reach_the_rollout_config(hydra_context):
     built = settings(
-        "system.num_workers=3",
-        "system.games_per_worker=8",
-        "system.fragment_length=100",
-        "system.chunk_length=20",
-        "run.both_sides=true",
+        "rollout.num_workers=3",
+        "rollout.games_per_worker=8",
+        "rollout.fragment_length=100",
+        "rollout.chunk_length=20",
+        "rollout.both_sides=true",
         "run.eval_games=7",
     )
     assert built.spec.rollout == RolloutConfig(
@@ -198,10 +199,10 @@ def test_smoke_is_small_and_paper_presets_are_11v11_on_ten_workers(hydra_context
     for preset in (*paper, "rcss_11v11_polyak"):
         cfg = composed(f"experiment={preset}")
         assert list(cfg.env.team_sizes) == [11, 11]
-        assert cfg.system.num_workers == 10
+        assert cfg.rollout.num_workers == 10
         assert cfg.system.runner == "ray"
         assert cfg.system.learner_gpu == "auto"
-        assert cfg.system.fragment_length == 400
+        assert cfg.rollout.fragment_length == 400
         assert (cfg.ppo.clip, cfg.ppo.epochs) == (0.1, 5)
     assert composed("experiment=paper_league").opponent.psi == 2.0
     assert composed("experiment=paper_polyak").opponent.alpha == 0.01
@@ -276,34 +277,43 @@ def test_every_preset_takes_every_opponent(hydra_context, preset):
         (NetworkConfig, schema.NetworkSchema, ()),
         (PPOConfig, schema.PPOSchema, ()),
         (CurriculumConfig, schema.CurriculumSchema, ()),
-        (SystemConfig, schema.SystemSchema, schema.ROLLOUT_SYSTEM_FIELDS),
+        (SystemConfig, schema.SystemSchema, RaySystemConfig),
         (WandbConfig, schema.LoggerSchema, ()),
-        (RunConfig, schema.RunSchema, schema.ROLLOUT_RUN_FIELDS),
+        (RolloutConfig, schema.RolloutSchema, ()),
+        (RunConfig, schema.RunSchema, ()),
         (LeagueConfig, schema.OPPONENT_SCHEMAS["league"], ()),
         (PolyakConfig, schema.OPPONENT_SCHEMAS["polyak"], ()),
     ],
 )
 def test_schema_has_every_field_and_default_of_its_dataclass(real, schema_type, also):
-    """Every field of `real` but those set from other keys, and the `RolloutConfig` fields
-    its group also holds."""
+    """Every field of `real` but those set from other keys, and those of the other
+    dataclass its group also configures (`also`), each once."""
 
-    def defaults(cls: type, names: tuple[str, ...] | None = None) -> dict:
+    def defaults(cls: type) -> dict:
         return {
             f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
             for f in dataclasses.fields(cls)
-            if names is None or f.name in names
         }
 
-    expected = {**defaults(real), **defaults(RolloutConfig, also)}
+    expected = {**defaults(real), **(defaults(also) if also else {})}
     for derived in schema.DERIVED_FIELDS.get(real, ()):
         del expected[derived]
     got = {f.name: f.default for f in dataclasses.fields(schema_type) if f.name != "name"}
     assert got == expected
 
 
-def test_every_rollout_field_has_one_group():
-    fields = schema.ROLLOUT_SYSTEM_FIELDS + schema.ROLLOUT_RUN_FIELDS
-    assert sorted(fields) == sorted(f.name for f in dataclasses.fields(RolloutConfig))
+def test_a_key_that_moved_is_a_one_line_error_naming_the_new_one(tmp_path):
+    for old, new in schema.MOVED_KEYS.items():
+        done = subprocess.run(
+            [sys.executable, "-m", "mappo.train", f"{old}=8", "iterations=1"],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert done.returncode == 1
+        assert done.stderr.strip() == f"config error: {old} is now {new} ({new}=8)"
+    assert list(tmp_path.iterdir()) == []  # stopped before Hydra made a run folder
 
 
 def test_omegaconf_types_of_the_annotations():
@@ -321,15 +331,11 @@ def test_opponent_schemas_carry_their_name():
         assert node().name == name
 
 
-def test_ray_fields_default_like_the_ray_system_config():
-    if not ray_available():
-        pytest.skip("mappo.distributed is not importable")
-    from mappo.distributed import RaySystemConfig
-
-    system = SystemConfig()
-    ray = RaySystemConfig()
-    for key in schema.RAY_FIELDS:
-        assert getattr(system, key) == getattr(ray, key), key
+def test_the_ray_keys_reach_the_ray_system_config(hydra_context):
+    built = settings("system=ray_local", "system.max_policy_lag=2", "system.num_cpus=3")
+    assert built.ray == RaySystemConfig(max_policy_lag=2, num_cpus=3)
+    assert built.system == SystemConfig(runner="ray")
+    assert settings("system.max_policy_lag=2").ray is None  # the local runner has no Ray
 
 
 # -- errors ------------------------------------------------------------------------------
@@ -353,10 +359,10 @@ def test_ray_fields_default_like_the_ray_system_config():
         (["ppo.clip=0"], r"^ppo\.clip: PPOConfig\.clip must be > 0"),
         (["curriculum.threshold=2"], r"^curriculum\.threshold: .*\[0, 1\]"),
         (
-            ["system.fragment_length=30"],
-            r"^system\.fragment_length, system\.chunk_length: .* must be a multiple of",
+            ["rollout.fragment_length=30"],
+            r"^rollout\.fragment_length, rollout\.chunk_length: .* must be a multiple of",
         ),
-        (["system.num_workers=0"], r"^system\.num_workers: .*positive int"),
+        (["rollout.num_workers=0"], r"^rollout\.num_workers: .*positive int"),
         (["system.runner=slurm"], r"^system\.runner: .*\('local', 'ray'\)"),
         (["logger.mode=loud"], r"^logger\.mode: .*\('offline', 'online', 'disabled'\)"),
         (["iterations=0"], r"^iterations must be a positive integer"),
@@ -516,3 +522,62 @@ def test_a_server_team_as_the_fixed_opponent(hydra_context, fake_server, monkeyp
     monkeypatch.chdir(EXAMPLE_TEAM.parents[2])  # a relative path, from where the run starts
     built = settings(*server, "opponent.team=ext:examples/rcss_naive_team/start.sh")
     assert built.spec.opponent == FixedConfig(team=f"ext={EXAMPLE_TEAM}")
+
+
+def restated_defaults(values: dict, node: type, where: str) -> list[str]:
+    """The keys of `values` (nested sections too) equal to their default in schema `node`."""
+    found = []
+    for f in dataclasses.fields(node):
+        if f.name not in values or f.name == "name":
+            continue
+        value = values[f.name]
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        if dataclasses.is_dataclass(default) and isinstance(value, dict):
+            found += restated_defaults(value, type(default), f"{where}{f.name}.")
+        elif value == (list(default) if isinstance(default, tuple) else default):
+            found.append(f"{where}{f.name}")
+    return found
+
+
+def opponent_name(path: Path) -> str:
+    """The `name` an opponent option sets, or the option it extends sets."""
+    import yaml
+
+    values = yaml.safe_load(path.read_text())
+    if "name" in values:
+        return values["name"]
+    (base,) = [d for d in values["defaults"] if d != "_self_" and not d.startswith("/")]
+    return opponent_name(path.parent / f"{base.split('@')[0]}.yaml")
+
+
+def test_no_config_file_restates_a_default_of_its_schema():
+    """The dataclasses hold the defaults once: a group option and the primary configs set
+    only what differs (the experiment presets may restate one to undo a group's value)."""
+    import yaml
+
+    from mappo.evaluate import EvaluateSchema
+
+    conf = Path(CONFIG_DIR)
+    files = {conf / "config.yaml": schema.TrainSchema, conf / "evaluate.yaml": EvaluateSchema}
+    groups = {
+        "env": schema.EnvSchema,
+        "network": schema.NetworkSchema,
+        "system": schema.SystemSchema,
+        "logger": schema.LoggerSchema,
+    }
+    restated = []
+    for path, node in files.items():
+        restated += restated_defaults(yaml.safe_load(path.read_text()), node, f"{path.name}: ")
+    sections = {**groups, "simulator": schema.SimulatorSchema, "rollout": schema.RolloutSchema}
+    for group in (*groups, "opponent"):
+        for path in sorted((conf / group).glob("*.yaml")):
+            values = yaml.safe_load(path.read_text())
+            where = f"{group}/{path.name}: "
+            if path.read_text().startswith("# @package _global_"):  # sections of the top level
+                for key, section in values.items():
+                    if key != "defaults":
+                        restated += restated_defaults(section, sections[key], f"{where}{key}.")
+                continue
+            node = groups.get(group) or schema.OPPONENT_SCHEMAS[opponent_name(path)]
+            restated += restated_defaults(values, node, where)
+    assert restated == []

@@ -21,8 +21,8 @@ from mappo.history import read_history
 
 RAY = (  # the Ray runner on the embedded cluster: 2 worker actors
     "system=ray_local",
-    "system.num_workers=2",
-    "system.games_per_worker=2",
+    "rollout.num_workers=2",
+    "rollout.games_per_worker=2",
 )
 
 

@@ -12,9 +12,9 @@ EPISODE = 50  # steps per episode of the tiny runs
 TINY = (
     "experiment=smoke",
     "system=local",  # RayRunner has its own tests (test_distributed.py); these stay in-process
-    "system.num_workers=1",
-    "system.games_per_worker=4",
-    f"system.fragment_length={EPISODE}",
+    "rollout.num_workers=1",
+    "rollout.games_per_worker=4",
+    f"rollout.fragment_length={EPISODE}",
     f"env.episode_length={EPISODE}",
     "run.eval_games=4",
 )
