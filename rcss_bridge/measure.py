@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
             missed += infos["home_0"][MISSED_CYCLES]
             truth = game.truth
             assert truth is not None
-            for p, localiser in enumerate(game.localisers):
+            for p, localiser in enumerate(game.players.localisers):
                 pose = localiser.pose
                 if pose is not None:
                     position.append(math.dist((pose.x, pose.y), truth.pos[p]))

@@ -37,8 +37,7 @@ from rcss_bridge.perception.localisation import (
     normalize_angle,
 )
 from rcss_bridge.protocol.landmarks import LANDMARKS
-from rcss_bridge.protocol.messages import Message, See, SenseBody, Side
-from rcss_bridge.server.clients import latest
+from rcss_bridge.protocol.messages import Message, See, SenseBody, Side, latest
 
 # player_size 0.3 + kickable_margin 0.7 + ball_size 0.085 of player_type 0, a little less
 KICKABLE_DISTANCE = 1.0

@@ -9,29 +9,22 @@
 Players are home (the left team, unums 1..N) then away; one `step` is one server cycle.
 What happens in a step, in order:
 
-1. each player's action becomes one body command (`contract.policy_io`); the trainer sends
-   what the previous cycle left to do (putting the ball back in play after a set piece)
-2. the server runs the cycle; the trainer's `see_global` is the true state, each player's
-   `sense_body` and `see` update its `Localiser` (the turn it was sent is passed on) and, for
-   `vision="see"`, what it knows of the others
+1. each player's action becomes one body command; the trainer sends what the previous cycle
+   left to do (putting the ball back in play after a set piece)
+2. the server runs the cycle; the trainer's `see_global` is the true state, and each
+   player's messages feed its own estimates (`GamePlayers`)
 3. rewards from the true state and the referee's goal calls; after a goal the trainer sets up
    a kick-off in one more cycle (players idle), so the step returns the kick-off, as
    football_env does
-4. the observations (`rcss_bridge.contract.policy_io`) of both teams and the critic's global states
+4. the observations of both teams and the critic's global states
 
 `step` is `send` then `receive`: `RCSSVectorEnv` sends every game's commands before it waits
 for any, so the servers run their cycles at the same time.
 
-A side that `RcssEnvConfig.scripted` names is played by that scripted team (`NaivePlayer`,
-deciding from its own messages of the last cycle): its rows of `actions` are ignored.
-`played [P, 2]` holds the football_env `[move, rotate]` equivalents of every command the
-last step sent, a scripted side's included.
-
-A side named `"ext=/path/to/start.sh"` is an external RoboCup team (`ExternalTeam`): its own
-program, launched against this server when the clients connect (and again after a restart),
-stopped by `close` and after a failure. The trainer places its players at every kick-off
-like any others; the env sees them only in the trainer's true state, so that side's
-observations are not its players' views and its `played` rows are zero.
+A scripted side (`RcssEnvConfig.scripted`) is played by `NaivePlayer`s: its rows of
+`actions` are ignored. An external team (`"ext=/path/to/start.sh"`, `ExternalTeam`) runs as
+its own program against this server, which the trainer places at kick-offs like any others;
+the env sees it only in the true state, and its `played` rows are zero.
 
 Failures: a dead server, a timeout or a refused datagram ends the episode (`GameStep.failed`
 says why, with the last observations and zero rewards); `reset` then restarts the server on
@@ -51,7 +44,6 @@ import numpy as np
 from football_env.observation import GlobalState, Observation
 from rcss_bridge.contract import actions as A
 from rcss_bridge.contract.episode import (
-    Placement,
     RefereeCalls,
     goal_rewards,
     play_mode,
@@ -65,22 +57,18 @@ from rcss_bridge.contract.episode import (
 )
 from rcss_bridge.contract.frames import Scales
 from rcss_bridge.contract.observe import Truth, truth_from_view
-from rcss_bridge.contract.policy_io import player_command, team_observation
 from rcss_bridge.env.config import RcssEnvConfig
-from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.perception.localisation import Localiser, polar_offset
-from rcss_bridge.perception.see import SeenWorld, seen_world
+from rcss_bridge.env.players import GamePlayers
 from rcss_bridge.protocol import commands
-from rcss_bridge.protocol.messages import Message, See, SeeGlobal, SenseBody, Side
+from rcss_bridge.protocol.messages import SeeGlobal, latest
 from rcss_bridge.protocol.playmodes import PlayMode
-from rcss_bridge.server.clients import RcssMissedCycle, RcssTimeout, SyncClients, latest
+from rcss_bridge.server.clients import RcssMissedCycle, RcssTimeout, SyncClients
 from rcss_bridge.server.endpoint import ClientEndpoint
 from rcss_bridge.server.external import ExternalTeam
 from rcss_bridge.server.process import RcssError, RcssServer
 
 logger = logging.getLogger(__name__)
 
-SIDES: tuple[Side, Side] = ("l", "r")
 FAILURES = (RcssError, OSError)  # RcssServerDied, RcssTimeout, RcssDisconnected, socket errors
 
 
@@ -115,43 +103,16 @@ class RcssGame:
         self.params = self.config.params
         self.server = RcssServer(self.config.server)  # RcssBinaryNotFound without a binary
         self.clients: SyncClients | None = None
-        n_home, n_away = self.params.team_sizes
-        home, away = self.config.teams
-        self.keys = [(home, u) for u in range(1, n_home + 1)] + [
-            (away, u) for u in range(1, n_away + 1)
-        ]
-        self.n_players = n_home + n_away
-        self.members = (np.arange(n_home), np.arange(n_home, self.n_players))
+        self.players = GamePlayers(self.config)
+        self.n_players, self.members = self.players.n_players, self.players.members
+        self.keys, self.ours = self.players.keys, self.players.ours
         self.scales = Scales()
         self.limits = A.ActionLimits()
-        p = self.n_players
-        self.localisers = [Localiser() for _ in range(p)]
-        self.worlds: list[SeenWorld | None] = [None] * p
-        self.messages: list[tuple[Message, ...]] = [()] * p  # [P] each player's last cycle
-        self.start = np.zeros((p, 2))  # [P, 2] server frame, where the last kick-off put them
-        self.last_action = np.zeros((p, 2), dtype=np.float32)  # [P, 2] as [move, rotate]
-        self.played = np.zeros((p, 2), dtype=np.float32)  # [P, 2] the last step's, kept
-        self.scripts = [
-            NaivePlayer(side=SIDES[team]) if self.config.scripted[team] == "naive" else None
-            for team, members in enumerate(self.members)
-            for _ in members
-        ]  # [P] the scripted players
         self.guest: ExternalTeam | None = None  # an external team's program, if one plays
         for team, script in enumerate(self.config.externals):
             if script is not None:
                 size = self.params.team_sizes[team]
                 self.guest = ExternalTeam(script, name=self.config.teams[team], size=size)
-        self.ours = np.array(
-            [
-                p
-                for team, members in enumerate(self.members)
-                if self.config.externals[team] is None
-                for p in members
-            ]
-        )  # [P_ours] the players these clients play, in SyncClients order
-        self.speed = np.zeros(p)  # [P] speed in the last sense_body
-        self.turns = np.zeros(p, dtype=np.int64)  # [P] turns the server has executed
-        self.owed = np.zeros(p)  # [P] simple mode: rotation not yet turned, degrees
         self.truth: Truth | None = None
         self.score = np.zeros(2, dtype=np.int64)
         self.t = 0
@@ -212,9 +173,13 @@ class RcssGame:
             failed, self._park_error = self._park_error, None
             self._sent = _Sent(before=self.truth, turned=np.zeros(self.n_players), error=failed)
             return
-        turned = np.zeros(self.n_players)
-        texts = [self._command(p, actions[p], turned) for p in range(self.n_players)]
-        self.played = self.last_action.copy()
+        commanded = [
+            self.players.command(p, actions[p], truth=self.truth, limits=self.limits)
+            for p in range(self.n_players)
+        ]
+        texts = [text for text, _ in commanded]
+        turned = np.array([turn for _, turn in commanded])
+        self.players.played = self.players.last_action.copy()
         trainer, self._pending = self._pending, []
         error: BaseException | None = None
         try:
@@ -350,7 +315,7 @@ class RcssGame:
             guest=self.guest,
         )
         self.cycles = 0
-        self.turns[:] = 0
+        self.players.turns[:] = 0
         self._started = False
         self._pending = []
         self._read_parameters(self.clients.players[0])
@@ -408,24 +373,12 @@ class RcssGame:
         trainer = reset_commands(placement=placement, keys=self.keys, start=not self._started)
         view = self.config.view_width
         idle = commands.change_view(view) if first and view != "normal" else ""
-        self._place(placement)
+        self.players.place(placement)
         _, missed = self._cycle([idle] * self.n_players, trainer, np.zeros(self.n_players))
         self._started = True
         self._pending = []
         self.mode = PlayMode.PLAY_ON  # reset_commands end in it
         return missed
-
-    def _place(self, placement: Placement) -> None:
-        self.start = placement.pos.copy()
-        self.last_action[:] = 0.0
-        self.owed[:] = 0.0
-        self.speed[:] = 0.0
-        self.worlds = [None] * self.n_players
-        for p, ((x, y), body) in enumerate(zip(placement.pos, placement.body, strict=True)):
-            self.localisers[p].reset(x=float(x), y=float(y), body=float(body))
-            script = self.scripts[p]
-            if script is not None:
-                script.reset(x=float(x), y=float(y), body=float(body))
 
     def _cycle(
         self, texts: list[str], trainer: list[str], turned: np.ndarray
@@ -458,48 +411,8 @@ class RcssGame:
             self.truth = truth_from_view(view, self.keys)
         except KeyError as missing:
             raise RcssError(f"see_global lacks player {missing}") from None
-        self.messages = [()] * self.n_players
-        for p, messages in zip(self.ours, cycle.players, strict=True):
-            self.messages[p] = messages
-            body = latest(messages, SenseBody)
-            if body is None:
-                continue
-            see = latest(messages, See)
-            # a turn the server did not execute (a tackling player is frozen) turned nothing
-            executed = body.counts.turn > self.turns[p]
-            self.turns[p] = body.counts.turn
-            turn = float(turned[p]) if executed else 0.0
-            pose = self.localisers[p].update(body, see, turned=turn)
-            self.speed[p] = body.speed
-            if see is not None and pose is not None:
-                own_vel = polar_offset(body.speed, pose.head + (body.speed_dir or 0.0))
-                self.worlds[p] = seen_world(see=see, pose=pose, own_vel=own_vel, cycle=self.cycles)
+        self.players.take_in(cycle.players, ours=self.ours, turned=turned, cycle=self.cycles)
         return referee_calls(cycle.trainer), missed
-
-    def _command(self, p: int, action: np.ndarray, turned: np.ndarray) -> str:
-        """Player p's command text for `action` (or its script's); records its last action
-        and turn."""
-        assert self.truth is not None
-        if self.config.externals[self._team_of(p)] is not None:
-            self.last_action[p], self.owed[p], turned[p] = 0.0, 0.0, 0.0
-            return ""  # the external team's own program plays it
-        distance = np.linalg.norm(self.truth.ball_pos - self.truth.pos[p])
-        sent = player_command(
-            action=action,
-            script=self.scripts[p],
-            messages=self.messages[p],
-            mode=self.config.action_mode,
-            speed=float(self.speed[p]),
-            owed=float(self.owed[p]),
-            kickable=bool(distance <= self.limits.kickable_distance),
-            limits=self.limits,
-            kick_power=self.config.kick_power,
-        )
-        self.last_action[p], self.owed[p], turned[p] = sent.action, sent.owed, sent.turned
-        return sent.text
-
-    def _team_of(self, p: int) -> int:
-        return 0 if p < self.params.team_sizes[0] else 1
 
     # -- observations --------------------------------------------------------------------
 
@@ -519,20 +432,11 @@ class RcssGame:
 
     def _observe(self, team: int) -> tuple[Observation, GlobalState]:
         assert self.truth is not None
-        own = self.members[team]
-        return team_observation(
+        return self.players.observe(
+            team,
             truth=self.truth,
-            own=own,
-            opp=self.members[1 - team],
-            side=SIDES[team],
-            poses=[self.localisers[p].pose for p in own],
-            worlds=[self.worlds[p] for p in own],
-            now=self.cycles,
             keys=self.keys,
-            last_action=self.last_action,
-            start=self.start,
-            remaining=(self.params.episode_length - self.t) / self.params.episode_length,
-            vision=self.config.vision,
-            view_period=self.config.view_period,
             scales=self.scales,
+            now=self.cycles,
+            remaining=(self.params.episode_length - self.t) / self.params.episode_length,
         )

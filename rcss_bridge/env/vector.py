@@ -198,8 +198,8 @@ class RCSSVectorEnv(BatchedEnv):
             vel=frame([t.vel / g.scales.player_decay for t, g in zip(known, games, strict=True)]),
             ball_pos=frame([truth.ball_pos for truth in known]),
             ball_vel=frame([truth.ball_vel for truth in known]),
-            start_pos=frame([game.start for game in games]),
-            last_action=np.stack([game.last_action for game in games]),
+            start_pos=frame([game.players.start for game in games]),
+            last_action=np.stack([game.players.last_action for game in games]),
             score=np.stack([game.score for game in games]),
             t=np.array([game.t for game in games]),
             seed=self._seed,
@@ -210,7 +210,7 @@ class RCSSVectorEnv(BatchedEnv):
         """What every player did in the last step as `[move, rotate]` (the equivalents of the
         commands sent, `rcss_bridge.contract.actions.equivalent_action`, for scripted sides):
         (home [B, N_home, 2], away [B, N_away, 2])."""
-        played = np.stack([game.played for game in self.games])  # [B, P, 2]
+        played = np.stack([game.players.played for game in self.games])  # [B, P, 2]
         n_home = self.team_sizes[HOME]
         return played[:, :n_home], played[:, n_home:]
 

@@ -14,9 +14,9 @@ splitting it would only scatter the message union `Message` across files.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal, TypeAlias
+from typing import Literal, TypeAlias, TypeVar
 
 from rcss_bridge.protocol.playmodes import PlayMode
 
@@ -418,3 +418,13 @@ Message: TypeAlias = (
     | WarningMessage
     | UnknownMessage
 )
+
+MessageT = TypeVar("MessageT")
+
+
+def latest(messages: Sequence[Message], kind: type[MessageT]) -> MessageT | None:
+    """The last message of type `kind` in `messages`, or None."""
+    for message in reversed(messages):
+        if isinstance(message, kind):
+            return message
+    return None

@@ -41,10 +41,17 @@ import selectors
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NoReturn, Protocol, TypeVar
+from typing import NoReturn, Protocol
 
 from rcss_bridge.protocol import commands
-from rcss_bridge.protocol.messages import CoachInit, ErrorMessage, InitReply, Message, SeeGlobal
+from rcss_bridge.protocol.messages import (
+    CoachInit,
+    ErrorMessage,
+    InitReply,
+    Message,
+    SeeGlobal,
+    latest,
+)
 from rcss_bridge.server.endpoint import ClientEndpoint, PlayerClient, RcssTimeout
 from rcss_bridge.server.process import RcssError, ServerPorts
 
@@ -66,8 +73,6 @@ STEP_TIMEOUT_S = 5.0  # the server itself gives up on a client after 1.25 s
 CONNECT_TIMEOUT_S = 20.0
 LIVENESS_EVERY_S = 0.5  # while waiting, check the server process this often
 SETTLE_S = 0.2  # connect: how long one cycle's (think)s may take to reach every client
-
-MessageT = TypeVar("MessageT")
 
 
 class RcssMissedCycle(RcssError):
@@ -107,14 +112,6 @@ class Guest(Protocol):
     def never_connected(self, connected: int, waited_s: float) -> Exception:
         """The error for `connected` players of `size` after `waited_s` seconds."""
         ...
-
-
-def latest(messages: Sequence[Message], kind: type[MessageT]) -> MessageT | None:
-    """The last message of type `kind` in `messages`, or None."""
-    for message in reversed(messages):
-        if isinstance(message, kind):
-            return message
-    return None
 
 
 @dataclass(frozen=True)

@@ -84,14 +84,14 @@ def test_11v11_episode_with_random_actions_localises():
             assert all(math.isfinite(r) for r in rewards.values())
             truth = game.truth
             assert truth is not None
-            for p, localiser in enumerate(game.localisers):
+            for p, localiser in enumerate(game.players.localisers):
                 pose = localiser.pose
                 assert pose is not None
                 position.append(math.dist((pose.x, pose.y), truth.pos[p]))
                 heading.append(abs(normalize_angle(pose.body - truth.body[p])))
             home = game.members[HOME]
             ball, _, mask = cone_view(
-                truth=truth, own=home, opp=game.members[AWAY], last_action=game.last_action,
+                truth=truth, own=home, opp=game.members[AWAY], last_action=game.players.last_action,
                 scales=game.scales,
             )  # fmt: skip
             view = out_of(obs, "home")

@@ -64,7 +64,7 @@ def test_an_external_team_plays_either_side_and_is_stopped(side):
             assert out.failed is None
         moved = np.linalg.norm(g.truth.pos[theirs] - start, axis=1)
         assert (moved > 3.0).all(), moved
-        assert (g.played[theirs] == 0).all()  # their commands are not ours to see
+        assert (g.players.played[theirs] == 0).all()  # their commands are not ours to see
         pgid = g.guest.pgid
     finally:
         g.close()

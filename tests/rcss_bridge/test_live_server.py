@@ -15,8 +15,8 @@ from orphans import server_outlives_a_killed_owner
 
 from rcss_bridge.naive import NaivePlayer
 from rcss_bridge.protocol import commands
-from rcss_bridge.protocol.messages import ChangePlayerType, Hear, SeeGlobal, SenseBody
-from rcss_bridge.server.clients import Cycle, SyncClients, latest
+from rcss_bridge.protocol.messages import ChangePlayerType, Hear, SeeGlobal, SenseBody, latest
+from rcss_bridge.server.clients import Cycle, SyncClients
 from rcss_bridge.server.process import (
     RcssBinaryNotFound,
     RcssServer,
