@@ -37,11 +37,9 @@ at most `rcss_bridge.server.endpoint.MAX_MESSAGES` messages per cycle.
 from __future__ import annotations
 
 import contextlib
-import selectors
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import NoReturn, Protocol
+from typing import Protocol
 
 from rcss_bridge.protocol import commands
 from rcss_bridge.protocol.messages import (
@@ -54,6 +52,7 @@ from rcss_bridge.protocol.messages import (
 )
 from rcss_bridge.server.endpoint import ClientEndpoint, PlayerClient, RcssTimeout
 from rcss_bridge.server.process import RcssError, ServerPorts
+from rcss_bridge.server.sockets import LIVENESS_EVERY_S, ClientSockets, Cycle, RcssDisconnected
 
 __all__ = [
     "ClientEndpoint",
@@ -65,13 +64,11 @@ __all__ = [
     "RcssMissedCycle",
     "RcssTimeout",
     "SyncClients",
-    "latest",
 ]
 
 DEFAULT_TEAMS = ("home", "away")
 STEP_TIMEOUT_S = 5.0  # the server itself gives up on a client after 1.25 s
 CONNECT_TIMEOUT_S = 20.0
-LIVENESS_EVERY_S = 0.5  # while waiting, check the server process this often
 SETTLE_S = 0.2  # connect: how long one cycle's (think)s may take to reach every client
 
 
@@ -93,10 +90,6 @@ class RcssInitError(RcssError):
     """The server refused a client's `(init ...)`, e.g. `no_more_team`."""
 
 
-class RcssDisconnected(RcssError):
-    """A client's server port refuses datagrams: the server is gone."""
-
-
 class Guest(Protocol):
     """A team on the server that these clients do not play (`ExternalTeam` is one)."""
 
@@ -114,19 +107,7 @@ class Guest(Protocol):
         ...
 
 
-@dataclass(frozen=True)
-class Cycle:
-    """What each client received in one cycle, up to and without its `(think)`.
-
-    `index` counts steps since `connect` (0: the cycle `connect` ends in).
-    """
-
-    index: int
-    players: tuple[tuple[Message, ...], ...]  # [P] in SyncClients.players order
-    trainer: tuple[Message, ...]
-
-
-class SyncClients:
+class SyncClients(ClientSockets):
     """Players (left team first, each by uniform number) and a trainer, stepped in lockstep.
 
     Build it with `connect`, which ends in a cycle where every client holds an unanswered
@@ -141,17 +122,7 @@ class SyncClients:
         eye: bool,
         liveness: Callable[[], None] | None = None,
     ) -> None:
-        self.players = tuple(players)
-        self.trainer = trainer
-        self.eye = eye
-        self.liveness = liveness
-        self.cycles = 0
-        self._all = [*self.players, *([trainer] if trainer is not None else [])]
-        # Who must receive a (think) each cycle: the trainer only with its eye on.
-        self._stepped = [*self.players, *([trainer] if trainer is not None and eye else [])]
-        self._selector = selectors.DefaultSelector()
-        for client in self._all:
-            self._selector.register(client.sock, selectors.EVENT_READ, client)
+        super().__init__(players, trainer, eye=eye, liveness=liveness)
         self._current: Cycle | None = None
         self._behind: list[int] | None = None  # between send and receive: (think)s before
         self._parked = False  # between park and unpark: keep_alive answers every (think)
@@ -325,10 +296,7 @@ class SyncClients:
             if player.attached:
                 with contextlib.suppress(OSError):  # the server may be gone already
                     player.send(commands.bye())
-        for client in self._all:
-            self._selector.unregister(client.sock)
-            client.close()
-        self._selector.close()
+        self.close_sockets()
 
     # Internals.
 
@@ -421,68 +389,6 @@ class SyncClients:
                 self._fail_timeout("connect", [c for c in self._stepped if not c.batches])
             self._wait(min(deadline - now, SETTLE_S / 4))
         self._current = self._collect()
-
-    def _wait(self, timeout_s: float, *, answer: bool = False) -> None:
-        """`_pump` for at most `LIVENESS_EVERY_S`; if nothing came, check the server is alive
-        (a killed server may take the datagrams sent just before its death without a reply)."""
-        if not self._pump(min(timeout_s, LIVENESS_EVERY_S), answer=answer) and self.liveness:
-            self.liveness()
-
-    def _pump(self, timeout_s: float, *, answer: bool = False) -> int:
-        """Read what arrives within `timeout_s`; with `answer`, reply `(done)` at once to every
-        attached client's (think) (while others are still being initialised)."""
-        ready = self._selector.select(max(timeout_s, 0.0))
-        for key, _ in ready:
-            client: ClientEndpoint = key.data
-            try:
-                client.receive()
-            except ConnectionRefusedError:
-                self._fail_disconnected(client)
-        if answer:
-            self._answer()
-        return len(ready)
-
-    def _answer(self) -> None:
-        """Reply `(done)` to every attached client's waiting (think)s, dropping their messages."""
-        for client in self._stepped:
-            if client.batches and client.attached:
-                client.batches.clear()
-                self._send(client, commands.done())
-
-    def _collect(self) -> Cycle:
-        def merged(client: ClientEndpoint | None) -> tuple[Message, ...]:
-            if client is None:
-                return ()
-            batches = client.take_batches()
-            return tuple(message for batch in batches for message in batch)
-
-        trainer = merged(self.trainer) if self.eye else self._drain_trainer()
-        players = tuple(merged(player) for player in self.players)
-        return Cycle(index=self.cycles, players=players, trainer=trainer)
-
-    def _drain_trainer(self) -> tuple[Message, ...]:
-        """Without the eye the trainer gets no (think): hand out whatever it received."""
-        if self.trainer is None:
-            return ()
-        messages = tuple(self.trainer.inbox)
-        self.trainer.inbox = []
-        return messages
-
-    def _send(self, client: ClientEndpoint, text: str) -> None:
-        try:
-            client.send(text)
-        except ConnectionRefusedError:
-            self._fail_disconnected(client)
-
-    def _fail_timeout(self, what: str, waiting: Sequence[ClientEndpoint]) -> NoReturn:
-        if self.liveness is not None:
-            self.liveness()
-        raise RcssTimeout(what, [client.name for client in waiting])
-
-    def _fail_disconnected(self, client: ClientEndpoint) -> NoReturn:
-        if self.liveness is not None:
-            self.liveness()
-        raise RcssDisconnected(f"{client.name}: the server port {client.port} refuses datagrams")
 
 
 def _team_count(trainer: ClientEndpoint, team: str) -> int:

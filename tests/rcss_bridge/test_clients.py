@@ -29,6 +29,7 @@ from rcss_bridge.protocol.messages import (
     SeeGlobal,
     SenseBody,
     ServerParam,
+    latest,
 )
 from rcss_bridge.protocol.parse import parse_message
 from rcss_bridge.server import endpoint
@@ -38,7 +39,6 @@ from rcss_bridge.server.clients import (
     RcssMissedCycle,
     RcssTimeout,
     SyncClients,
-    latest,
 )
 from rcss_bridge.server.process import RcssError, RcssServerDied, ServerPorts
 
