@@ -40,13 +40,13 @@ import torch
 from football_env.observation import OBS_KEYS, Observation
 from football_env.params import HOME, EnvParams
 from football_env.vector_env import VectorFootballEnv
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.learner import Learner
+from mappo.algorithm.learner import Learner
+from mappo.algorithm.players import PolicyPlayer
+from mappo.algorithm.rollout import RolloutWorker
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig
 from mappo.networks import LSTMState, Policy
-from mappo.players import PolicyPlayer
-from mappo.rollout import RolloutWorker
-from mappo.spec import ExperimentSpec, RolloutConfig
-from mappo.trajectory import Trajectory
 
 TEAM_SIZE = 11
 GAME_COUNTS = (1, 8, 32)

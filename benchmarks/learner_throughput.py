@@ -36,12 +36,12 @@ from dataclasses import dataclass, replace
 import torch
 
 from football_env.params import EnvParams
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.learner import Learner
+from mappo.algorithm.learner import Learner
+from mappo.algorithm.rollout import RolloutWorker
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig
 from mappo.networks import linear
 from mappo.networks.policy import Policy
-from mappo.rollout import RolloutWorker
-from mappo.spec import ExperimentSpec, RolloutConfig
 
 NETWORKS = {
     "laptop": NetworkConfig(hidden_size=64, embed_size=32, num_heads=2, lstm_size=64),

@@ -33,9 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mappo import metrics as M
 from mappo.evaluation.curves import curve, plot_curves, write_csv
-from mappo.history import ITERATION_KEY, SECONDS_KEY, read_history
+from mappo.logs import metrics as M
+from mappo.logs.history import ITERATION_KEY, SECONDS_KEY, read_history
 
 TARGETS: dict[str, dict[str, float]] = {  # preset -> bot -> score to reach (issue 13)
     "laptop_1v1": {"naive": 0.85},

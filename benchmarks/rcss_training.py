@@ -34,7 +34,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from mappo import metrics as M
+from mappo.logs import metrics as M
 
 # label=overrides:iterations; the first is the reference of the "x first" column
 DEFAULT_RUNS = (  # the label ends at the first "="

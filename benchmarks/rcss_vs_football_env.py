@@ -42,10 +42,10 @@ import torch
 from football_env import AWAY, HOME, EnvParams
 from football_env.observation import Observation
 from football_env.vector_env import VectorEnv
-from mappo.config import NetworkConfig
+from mappo.algorithm.players import PolicyPlayer
+from mappo.config.learning import NetworkConfig
+from mappo.config.simulator import FOOTBALL_ENV, SimulatorConfig, make_vector_env
 from mappo.networks.policy import Policy
-from mappo.players import PolicyPlayer
-from mappo.simulator import FOOTBALL_ENV, SimulatorConfig, make_vector_env
 
 ACTORS = ("random", "policy")
 SIZES = (1, 2, 11)

@@ -39,11 +39,11 @@ import ray
 
 from football_env.params import EnvParams
 from league import PolyakConfig, SelfPlayConfig
-from mappo import metrics as M
-from mappo.config import NetworkConfig
+from mappo.config.learning import NetworkConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.distributed import POLICY_LAG_MAX, RayRunner, RaySystemConfig
 from mappo.distributed.session import object_store_usage
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.logs import metrics as M
 
 NETWORKS = {
     "paper": NetworkConfig(),  # the defaults: hidden 128, embed 64, 4 heads, LSTM 128

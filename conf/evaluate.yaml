@@ -20,7 +20,7 @@ out: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}  # tables, figures, .hydra/, evalu
 #   teams, games, team_size, batch, workers, address, seed, reference, deterministic,
 #   progress, torch_threads                 mappo/evaluate.py (EvaluateSchema)
 #   env (without team_sizes and shaping)    football_env/params.py (EnvParams)
-#   simulator (football_env or rcss)        mappo/simulator.py (SimulatorConfig)
+#   simulator (football_env or rcss)        mappo/config/simulator.py (SimulatorConfig)
 # `python -m mappo.evaluate --cfg job [overrides]` prints the composed config.
 
 hydra:

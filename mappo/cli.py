@@ -21,9 +21,9 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from mappo.checkpoint import CheckpointError
+from mappo.config.schema import ConfigError
 from mappo.evaluation.games import ServerFaultError
-from mappo.schema import ConfigError
+from mappo.loop.checkpoint import CheckpointError
 
 HYDRA_DIR = ".hydra"
 

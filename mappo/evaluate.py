@@ -15,7 +15,7 @@ print the matrix.
         teams=[rcss_naive,mine:outputs/run] out=DIR
 
 A team is `[label=]source[@nearestK]` (`label:source` works unquoted on the command line;
-see `mappo.evaluation.tournament`). `simulator` (`mappo.simulator.SimulatorConfig`) says
+see `mappo.evaluation.tournament`). `simulator` (`mappo.config.simulator.SimulatorConfig`) says
 where the games run: football_env, or `rcss`, the RoboCup server through `rcss_bridge`,
 where `rcss_naive` (the rcss naive team) may play too, every game of a batch on its own
 rcssserver (so `batch` is the number of servers at once) and the team metrics and heatmaps
@@ -46,9 +46,18 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 
 from football_env.params import EnvParams
 from football_env.teams import TEAM_REGISTRY
-from mappo import schema
-from mappo.checkpoint import CheckpointError
 from mappo.cli import run_command
+from mappo.config import schema
+from mappo.config.schema import (
+    SCHEMA_GROUP,
+    ConfigError,
+    SimulatorSchema,
+    check_no_unknown_keys,
+    check_server,
+    make_config,
+    mirror,
+)
+from mappo.config.simulator import SimulatorConfig
 from mappo.evaluation.analysis import report, tables
 from mappo.evaluation.contestants import (
     TeamError,
@@ -60,18 +69,10 @@ from mappo.evaluation.contestants import (
     load_contestant,
     parse_team,
 )
+from mappo.evaluation.games import n_games
 from mappo.evaluation.tournament import Dispatch, TournamentResult, run_tournament
-from mappo.schema import (
-    SCHEMA_GROUP,
-    ConfigError,
-    SimulatorSchema,
-    check_no_unknown_keys,
-    check_server,
-    make_config,
-    mirror,
-)
-from mappo.simulator import SimulatorConfig
-from mappo.wandb_logger import WandbConfig, WandbLogger
+from mappo.logs.wandb_logger import WandbConfig, WandbLogger
+from mappo.loop.checkpoint import CheckpointError
 
 log = logging.getLogger(__name__)
 
@@ -286,7 +287,8 @@ def summary(settings: EvaluateSettings, result: TournamentResult, seconds: float
             f"{settings.name}: {len(result.labels)} teams, {settings.games} games per pairing "
             f"on {settings.simulator.name}, {seconds:.0f} s"
             + (
-                f"; {result.voided} games cut short by server faults were void and replayed"
+                f"; {n_games(result.voided)} cut short by server faults: void, their chunks "
+                "played again"
                 if result.voided
                 else ""
             ),

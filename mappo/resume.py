@@ -18,7 +18,11 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from mappo.checkpoint import (
+from mappo.algorithm.learner import Learner
+from mappo.cli import HYDRA_DIR, Stopped
+from mappo.config.schema import ConfigError, TrainSettings, resumed_run_folder
+from mappo.config.spec import ExperimentSpec
+from mappo.loop.checkpoint import (
     CONFIG_KEY,
     RUN_DEFINING,
     CheckpointError,
@@ -26,10 +30,6 @@ from mappo.checkpoint import (
     load_checkpoint,
     resume_conflicts,
 )
-from mappo.cli import HYDRA_DIR, Stopped
-from mappo.learner import Learner
-from mappo.schema import ConfigError, TrainSettings, resumed_run_folder
-from mappo.spec import ExperimentSpec
 
 OVERRIDES_FILE = "overrides.yaml"  # Hydra's record of a command's overrides
 

@@ -1,7 +1,7 @@
 """Train MA-PPO on the football simulator: `python -m mappo.train experiment=smoke`.
 
 Hydra composes `conf/config.yaml` with its groups (env, network, opponent, system, logger)
-and an optional `experiment=` preset; `mappo.schema.build` turns the result into validated
+and an optional `experiment=` preset; `mappo.config.schema.build` turns the result into validated
 config dataclasses. Then, top to bottom: seed, build the logger and the training system,
 train, checkpoint, evaluate against the handcrafted teams, record a match, report.
 
@@ -40,15 +40,18 @@ from omegaconf import DictConfig, OmegaConf
 
 from football_env.replay.render import render_recording, write_video
 from football_env.replay.viewer import write_viewer
-from mappo import schema
-from mappo.checkpoint import checkpoint_file, load_checkpoint
 from mappo.cli import run_command
+from mappo.config import schema
+from mappo.config.schema import TrainSettings
 from mappo.evaluation.contestants import Contestant
 from mappo.evaluation.games import EvalResult
 from mappo.evaluation.video import record_policy_game, record_policy_match
-from mappo.history import METRICS_FILE, MetricsLog
-from mappo.interrupts import Interrupted, Interrupts, ProcessesStopped
-from mappo.loop import (
+from mappo.logs.history import METRICS_FILE, MetricsLog
+from mappo.logs.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
+from mappo.loop.checkpoint import checkpoint_file, load_checkpoint
+from mappo.loop.interrupts import Interrupted, Interrupts, ProcessesStopped
+from mappo.loop.local import LocalRunner
+from mappo.loop.schedule import (
     NO_HOOKS,
     Evaluation,
     Hooks,
@@ -57,9 +60,6 @@ from mappo.loop import (
 )
 from mappo.networks.policy import Policy
 from mappo.resume import check_resumable, checkpoint_source, initial_weights, stopped
-from mappo.runner import LocalRunner
-from mappo.schema import TrainSettings
-from mappo.wandb_logger import EVAL_TABLE, VIDEO, WandbLogger
 
 log = logging.getLogger(__name__)
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mappo.checkpoint import (
+from mappo.loop.checkpoint import (
     CONFIG_KEY,
     CheckpointError,
     checkpoint_file,

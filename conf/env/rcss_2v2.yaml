@@ -15,5 +15,5 @@ env:
   spawn: random
 
 simulator:
-  name: rcss  # every other simulator key: mappo/simulator.py (SimulatorConfig); episodes of
+  name: rcss  # every other simulator key: mappo/config/simulator.py (SimulatorConfig); episodes of
   #            400 server cycles; set pieces skipped while shaping is on, played after

@@ -1,7 +1,7 @@
 # @package _global_
 # Rollout workers, learner and league as Ray actors (mappo.distributed.RayRunner) on a running
 # cluster: `ray start --head` (and `ray start --address=<head>` on more nodes) first.
-# The Ray keys (system.address .. system.worker_timeout_s): mappo/system.py, RaySystemConfig.
+# The Ray keys (system.address .. system.worker_timeout_s): mappo/config/system.py, RaySystemConfig.
 defaults:
   - /schema/system@system
   - _self_

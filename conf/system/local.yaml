@@ -1,4 +1,4 @@
-# Workers, learner and league in this one process (mappo.runner.LocalRunner); no Ray. The
+# Workers, learner and league in this one process (mappo.loop.local.LocalRunner); no Ray. The
 # workers (rollout.num_workers) are stepped one after another.
 defaults:
   - /schema/system@_here_

@@ -1,7 +1,7 @@
 """The Ray system: rollout worker actors, one learner actor, one league actor.
 
 This package is the only place that wraps the plain classes with `ray.remote` (`actors`);
-`RayRunner` (`runner`) drives them with the surface of `mappo.runner.LocalRunner`.
+`RayRunner` (`runner`) drives them with the surface of `mappo.loop.local.LocalRunner`.
 
     with RayRunner(ExperimentSpec(env=EnvParams.for_team_size(2)), RaySystemConfig()) as runner:
         runner.run(iterations=100)
@@ -30,6 +30,7 @@ learner's next batch before it collects again (backpressure), so a slow learner 
 object store instead of filling it with fragments that would age out.
 """
 
+from mappo.config.system import RaySystemConfig
 from mappo.distributed.config import (
     learner_num_gpus,
     select_batch,
@@ -37,8 +38,7 @@ from mappo.distributed.config import (
 )
 from mappo.distributed.runner import RayRunner
 from mappo.distributed.session import LearnerView, connect
-from mappo.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
-from mappo.system import RaySystemConfig
+from mappo.logs.metrics import DROPPED_FRAGMENTS, LOST_FRAGMENTS, POLICY_LAG_MAX, WORKER_RESTARTS
 
 __all__ = [
     "DROPPED_FRAGMENTS",

@@ -33,14 +33,14 @@ from ray.util.scheduling_strategies import (
 from football_env.params import EnvParams
 from league.core import GameResult, OpponentChoice, OpponentKind, OpponentScheme, Weights
 from league.manager import LeagueManager, OpponentWeights
-from mappo.config import NetworkConfig
+from mappo.algorithm.learner import Learner
+from mappo.algorithm.rollout import RolloutWorker, collect_fragment
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.learning import NetworkConfig
+from mappo.config.simulator import FOOTBALL_ENV, SimulatorConfig
+from mappo.config.spec import ExperimentSpec
 from mappo.evaluation.games import EvalResult, evaluate
-from mappo.learner import Learner
 from mappo.networks.policy import Policy
-from mappo.rollout import RolloutWorker, collect_fragment
-from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
-from mappo.spec import ExperimentSpec
-from mappo.trajectory import Trajectory
 
 OPPONENT_CACHE_SIZE = 8  # opponent weight sets a worker keeps (a league samples few at once)
 

@@ -1,4 +1,4 @@
-"""The small pure decisions of the Ray system (`mappo.system.RaySystemConfig` configures it):
+"""The small pure decisions of the Ray system (`mappo.config.system.RaySystemConfig` configures it):
 which resources the actors ask for and which fragments go into the next update.
 
 No Ray import here: these functions take plain numbers, so they are tested without a cluster.
@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from mappo.system import LEARNER_GPU_MODES
+from mappo.config.system import LEARNER_GPU_MODES
 
 RESOURCE_STEP = 1e-4  # Ray keeps fractional resources to 4 decimal places
 

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import ray
 
+from mappo.config.spec import ExperimentSpec
 from mappo.distributed.actors import submit_evaluation
 from mappo.evaluation.contestants import Contestant
-from mappo.loop import Evaluation
-from mappo.spec import ExperimentSpec
+from mappo.loop.schedule import Evaluation
 
 
 @dataclass(frozen=True)

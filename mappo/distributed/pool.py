@@ -33,7 +33,7 @@ from ray.exceptions import ActorUnavailableError, ObjectLostError, RayActorError
 
 from mappo.distributed.actors import FragmentInfo, Published
 from mappo.distributed.config import select_batch
-from mappo.metrics import (
+from mappo.logs.metrics import (
     DROPPED_FRAGMENTS,
     LOST_FRAGMENTS,
     WORKER_RESTARTS,

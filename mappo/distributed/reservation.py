@@ -44,12 +44,12 @@ from ray.util.scheduling_strategies import (
     PlacementGroupSchedulingStrategy,
 )
 
+from mappo.config.system import RaySystemConfig
 from mappo.distributed.config import (
     RESOURCE_STEP,
     learner_num_gpus,
     split_cpus,
 )
-from mappo.system import RaySystemConfig
 
 log = logging.getLogger(__name__)
 

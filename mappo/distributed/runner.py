@@ -1,4 +1,4 @@
-"""`RayRunner`: the training loop of `LocalRunner` (`mappo.loop.TrainingLoop`) over Ray
+"""`RayRunner`: the training loop of `LocalRunner` (`mappo.loop.schedule.TrainingLoop`) over Ray
 actors, with the same surface.
 
     with RayRunner(spec, RaySystemConfig()) as runner:       # spec: an `ExperimentSpec`
@@ -23,7 +23,8 @@ import ray
 from ray.actor import ActorHandle
 from ray.exceptions import ObjectLostError
 
-from mappo import metrics as M
+from mappo.config.spec import ExperimentSpec
+from mappo.config.system import RaySystemConfig
 from mappo.distributed.actors import (
     Published,
     UpdateResult,
@@ -33,8 +34,11 @@ from mappo.distributed.pool import Fragment, WorkerPool
 from mappo.distributed.session import LearnerView, node_answers, store_metrics
 from mappo.distributed.system import RayActors
 from mappo.evaluation.contestants import load_eval_opponents
-from mappo.interrupts import ProcessesStopped
-from mappo.loop import (
+from mappo.logs import metrics as M
+from mappo.logs.metrics import POLICY_LAG_MAX
+from mappo.loop.interrupts import ProcessesStopped
+from mappo.loop.local import load_worker_states, merge_worker_metrics
+from mappo.loop.schedule import (
     CLOCK_KEY,
     LEAGUE_KEY,
     LEARNER_KEY,
@@ -45,10 +49,6 @@ from mappo.loop import (
     RunClock,
     TrainingLoop,
 )
-from mappo.metrics import POLICY_LAG_MAX
-from mappo.runner import load_worker_states, merge_worker_metrics
-from mappo.spec import ExperimentSpec
-from mappo.system import RaySystemConfig
 
 log = logging.getLogger(__name__)
 

@@ -12,10 +12,10 @@ from typing import Any
 import ray
 from ray.actor import ActorHandle
 
-from mappo import metrics as M
+from mappo.config.system import RaySystemConfig
 from mappo.distributed.actors import Published
 from mappo.distributed.pool import Fragment
-from mappo.system import RaySystemConfig
+from mappo.logs import metrics as M
 
 log = logging.getLogger(__name__)
 

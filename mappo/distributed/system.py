@@ -23,6 +23,8 @@ from ray.actor import ActorHandle
 from ray.util.placement_group import PlacementGroup
 
 from league import make_scheme
+from mappo.config.spec import ExperimentSpec
+from mappo.config.system import RaySystemConfig
 from mappo.distributed.actors import Published, start_league, start_learner, start_rollout_worker
 from mappo.distributed.pool import WorkerPool
 from mappo.distributed.reservation import (
@@ -36,8 +38,6 @@ from mappo.distributed.reservation import (
     worker_placement,
 )
 from mappo.distributed.session import connect
-from mappo.spec import ExperimentSpec
-from mappo.system import RaySystemConfig
 
 log = logging.getLogger(__name__)
 

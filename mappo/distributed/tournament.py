@@ -17,9 +17,9 @@ from typing import Any, TypeVar
 
 import ray
 
+from mappo.config.system import RaySystemConfig
 from mappo.distributed.actors import as_task
 from mappo.distributed.session import connect
-from mappo.system import RaySystemConfig
 
 Chunk = TypeVar("Chunk")
 

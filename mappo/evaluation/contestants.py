@@ -30,10 +30,10 @@ from pathlib import Path
 from football_env.params import EnvParams
 from football_env.teams import TEAM_REGISTRY
 from mappo import zoo
-from mappo.checkpoint import load_policy
+from mappo.algorithm.players import SERVER_ONLY, check_action_size
+from mappo.config.simulator import BOTS_PLAY_SIMPLE, FOOTBALL_ENV, SimulatorConfig
+from mappo.loop.checkpoint import load_policy
 from mappo.networks.policy import ACTION_SIZE, Policy
-from mappo.players import SERVER_ONLY, check_action_size
-from mappo.simulator import BOTS_PLAY_SIMPLE, FOOTBALL_ENV, SimulatorConfig
 from rcss_bridge.env.config import RCSS_TEAMS, rcss_script
 from rcss_bridge.server.external import absolute, check_script, external_script
 

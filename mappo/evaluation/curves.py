@@ -27,8 +27,8 @@ from typing import Any, Final
 import numpy as np
 from matplotlib.figure import Figure
 
-from mappo import metrics as M
-from mappo.history import ITERATION_KEY, SECONDS_KEY, HistoryError, read_history
+from mappo.logs import metrics as M
+from mappo.logs.history import ITERATION_KEY, SECONDS_KEY, HistoryError, read_history
 
 X_AXES: Final = {  # --x choice -> (how to read it from a row, axis label)
     "iteration": (ITERATION_KEY, "learner iterations"),

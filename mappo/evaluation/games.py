@@ -32,11 +32,11 @@ from football_env.params import AWAY, HOME, EnvParams
 from football_env.results import summarise as summarise_scores
 from football_env.state import EnvState
 from football_env.vector_env import VectorEnv
-from mappo import metrics as M
+from mappo.algorithm.players import Player, make_players
+from mappo.config.simulator import FOOTBALL_ENV, SimulatorConfig, make_vector_env
 from mappo.evaluation.filters import ObservationFilter
+from mappo.logs import metrics as M
 from mappo.networks.policy import Policy
-from mappo.players import Player, make_players
-from mappo.simulator import FOOTBALL_ENV, SimulatorConfig, make_vector_env
 from rcss_bridge.env.config import rcss_script
 
 # Called once per step with the state the actions were chosen in (`VectorEnv.snapshot`:
@@ -204,7 +204,9 @@ def evaluate(
     team name (`random`, `naive`, `teamwork`; on the server also `rcss_naive`). Give
     `team_size` for n-vs-n, or full `params`. The games run on `simulator` (on football_env
     all in one batch); on the server `simulator.eval_servers` at a time (one server each),
-    and `rcss_naive` elsewhere is a `ValueError`.
+    and `rcss_naive` elsewhere is a `ValueError`. Games a server fault cut short are void
+    and played again (`EvalResult.voided`), up to `MAX_REPLAYS` rounds; games still short
+    after that are a `ServerFaultError` (there is no result of `games` games to report).
     """
     if params is None:
         if team_size is None:
@@ -231,16 +233,29 @@ def evaluate(
             finals.append(played.final[~played.void])
             counted += len(finals[-1])
             voided += int(played.void.sum())
+        if counted < batch_games:
+            raise ServerFaultError(
+                f"{label(opponent)}: server faults cut games short in {MAX_REPLAYS + 1} "
+                f"rounds of {n_games(batch_games)}; {counted} of them counted, no result"
+            )
     if voided:
         log.warning(
-            "%d of the games against %s were cut short by server faults: void and replayed "
-            "(%d counted)",
-            voided,
-            opponent if isinstance(opponent, str) else "a policy",
-            sum(len(f) for f in finals),
+            "%s against %s cut short by server faults: void, and played again (%s counted)",
+            n_games(voided),
+            label(opponent),
+            games,
         )
     final = np.concatenate(finals)
     return summarise(final[:, HOME].astype(float), final[:, AWAY].astype(float), voided=voided)
+
+
+def n_games(n: int) -> str:
+    """`1 game`, `2 games`."""
+    return f"{n} game" if n == 1 else f"{n} games"
+
+
+def label(team: Policy | str) -> str:
+    return team if isinstance(team, str) else "a policy"
 
 
 def replay_seed(seed: int, attempt: int) -> int:

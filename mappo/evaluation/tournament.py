@@ -37,12 +37,12 @@ from tqdm import tqdm
 from football_env import core
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
+from mappo.config.simulator import FOOTBALL_ENV, SimulatorConfig
 from mappo.evaluation.contestants import Contestant, check_contestant, check_labels
 from mappo.evaluation.filters import ObservationFilter, nearest_to_ball
 from mappo.evaluation.games import MAX_REPLAYS, ServerFaultError, play_match, replay_seed
 from mappo.evaluation.positions import PositionCounts
 from mappo.evaluation.team_metrics import MetricSums, step_metrics
-from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
 
 # -- the schedule --------------------------------------------------------------------------
 

@@ -20,8 +20,8 @@ from football_env.observation import Observation
 from football_env.params import EnvParams
 from football_env.replay.recording import MatchRecording, record_match
 from football_env.replay.render import render_recording, write_video
+from mappo.algorithm.players import Player, make_players
 from mappo.networks.policy import Policy
-from mappo.players import Player, make_players
 
 POLICY_NAME = "policy"  # a policy's name in the video's header
 

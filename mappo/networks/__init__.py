@@ -3,11 +3,11 @@
 - `Policy`: egocentric observation → entity encoder → `out_ff` → 2-layer LSTM → tanh-squashed
   Gaussian over `[move, rotate]`; `act`, `evaluate_actions`, `initial_state`.
 - `Critic`: a team's global state → one value per player, `[..., N_team]`.
-- `NetworkConfig` (in `mappo.config`) picks sizes, the activation and the encoder
+- `NetworkConfig` (in `mappo.config.learning`) picks sizes, the activation and the encoder
   ("attention" or the "feedforward" pooling ablation).
 """
 
-from mappo.config import NetworkConfig
+from mappo.config.learning import NetworkConfig
 from mappo.networks.critic import Critic
 from mappo.networks.policy import (
     ACTION_SIZE,

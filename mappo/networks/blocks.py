@@ -27,7 +27,7 @@ import math
 import torch
 from torch import nn
 
-from mappo.config import Activation, NetworkConfig
+from mappo.config.learning import Activation, NetworkConfig
 from mappo.networks.linear import Linear
 
 HIDDEN_GAIN = math.sqrt(2.0)  # orthogonal-init gain of layers followed by ReLU (and SiLU)

@@ -29,7 +29,7 @@ from torch import nn
 
 from football_env.observation import G_BALL, G_OPPONENTS, G_TEAM
 from football_env.params import F_GLOBAL_BALL, F_GLOBAL_ENTITY
-from mappo.config import NetworkConfig
+from mappo.config.learning import NetworkConfig
 from mappo.networks.blocks import EntityEncoder, init_linear, mlp
 from mappo.networks.linear import Linear
 

@@ -44,7 +44,7 @@ from football_env.observation import (
     TEAMMATES_MASK,
 )
 from football_env.params import F_BALL, F_ENTITY, F_SELF
-from mappo.config import NetworkConfig
+from mappo.config.learning import NetworkConfig
 from mappo.networks import distributions as dist
 from mappo.networks.blocks import EntityEncoder, init_linear, mlp
 from mappo.networks.linear import Linear

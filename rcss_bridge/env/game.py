@@ -65,7 +65,7 @@ from rcss_bridge.protocol.playmodes import PlayMode
 from rcss_bridge.server.clients import RcssMissedCycle, RcssTimeout, SyncClients
 from rcss_bridge.server.endpoint import ClientEndpoint
 from rcss_bridge.server.external import ExternalTeam
-from rcss_bridge.server.process import RcssError, RcssServer
+from rcss_bridge.server.process import RcssError, RcssServer, summary
 
 logger = logging.getLogger(__name__)
 
@@ -91,7 +91,7 @@ class GameStep:
     goals: np.ndarray  # [2] int64, goals of (home, away) in this step
     score: np.ndarray  # [2] int64, the score after this step
     done: bool  # the episode ended (its length reached, or `failed`)
-    failed: str | None = None  # why the server broke off the episode
+    failed: str | None = None  # why the server broke off the episode, in one line
     missed_cycles: int = 0  # server cycles that ran without all commands in this step
 
 
@@ -329,8 +329,9 @@ class RcssGame:
 
     def _drop(self, error: BaseException) -> None:
         """Forget the clients after a failure; the next reset restarts the server."""
-        logger.warning("rcss game: %s: %s; the server restarts at the next reset",
-                       type(error).__name__, error)  # fmt: skip
+        # whoever steps the game warns in one line (`GameStep.failed`); the whole error,
+        # with a dead server's last output, is here
+        logger.debug("rcss game: %s: %s", type(error).__name__, error)
         if self.clients is not None:
             self.clients.close()
         if self.guest is not None:
@@ -353,7 +354,7 @@ class RcssGame:
             goals=np.zeros(2, np.int64),
             score=self.score.copy(),
             done=True,
-            failed=f"{type(error).__name__}: {error}",
+            failed=summary(error),
         )
 
     def _skipping(self) -> bool:

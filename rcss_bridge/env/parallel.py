@@ -32,6 +32,7 @@ cannot be set, so `reset(seed)` fixes only the kick-off placements.
 
 from __future__ import annotations
 
+import logging
 from typing import Any, ClassVar
 
 import numpy as np
@@ -45,6 +46,8 @@ from rcss_bridge.env.game import GameStep, RcssGame
 
 MISSED_CYCLES = "missed_cycles"
 SERVER_ERROR = "server_error"
+
+logger = logging.getLogger(__name__)
 
 
 class RCSSParallelEnv(TeamParallelEnv):
@@ -72,6 +75,8 @@ class RCSSParallelEnv(TeamParallelEnv):
 
     def _advance(self, actions: np.ndarray) -> TeamStep:
         self._last = self.game.step(actions, self._seeds)
+        if self._last.failed is not None:
+            logger.warning("%s; the server restarts at the next reset", self._last.failed)
         return self._last
 
     def _extra_infos(self, step: TeamStep) -> dict[str, Any]:

@@ -20,7 +20,8 @@ games restart inside `step` (one kick-off cycle): where `out.done` is set, `out.
 the new episode and `out.final_score` the one that ended. A game whose server broke off is
 done too (its `final_score` the score so far) and `truncated` (cut short: learners must not
 take its end for a real one); its server restarts at once, `failures` counts these and a
-warning is logged.
+warning is logged. A server that fails while its game resets is replaced the same way (up to
+`RESET_ATTEMPTS` times in a row, then an `RcssError`).
 
 `state` is the true state of every game (the trainer's see_global) as football_env's
 `EnvState`, on football_env's pitch (`football_frame`), and `played` what every player did in
@@ -56,11 +57,13 @@ from football_env.vector_env import BatchedEnv, VecStep
 from rcss_bridge.contract.actions import action_space
 from rcss_bridge.contract.frames import Scales, canonical_xy
 from rcss_bridge.env.config import RcssEnvConfig
-from rcss_bridge.env.game import GameStep, RcssGame
+from rcss_bridge.env.game import FAILURES, GameStep, RcssGame
+from rcss_bridge.server.process import RcssError, summary
 
 logger = logging.getLogger(__name__)
 
 KEEP_ALIVE_S = 0.2  # while parked, how often every server's waiting cycle is answered
+RESET_ATTEMPTS = 3  # a game whose server fails while it resets gets this many fresh servers
 
 
 class RCSSVectorEnv(BatchedEnv):
@@ -135,7 +138,7 @@ class RCSSVectorEnv(BatchedEnv):
         self._unpark()
         self._seed = self._seed + 1 if seed is None else seed
         self._rngs = self._generators(self._seed)
-        outs = [game.reset(rng) for game, rng in zip(self.games, self._rngs, strict=True)]
+        outs = [self._reset(g, rng) for g, rng in enumerate(self._rngs)]
         zeros = np.zeros((self.num_games, 2), dtype=np.int64)
         return self._stack(outs, np.zeros(self.num_games, dtype=bool), zeros, zeros.copy())
 
@@ -171,9 +174,28 @@ class RCSSVectorEnv(BatchedEnv):
                 self.failures += 1
                 logger.warning("game %d: %s; its server restarts", g, out.failed)
             if out.done:
-                out = game.reset(rng)
+                out = self._reset(g, rng)
             outs.append(out)
         return self._stack(outs, done, goals, final_score, np.stack(rewards), truncated)
+
+    def _reset(self, g: int, rng: np.random.Generator) -> GameStep:
+        """A fresh episode of game `g`. A server that fails meanwhile (it died during the
+        kick-off cycle, say) is counted in `failures` and replaced (`RcssGame.reset` drops
+        its clients before it raises, so the next reset starts a fresh server), up to
+        `RESET_ATTEMPTS` times; then the last failure is raised as an `RcssError`."""
+        for attempt in range(1, RESET_ATTEMPTS + 1):
+            try:
+                return self.games[g].reset(rng)
+            except FAILURES as error:
+                self.failures += 1
+                failure = summary(error)
+                if attempt == RESET_ATTEMPTS:
+                    raise RcssError(
+                        f"game {g}: its server failed {RESET_ATTEMPTS} resets in a row "
+                        f"(the last: {failure})"
+                    ) from error
+                logger.warning("game %d: %s while it reset; its server restarts", g, failure)
+        raise AssertionError("unreachable")
 
     @property
     def state(self) -> EnvState:

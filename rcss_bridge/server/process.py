@@ -97,15 +97,22 @@ class RcssStartError(RcssError):
     """The server did not come up (bad option, no free ports, too slow)."""
 
 
+def summary(error: BaseException) -> str:
+    """`error` in one line: its type and the first line of its message (a dead server's
+    message goes on with the server's last output)."""
+    first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+    return f"{type(error).__name__}: {first}" if first else type(error).__name__
+
+
 class RcssServerDied(RcssError):
     """The server process exited; `returncode` and the last lines it wrote are kept."""
 
     def __init__(self, returncode: int | None, output: str) -> None:
         self.returncode = returncode
         self.output = output
-        super().__init__(
-            f"rcssserver exited with code {returncode}; restart() starts a fresh one. "
-            f"Its last output:\n{output}"
+        super().__init__(  # the first line is the summary (`summary`)
+            f"rcssserver exited with code {returncode}\nrestart() starts a fresh one; its last "
+            f"output:\n{output}"
         )
 
 

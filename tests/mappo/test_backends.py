@@ -13,13 +13,13 @@ import torch
 
 from football_env.params import EnvParams
 from league import LeagueConfig
-from mappo import metrics as M
-from mappo.checkpoint import load_checkpoint
-from mappo.config import NetworkConfig, PPOConfig
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.distributed import RayRunner, RaySystemConfig
-from mappo.loop import TrainingLoop
-from mappo.runner import LocalRunner
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.logs import metrics as M
+from mappo.loop.checkpoint import load_checkpoint
+from mappo.loop.local import LocalRunner
+from mappo.loop.schedule import TrainingLoop
 
 SPEC = ExperimentSpec(
     env=EnvParams.for_team_size(2).replace(episode_length=50),

@@ -12,8 +12,10 @@ import pytest
 import torch
 from specs import small_spec
 
-from mappo import checkpoint as C
-from mappo.checkpoint import (
+from mappo.algorithm.learner import Learner
+from mappo.config.learning import NetworkConfig
+from mappo.loop import checkpoint as C
+from mappo.loop.checkpoint import (
     CheckpointError,
     checkpoint_file,
     checkpoint_name,
@@ -22,8 +24,6 @@ from mappo.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
-from mappo.config import NetworkConfig
-from mappo.learner import Learner
 
 
 def payload(value: float = 1.0) -> dict:
@@ -136,7 +136,7 @@ def test_bad_files_raise_a_clear_error_and_leave_good_files_alone(
     assert str(bad) in str(error.value)
     # the newest file in the directory is the bad one: the folder falls back to the newest
     # that loads, with one warning line naming both
-    with caplog.at_level(logging.WARNING, logger="mappo.checkpoint"):
+    with caplog.at_level(logging.WARNING, logger="mappo.loop.checkpoint"):
         assert_payload_equal(load_checkpoint(tmp_path), payload())
     (warning,) = [r.getMessage() for r in caplog.records]
     assert "\n" not in warning

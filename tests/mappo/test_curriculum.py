@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from league import GameResult
-from mappo.curriculum import CurriculumConfig, ShapingCurriculum
+from mappo.algorithm.curriculum import CurriculumConfig, ShapingCurriculum
 
 
 def game(goals_for: int, goals_against: int = 0, opponent_id: str = "bot_naive") -> GameResult:

@@ -14,7 +14,7 @@ import wandb
 from PIL import Image
 
 from mappo.evaluation.curves import curve, first_above, main, series
-from mappo.history import METRICS_FILE, HistoryError, MetricsLog, read_history
+from mappo.logs.history import METRICS_FILE, HistoryError, MetricsLog, read_history
 
 SCORE = "eval/naive/score"
 

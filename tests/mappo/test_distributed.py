@@ -25,15 +25,11 @@ import torch
 from football_env.params import EnvParams
 from league import LeagueConfig
 from league.core import METRIC_GAMES_TOTAL, METRIC_SIZE
-from mappo import metrics as M
-from mappo.checkpoint import (
-    latest_checkpoint,
-    load_checkpoint,
-    load_policy,
-    save_checkpoint,
-    with_config,
-)
-from mappo.config import NetworkConfig, PPOConfig
+from mappo.algorithm.learner import Learner
+from mappo.algorithm.rollout import RolloutWorker
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.distributed import (
     DROPPED_FRAGMENTS,
     POLICY_LAG_MAX,
@@ -50,13 +46,17 @@ from mappo.distributed.actors import UpdateResult
 from mappo.distributed.pool import WorkerPool, WorkersLost
 from mappo.distributed.session import StoreUsage, object_store_usage
 from mappo.evaluation.games import evaluate
-from mappo.learner import Learner
-from mappo.loop import Hooks
+from mappo.logs import metrics as M
+from mappo.loop.checkpoint import (
+    latest_checkpoint,
+    load_checkpoint,
+    load_policy,
+    save_checkpoint,
+    with_config,
+)
+from mappo.loop.local import WORKERS_KEY, LocalRunner
+from mappo.loop.schedule import Hooks
 from mappo.networks.policy import Policy
-from mappo.rollout import RolloutWorker
-from mappo.runner import WORKERS_KEY, LocalRunner
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
-from mappo.trajectory import Trajectory
 
 TINY = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 # 50-step episodes: every 50-step fragment finishes its 4 games, so the league gets results

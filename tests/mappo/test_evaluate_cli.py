@@ -23,15 +23,15 @@ from PIL import Image
 from specs import small_spec
 
 from mappo import evaluate as E
-from mappo.checkpoint import save_checkpoint, with_config
-from mappo.config import NetworkConfig
+from mappo.algorithm.learner import Learner
+from mappo.config.learning import NetworkConfig
+from mappo.config.schema import ConfigError
+from mappo.config.simulator import SimulatorConfig
 from mappo.evaluation.analysis import plots, report
 from mappo.evaluation.analysis.heatmaps import figure_pixels
 from mappo.evaluation.contestants import TeamSpec
-from mappo.learner import Learner
-from mappo.schema import ConfigError
-from mappo.simulator import SimulatorConfig
-from mappo.wandb_reader import read_run
+from mappo.logs.wandb_reader import read_run
+from mappo.loop.checkpoint import save_checkpoint, with_config
 
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
 SMALL = ("team_size=2", "games=4", "batch=2", "env.episode_length=30", "progress=false")

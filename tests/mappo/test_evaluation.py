@@ -15,11 +15,11 @@ import torch
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
 from football_env.vector_env import VectorFootballEnv
-from mappo.config import NetworkConfig
+from mappo.algorithm.players import ScriptedPlayer, make_player
+from mappo.config.learning import NetworkConfig
+from mappo.config.simulator import SimulatorConfig
 from mappo.evaluation.games import EvalResult, evaluate, play_match, summarise
 from mappo.networks import Policy
-from mappo.players import ScriptedPlayer, make_player
-from mappo.simulator import SimulatorConfig
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 
@@ -229,9 +229,26 @@ def test_a_game_cut_short_by_a_server_fault_is_void_and_replayed(faulty_games) -
     assert clean.voided == 0
 
 
-def test_games_that_keep_failing_are_counted_short_not_faked(faulty_games) -> None:
+def test_games_that_keep_failing_are_no_result(faulty_games, caplog) -> None:
+    """Every round, replays included, loses its game 0: after `MAX_REPLAYS` rounds there are
+    2 of the 3 games asked, and that is no result (as in a tournament), not a short one."""
+    from mappo.evaluation.games import MAX_REPLAYS, ServerFaultError
+
     params = EnvParams.for_team_size(1).replace(episode_length=20)
-    faulty_games(10)  # every batch, replays included, loses its game 0
-    result = evaluate("naive", "random", games=3, params=params, seed=3)
-    assert result.voided == 4  # the first batch and its three replays
-    assert result.games == 3 - 1  # the last replay's game never came back clean
+    faulty_games(10)
+    with pytest.raises(ServerFaultError) as error:
+        evaluate("naive", "random", games=3, params=params, seed=3)
+    assert str(error.value) == (
+        f"random: server faults cut games short in {MAX_REPLAYS + 1} rounds of 3 games; "
+        "2 of them counted, no result"
+    )
+
+
+def test_the_void_games_warning_is_one_line(faulty_games, caplog) -> None:
+    params = EnvParams.for_team_size(1).replace(episode_length=20)
+    faulty_games(1)
+    with caplog.at_level("WARNING"):
+        evaluate("naive", "random", games=4, params=params, seed=3)
+    assert [r.getMessage() for r in caplog.records] == [
+        "1 game against random cut short by server faults: void, and played again (4 counted)"
+    ]

@@ -18,8 +18,8 @@ import pytest
 import torch
 
 from football_env.params import EnvParams
-from mappo.learner import Learner
-from mappo.spec import ExperimentSpec
+from mappo.algorithm.learner import Learner
+from mappo.config.spec import ExperimentSpec
 
 pytestmark = pytest.mark.skipif(
     torch.cuda.is_available(), reason="checks the CPU-only path; a CUDA machine runs the real one"
@@ -49,11 +49,11 @@ def fake_gpu_main() -> None:
     import ray
     from ray.util import placement_group_table
 
-    from mappo import metrics as M
-    from mappo.config import NetworkConfig
+    from mappo.config.learning import NetworkConfig
+    from mappo.config.spec import RolloutConfig, RunConfig
     from mappo.distributed import RayRunner, RaySystemConfig
     from mappo.distributed.reservation import LEARNER_BUNDLE
-    from mappo.spec import RolloutConfig, RunConfig
+    from mappo.logs import metrics as M
 
     torch.set_num_threads(1)
     ray.init(address="local", num_cpus=2, num_gpus=1, include_dashboard=False)

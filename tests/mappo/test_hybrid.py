@@ -16,16 +16,16 @@ from rcss_stand_in import StandInGame
 from football_env.observation import OBS_KEYS, obs_shapes
 from football_env.params import HOME, EnvParams
 from league import SelfPlayConfig
-from mappo import metrics as M
-from mappo.checkpoint import load_policy, save_checkpoint, with_config
-from mappo.config import NetworkConfig, PPOConfig
+from mappo.algorithm.players import make_player
+from mappo.algorithm.rollout import RolloutWorker
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.simulator import SimulatorConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.evaluation.contestants import Contestant, TeamError, check_contestant
+from mappo.logs import metrics as M
+from mappo.loop.checkpoint import load_policy, save_checkpoint, with_config
+from mappo.loop.local import LocalRunner
 from mappo.networks.policy import Policy
-from mappo.players import make_player
-from mappo.rollout import RolloutWorker
-from mappo.runner import LocalRunner
-from mappo.simulator import SimulatorConfig
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 from rcss_bridge.contract.actions import HYBRID_SIZE
 from rcss_bridge.env import vector
 

@@ -14,14 +14,14 @@ from specs import small_spec
 
 from football_env.params import EnvParams
 from league import GameResult
-from mappo import batch as B
-from mappo import losses
-from mappo import metrics as M
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.curriculum import CurriculumConfig
-from mappo.learner import Learner
-from mappo.rollout import RolloutWorker
-from mappo.trajectory import Trajectory
+from mappo.algorithm import batch as B
+from mappo.algorithm import losses
+from mappo.algorithm.curriculum import CurriculumConfig
+from mappo.algorithm.learner import Learner
+from mappo.algorithm.rollout import RolloutWorker
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.logs import metrics as M
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 PPO = PPOConfig(epochs=2, num_minibatches=2)

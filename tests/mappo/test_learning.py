@@ -13,10 +13,10 @@ import torch
 
 from football_env import EnvParams
 from league import FixedConfig
-from mappo.config import NetworkConfig, PPOConfig
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.evaluation.games import evaluate
-from mappo.runner import LocalRunner
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.loop.local import LocalRunner
 
 SMALL = NetworkConfig(hidden_size=64, embed_size=32, num_heads=2, lstm_size=64)
 FAST = PPOConfig(lr=1e-3, num_minibatches=8, entropy_coef=0.0)

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.losses import (
+from mappo.algorithm.losses import (
     ValueNormalizer,
     explained_variance,
     gae,
@@ -17,6 +16,7 @@ from mappo.losses import (
     ppo_clip_loss,
     value_loss,
 )
+from mappo.config.learning import NetworkConfig, PPOConfig
 
 
 def column(*values: float) -> torch.Tensor:

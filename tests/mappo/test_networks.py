@@ -21,7 +21,7 @@ from football_env.observation import (
     observe,
 )
 from football_env.params import HOME, EnvParams
-from mappo.config import NetworkConfig
+from mappo.config.learning import NetworkConfig
 from mappo.networks import Critic, Policy, merge_leading, starts_from_dones, to_torch
 from mappo.networks import distributions as dist
 from mappo.networks.blocks import EntityAttention, masked_mean_max

@@ -20,6 +20,7 @@ from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import make_state
 from football_env.teams import Team, make_team
 from football_env.vector_env import VectorFootballEnv
+from mappo.algorithm.players import BotPlayer
 from mappo.evaluation.filters import (
     keep_nearest_to_ball,
     nearest_to_ball,
@@ -27,7 +28,6 @@ from mappo.evaluation.filters import (
     positions_from_global,
 )
 from mappo.evaluation.games import play_episode
-from mappo.players import BotPlayer
 
 
 def test_others_index_lists_teammates_in_shirt_order() -> None:

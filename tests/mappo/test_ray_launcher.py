@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from mappo.checkpoint import load_checkpoint
+from mappo.loop.checkpoint import load_checkpoint
 
 
 def _launcher_installed() -> bool:

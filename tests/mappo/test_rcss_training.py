@@ -14,13 +14,13 @@ import pytest
 
 from football_env.params import EnvParams
 from league import FixedConfig, SchemeConfig, SelfPlayConfig
-from mappo import metrics as M
-from mappo.checkpoint import load_checkpoint, load_policy
-from mappo.config import NetworkConfig, PPOConfig
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.simulator import SimulatorConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.distributed import RayRunner, RaySystemConfig
-from mappo.runner import LocalRunner
-from mappo.simulator import SimulatorConfig
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.logs import metrics as M
+from mappo.loop.checkpoint import load_checkpoint, load_policy
+from mappo.loop.local import LocalRunner
 
 pytestmark = pytest.mark.skipif(
     shutil.which("rcssserver") is None, reason="rcssserver is not on PATH"

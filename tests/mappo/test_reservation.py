@@ -13,7 +13,8 @@ from ray.util import placement_group_table
 from ray.util.placement_group import placement_group, remove_placement_group
 
 from football_env.params import EnvParams
-from mappo.config import NetworkConfig
+from mappo.config.learning import NetworkConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.distributed import RayRunner, RaySystemConfig
 from mappo.distributed.reservation import (
     LEARNER_BUNDLE,
@@ -26,7 +27,6 @@ from mappo.distributed.reservation import (
     system_bundles,
     worker_bundle,
 )
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 SPEC = ExperimentSpec(  # 1v1, two workers of 2 games x 25 steps
     env=EnvParams.for_team_size(1),

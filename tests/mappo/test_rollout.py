@@ -15,11 +15,11 @@ from football_env.observation import G_OPPONENTS, G_TEAM, OBS_KEYS
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.vector_env import VectorFootballEnv
 from league import OpponentChoice, OpponentKind, Weights, handcrafted_id, snapshot_id
-from mappo import metrics as M
-from mappo.config import NetworkConfig
+from mappo.algorithm.rollout import SELF_PLAY, RolloutWorker
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.learning import NetworkConfig
+from mappo.logs import metrics as M
 from mappo.networks import Policy
-from mappo.rollout import SELF_PLAY, RolloutWorker
-from mappo.trajectory import Trajectory
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 LAST_MOVE = 8  # feature index of the last move in a global-state entity row

@@ -12,20 +12,20 @@ import torch
 from football_env.params import EnvParams
 from league import FixedConfig, SelfPlayConfig, handcrafted_id
 from league.core import METRIC_GAMES_TOTAL, metric_games
-from mappo import metrics as M
-from mappo.checkpoint import (
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.evaluation.games import evaluate
+from mappo.logs import metrics as M
+from mappo.loop.checkpoint import (
     checkpoint_name,
     list_checkpoints,
     load_policy,
     save_checkpoint,
     with_config,
 )
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.evaluation.games import evaluate
-from mappo.loop import CLOCK_KEY, Budget, Hooks, RunClock, run_progress
+from mappo.loop.local import LocalRunner
+from mappo.loop.schedule import CLOCK_KEY, Budget, Hooks, RunClock, run_progress
 from mappo.networks.policy import Policy
-from mappo.runner import LocalRunner
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 BOT = handcrafted_id("random")

@@ -19,14 +19,14 @@ from omegaconf import DictConfig
 
 from football_env.params import EnvParams
 from league import FixedConfig, LeagueConfig, PolyakConfig, SelfPlayConfig
-from mappo import schema
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.curriculum import CurriculumConfig
-from mappo.schema import ConfigError, TrainSettings
-from mappo.spec import RolloutConfig, RunConfig
-from mappo.system import RaySystemConfig, SystemConfig
+from mappo.algorithm.curriculum import CurriculumConfig
+from mappo.config import schema
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.schema import ConfigError, TrainSettings
+from mappo.config.spec import RolloutConfig, RunConfig
+from mappo.config.system import RaySystemConfig, SystemConfig
+from mappo.logs.wandb_logger import WandbConfig
 from mappo.train import CONFIG_DIR
-from mappo.wandb_logger import WandbConfig
 
 GROUPS = ("env", "network", "opponent", "system", "logger", "experiment")
 

@@ -14,13 +14,13 @@ from rcss_stand_in import StandInGame
 from football_env.params import EnvParams
 from league import FixedConfig
 from league.core import OpponentChoice, OpponentKind, handcrafted_id
-from mappo.config import NetworkConfig
+from mappo.algorithm.players import ScriptedPlayer
+from mappo.algorithm.rollout import RolloutWorker, scripted_opponent
+from mappo.config.learning import NetworkConfig
+from mappo.config.simulator import SimulatorConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig
 from mappo.evaluation.contestants import TeamError, check_source, eval_opponents, parse_team
 from mappo.networks.policy import Policy
-from mappo.players import ScriptedPlayer
-from mappo.rollout import RolloutWorker, scripted_opponent
-from mappo.simulator import SimulatorConfig
-from mappo.spec import ExperimentSpec, RolloutConfig
 from rcss_bridge.env import vector
 from rcss_bridge.env.config import rcss_script
 

@@ -16,8 +16,8 @@ import pytest
 from orphans import running
 from tiny_train import TINY, run_train
 
-from mappo.checkpoint import checkpoint_name, list_checkpoints, load_checkpoint
-from mappo.history import read_history
+from mappo.logs.history import read_history
+from mappo.loop.checkpoint import checkpoint_name, list_checkpoints, load_checkpoint
 
 RAY = (  # the Ray runner on the embedded cluster: 2 worker actors
     "system=ray_local",

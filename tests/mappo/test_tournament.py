@@ -18,8 +18,9 @@ from specs import small_spec
 
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.state import EnvState
-from mappo.checkpoint import CheckpointError, save_checkpoint, with_config
-from mappo.config import NetworkConfig
+from mappo.algorithm.learner import Learner
+from mappo.config.learning import NetworkConfig
+from mappo.config.simulator import SimulatorConfig
 from mappo.evaluation import team_metrics as T
 from mappo.evaluation.analysis import tables
 from mappo.evaluation.contestants import (
@@ -33,9 +34,8 @@ from mappo.evaluation.contestants import (
 )
 from mappo.evaluation.games import ServerFaultError, play_match
 from mappo.evaluation.tournament import Chunk, play_chunk, run_tournament, schedule, to_canonical
-from mappo.learner import Learner
+from mappo.loop.checkpoint import CheckpointError, save_checkpoint, with_config
 from mappo.networks.policy import Policy
-from mappo.simulator import SimulatorConfig
 
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=8)
 SHORT_1V1 = EnvParams(team_sizes=(1, 1), episode_length=40)

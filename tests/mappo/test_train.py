@@ -17,16 +17,17 @@ from tiny_train import EPISODE, OPPONENTS, TINY, run_train
 
 from football_env.params import EnvParams
 from football_env.replay.recording import MatchRecording
-from mappo import schema
-from mappo.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
-from mappo.config import NetworkConfig
+from mappo.config import schema
+from mappo.config.learning import NetworkConfig
+from mappo.config.schema import TrainSettings
 from mappo.evaluation.games import EvalResult, evaluate
 from mappo.evaluation.video import record_policy_game, record_policy_match
-from mappo.history import read_history
+from mappo.logs.history import read_history
+from mappo.logs.wandb_reader import read_run
+from mappo.loop.checkpoint import CONFIG_KEY, CheckpointError, load_checkpoint
+from mappo.loop.local import LocalRunner
 from mappo.networks.policy import Policy
 from mappo.resume import checkpoint_source
-from mappo.runner import LocalRunner
-from mappo.schema import TrainSettings
 from mappo.train import (
     CONFIG_DIR,
     EVAL_COLUMNS,
@@ -35,7 +36,6 @@ from mappo.train import (
     train,
     write_eval_tables,
 )
-from mappo.wandb_reader import read_run
 
 
 def frames(video: Path) -> int:

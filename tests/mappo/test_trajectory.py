@@ -10,11 +10,11 @@ from specs import small_spec
 
 from football_env.observation import G_BALL, G_TEAM, OBS_KEYS, SELF
 from football_env.params import EnvParams
-from mappo.config import NetworkConfig
-from mappo.learner import Learner
+from mappo.algorithm.learner import Learner
+from mappo.algorithm.rollout import RolloutWorker
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.learning import NetworkConfig
 from mappo.networks import NUM_LSTM_LAYERS
-from mappo.rollout import RolloutWorker
-from mappo.trajectory import Trajectory
 
 NET = NetworkConfig(hidden_size=32, embed_size=16, num_heads=2, lstm_size=16)
 NUM_GAMES, TEAM_SIZE = 3, 2

@@ -13,8 +13,8 @@ import pytest
 from wandb.proto.wandb_internal_pb2 import Record  # type: ignore[attr-defined]
 
 from football_env.replay.render import write_video
-from mappo import wandb_reader as R
-from mappo.wandb_logger import (
+from mappo.logs import wandb_reader as R
+from mappo.logs.wandb_logger import (
     LEAGUE_COLUMNS,
     LEAGUE_TABLE,
     VIDEO,

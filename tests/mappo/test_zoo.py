@@ -12,10 +12,10 @@ from specs import small_spec
 
 from football_env.params import EnvParams
 from mappo import zoo
-from mappo.checkpoint import load_checkpoint, load_policy, save_checkpoint, with_config
-from mappo.config import NetworkConfig
+from mappo.algorithm.learner import Learner
+from mappo.config.learning import NetworkConfig
 from mappo.evaluation.contestants import TeamError, load_contestant, parse_team
-from mappo.learner import Learner
+from mappo.loop.checkpoint import load_checkpoint, load_policy, save_checkpoint, with_config
 
 NET = NetworkConfig(hidden_size=16, embed_size=8, num_heads=2, lstm_size=16)
 

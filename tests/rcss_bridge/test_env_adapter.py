@@ -120,3 +120,45 @@ def test_the_vector_env_sends_to_every_game_before_it_waits_for_any(monkeypatch)
         env.step(np.zeros((3, 1, 2)), np.zeros((3, 1, 2)))
     step = [("send", g) for g in games] + [("receive", g) for g in games]
     assert StandInGame.events == step + step
+
+
+@pytest.mark.parametrize("failing", [1, 3])  # 3: RESET_ATTEMPTS, every reset fails
+def test_a_server_that_fails_while_its_game_resets_is_replaced(monkeypatch, caplog, failing):
+    """A server that dies in the kick-off cycle of the next episode: the finished episode
+    stands, that game's server is replaced (counted in `failures`, one warning each) and
+    the step returns; a server that fails every reset ends with one `RcssError`."""
+    from rcss_bridge.env import vector
+    from rcss_bridge.server.process import RcssError, RcssServerDied
+
+    resets: list[int] = []
+
+    class DiesAtKickOff(StandInGame):
+        def reset(self, rng: np.random.Generator):
+            resets.append(id(self))
+            if len(resets) > 2 and len(resets) <= 2 + failing:  # the resets after an episode
+                raise RcssServerDied(-9, "line 1 of its output\nline 2")
+            return super().reset(rng)
+
+    monkeypatch.setattr(vector, "RcssGame", DiesAtKickOff)
+    params = EnvParams.for_team_size(1).replace(episode_length=4)
+    env = vector.RCSSVectorEnv(2, params, config=RcssEnvConfig(action_mode="simple"))
+    env.reset(seed=0)
+    zeros = np.zeros((2, 1, 2))
+    for _ in range(3):
+        env.step(zeros, zeros)
+    assert vector.RESET_ATTEMPTS == 3
+    if failing == vector.RESET_ATTEMPTS:
+        with pytest.raises(RcssError, match=r"^game 0: its server failed 3 resets in a row"):
+            env.step(zeros, zeros)
+        assert env.failures == 3
+        return
+    with caplog.at_level("WARNING", logger=vector.__name__):
+        out = env.step(zeros, zeros)  # the last step of both episodes
+    assert out.done.all()  # the episodes ended as they should
+    assert not out.truncated.any()
+    assert env.failures == failing
+    warnings = [r.getMessage() for r in caplog.records]
+    assert warnings == [  # one line, without the server's output
+        "game 0: RcssServerDied: rcssserver exited with code -9 while it reset; its server restarts"
+    ]
+    assert env.step(zeros, zeros).done.sum() == 0  # both games play on, fresh episodes

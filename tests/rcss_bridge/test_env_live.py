@@ -27,9 +27,9 @@ from football_env.observation import (
 )
 from football_env.parallel_env import GOALS, OUTCOME, SCORE
 from football_env.params import AWAY, HOME, EnvParams
+from mappo.algorithm.players import make_players
 from mappo.evaluation.games import play_episode
 from mappo.networks.policy import Policy
-from mappo.players import make_players
 from rcss_bridge.contract.actions import BodyCommand, hybrid_action
 from rcss_bridge.contract.observe import cone_view
 from rcss_bridge.env.config import RcssEnvConfig

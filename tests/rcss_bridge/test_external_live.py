@@ -15,13 +15,13 @@ import pytest
 
 from football_env.params import EnvParams
 from league import FixedConfig
-from mappo import metrics as M
-from mappo.config import NetworkConfig, PPOConfig
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.simulator import SimulatorConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
 from mappo.evaluation.contestants import TeamError, eval_opponents, parse_team
 from mappo.evaluation.games import evaluate
-from mappo.runner import LocalRunner
-from mappo.simulator import SimulatorConfig
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.logs import metrics as M
+from mappo.loop.local import LocalRunner
 from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.env.game import RcssGame
 from rcss_bridge.env.vector import RCSSVectorEnv

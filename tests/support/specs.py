@@ -14,7 +14,7 @@ from dataclasses import fields
 from typing import Any
 
 from football_env.params import EnvParams
-from mappo.spec import ExperimentSpec, RolloutConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig
 
 _ROLLOUT = {field.name for field in fields(RolloutConfig)}
 

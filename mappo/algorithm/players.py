@@ -23,8 +23,8 @@ import torch
 from football_env.observation import OBS_KEYS, Observation
 from football_env.params import AWAY, HOME, EnvParams
 from football_env.teams import Team, make_team
+from mappo.config.simulator import BOTS_PLAY_SIMPLE
 from mappo.networks.policy import ACTION_SIZE, LSTMState, Policy
-from mappo.simulator import BOTS_PLAY_SIMPLE
 from rcss_bridge.env.config import rcss_script
 
 SERVER_ONLY: Final = (

@@ -5,7 +5,7 @@
     RayRunner(spec, RaySystemConfig()).run(iterations=100)  # the same run over Ray actors
     RolloutWorker(spec, index=3)                            # what either runner builds
 
-`mappo.schema.build` makes one from the Hydra config (`TrainSettings.spec`). The parts:
+`mappo.config.schema.build` makes one from the Hydra config (`TrainSettings.spec`). The parts:
 
 | field        | type               | Hydra keys                                          |
 |--------------|--------------------|-----------------------------------------------------|
@@ -20,7 +20,7 @@
 | `seed`       | int                | `seed`                                              |
 
 Where the learner runs (`device`) and how the Ray system is laid out (`system.*`:
-`mappo.system`) are not part of the experiment: the same spec runs on a laptop or a cluster.
+`mappo.config.system`) are not part of the experiment: the same spec runs on a laptop or a cluster.
 """
 
 from __future__ import annotations
@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 
 from football_env.params import EnvParams
 from league import SchemeConfig, SelfPlayConfig
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.curriculum import CurriculumConfig
-from mappo.simulator import FOOTBALL_ENV, SimulatorConfig
+from mappo.algorithm.curriculum import CurriculumConfig
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.simulator import FOOTBALL_ENV, SimulatorConfig
 
 WORKER_SEED_STRIDE = 1000  # worker i of a run with seed s plays seed s * 1000 + i
 

@@ -3,7 +3,7 @@
 `SystemConfig` says which runner (`"local"`: everything in this process; `"ray"`: Ray
 actors) and where the learner computes; `RaySystemConfig` the Ray system's own settings,
 which the local runner does not use. How many workers collect, and the games and fragments
-they play, is the experiment's (`mappo.spec.RolloutConfig`, the `rollout` keys).
+they play, is the experiment's (`mappo.config.spec.RolloutConfig`, the `rollout` keys).
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, SupportsFloat
 
-from mappo.wandb_reader import WandbFileError, read_run
+from mappo.logs.wandb_reader import WandbFileError, read_run
 
 METRICS_FILE = "metrics.jsonl"
 ITERATION_KEY = "iteration"
@@ -35,7 +35,7 @@ class HistoryError(ValueError):
 class MetricsLog:
     """Appends one JSON object per call to a `.jsonl` file (created with its folder).
 
-    `SECONDS_KEY` is `clock()` when given (the run's clock, `mappo.loop.RunClock`, which
+    `SECONDS_KEY` is `clock()` when given (the run's clock, `mappo.loop.schedule.RunClock`, which
     a resumed run sets from its checkpoint); otherwise seconds since this log was opened,
     after the last row's of a file that exists.
     """

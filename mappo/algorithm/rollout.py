@@ -38,13 +38,13 @@ from football_env.teams import make_team
 from football_env.vector_env import VecStep
 from league.config import FixedConfig
 from league.core import LATEST_ID, GameResult, OpponentChoice, OpponentKind, Weights
-from mappo import metrics as M
-from mappo.checkpoint import to_arrays, to_tensors
+from mappo.algorithm.players import BotPlayer, PolicyPlayer, ScriptedPlayer, check_action_size
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.simulator import make_vector_env
+from mappo.config.spec import ExperimentSpec
+from mappo.logs import metrics as M
+from mappo.loop.checkpoint import to_arrays, to_tensors
 from mappo.networks.policy import NUM_LSTM_LAYERS, Policy
-from mappo.players import BotPlayer, PolicyPlayer, ScriptedPlayer, check_action_size
-from mappo.simulator import make_vector_env
-from mappo.spec import ExperimentSpec
-from mappo.trajectory import Trajectory
 from rcss_bridge.env.config import rcss_script
 
 SELF_PLAY = OpponentChoice(LATEST_ID, OpponentKind.LATEST)

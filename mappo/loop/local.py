@@ -5,7 +5,7 @@
 
 It wires the same objects the Ray system wraps as actors (rollout workers, here called one
 after another, one learner, one league manager) and shares with `RayRunner` what is not
-about processes: the loop and its schedule (`mappo.loop.TrainingLoop`: evaluations,
+about processes: the loop and its schedule (`mappo.loop.schedule.TrainingLoop`: evaluations,
 checkpoints, logging, the wall-clock budget), `Checkpointer` (files and their keys) and
 `collect_fragment` (one worker's fragment against the league's pick).
 """
@@ -21,11 +21,14 @@ from typing import Any
 import numpy as np
 
 from league import LeagueManager, make_scheme
-from mappo import metrics as M
+from mappo.algorithm.learner import Learner
+from mappo.algorithm.rollout import RolloutWorker, collect_fragment
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.spec import ExperimentSpec
 from mappo.evaluation.contestants import load_eval_opponents
 from mappo.evaluation.games import evaluate
-from mappo.learner import Learner
-from mappo.loop import (
+from mappo.logs import metrics as M
+from mappo.loop.schedule import (
     CLOCK_KEY,
     LEAGUE_KEY,
     LEARNER_KEY,
@@ -36,9 +39,6 @@ from mappo.loop import (
     RunClock,
     TrainingLoop,
 )
-from mappo.rollout import RolloutWorker, collect_fragment
-from mappo.spec import ExperimentSpec
-from mappo.trajectory import Trajectory
 
 log = logging.getLogger(__name__)
 

@@ -8,13 +8,13 @@
 
 `mode="offline"` (the default) needs no account and no network: the run is written to
 `<out_dir>/wandb/offline-run-*/` and can be uploaded later with `wandb sync <that folder>` or
-read back with `mappo.wandb_reader`. A run resumed in its folder keeps its wandb run id and
+read back with `mappo.logs.wandb_reader`. A run resumed in its folder keeps its wandb run id and
 resumes that run (online at once; offline each part is a folder of that id, and
 `wandb sync --id <id> <out_dir>/wandb/offline-run-*` uploads them in order as one run).
 `online` streams to wandb.ai (log in first), `disabled`
 makes every call a no-op. Nothing prompts and nothing is printed (`silent`).
 
-Metric names are those of `mappo.metrics` and `league.core` (`losses/*`, `train/*`, `env/*`,
+Metric names are those of `mappo.logs.metrics` and `league.core` (`losses/*`, `train/*`, `env/*`,
 `eval/<team>/*`, `league/*`; `eval/*` are plotted against `eval/iteration`, the update
 each evaluation measured); every `table_every` iterations the league's per-opponent win
 rates, sampling probabilities and game counts are also logged as one table, `league/table`.
@@ -33,7 +33,7 @@ from typing import Any, Final, Literal
 import wandb
 
 from league.core import metric_games, metric_p, metric_win_rate
-from mappo.metrics import EVAL_ITERATION
+from mappo.logs.metrics import EVAL_ITERATION
 
 log = logging.getLogger(__name__)
 

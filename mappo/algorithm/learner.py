@@ -24,11 +24,12 @@ import numpy as np
 import torch
 from torch import nn
 
-from mappo import losses
-from mappo.batch import Batch, chunk_minibatches, game_minibatches, gather_chunks, stack
-from mappo.config import PPOConfig
-from mappo.curriculum import ShapingCurriculum
-from mappo.metrics import (
+from mappo.algorithm import losses
+from mappo.algorithm.batch import Batch, chunk_minibatches, game_minibatches, gather_chunks, stack
+from mappo.algorithm.curriculum import ShapingCurriculum
+from mappo.algorithm.trajectory import Trajectory
+from mappo.config.learning import PPOConfig
+from mappo.logs.metrics import (
     ACTION_STD,
     AGENT_STEPS,
     APPROX_KL,
@@ -51,10 +52,9 @@ from mappo.metrics import (
 )
 from mappo.networks.critic import Critic
 from mappo.networks.policy import Policy
-from mappo.trajectory import Trajectory
 
 if TYPE_CHECKING:
-    from mappo.spec import ExperimentSpec
+    from mappo.config.spec import ExperimentSpec
 
 log = logging.getLogger(__name__)
 

@@ -48,15 +48,15 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from football_env.params import EnvParams
 from league.config import CONFIG_TYPES, NAME_KEY, FixedConfig, LeagueConfig, SchemeConfig
 from mappo import zoo
-from mappo.config import NetworkConfig, PPOConfig
-from mappo.curriculum import CurriculumConfig
+from mappo.algorithm.curriculum import CurriculumConfig
+from mappo.algorithm.players import SERVER_ONLY
+from mappo.config.learning import NetworkConfig, PPOConfig
+from mappo.config.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
+from mappo.config.spec import ExperimentSpec, RolloutConfig, RunConfig
+from mappo.config.system import RaySystemConfig, SystemConfig
 from mappo.evaluation.contestants import TeamError, eval_opponents, with_init_team
+from mappo.logs.wandb_logger import WandbConfig
 from mappo.networks.policy import ACTION_SIZE
-from mappo.players import SERVER_ONLY
-from mappo.simulator import BOTS_PLAY_SIMPLE, SimulatorConfig
-from mappo.spec import ExperimentSpec, RolloutConfig, RunConfig
-from mappo.system import RaySystemConfig, SystemConfig
-from mappo.wandb_logger import WandbConfig
 from rcss_bridge.env.config import rcss_script
 
 T = TypeVar("T")

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from mappo.trajectory import Trajectory
+from mappo.algorithm.trajectory import Trajectory
 
 
 @dataclass

@@ -13,7 +13,7 @@ function here broadcasts over trailing axes). Conventions:
 - With value normalisation the critic predicts normalised values; `gae` takes denormalised
   values and returns raw returns, which `ValueNormalizer.normalize` maps to critic targets.
 
-Hyper-parameter defaults live in `mappo.config.PPOConfig`.
+Hyper-parameter defaults live in `mappo.config.learning.PPOConfig`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from mappo.config import PPOConfig
+from mappo.config.learning import PPOConfig
 
 
 def gae(

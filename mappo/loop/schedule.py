@@ -21,7 +21,7 @@ final evaluation after it, the budget cannot hold, and no in-training evaluation
 that it cannot hold, both estimated from the slowest of the last few.
 
 `run(stop=...)` stops after the update in progress when `stop()` says so (its checkpoint
-written, no evaluation): `mappo.interrupts` asks it on SIGINT and SIGTERM.
+written, no evaluation): `mappo.loop.interrupts` asks it on SIGINT and SIGTERM.
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from league.store import SnapshotError
-from mappo.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, with_config
+from mappo.config.spec import ExperimentSpec
 from mappo.evaluation.games import EvalResult
-from mappo.metrics import EVAL_ITERATION, EVAL_SECONDS
-from mappo.spec import ExperimentSpec
+from mappo.logs.metrics import EVAL_ITERATION, EVAL_SECONDS
+from mappo.loop.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, with_config
 
 log = logging.getLogger(__name__)
 

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from football_env.params import EnvParams
-from mappo.config import NetworkConfig
+from mappo.config.learning import NetworkConfig
 from mappo.networks.policy import Policy
 
 log = logging.getLogger(__name__)
