@@ -57,7 +57,7 @@ from mappo.config.system import RaySystemConfig, SystemConfig
 from mappo.evaluation.contestants import TeamError, eval_opponents, with_init_team
 from mappo.logs.wandb_logger import WandbConfig
 from mappo.networks.policy import ACTION_SIZE
-from rcss_bridge.env.config import rcss_script
+from rcss_bridge.env.config import RCSS_TEAMS, rcss_script
 
 T = TypeVar("T")
 
@@ -285,6 +285,9 @@ def build(cfg: DictConfig) -> TrainSettings:
     check_action_mode(simulator, opponent)
     if run.self_play_only:
         check_self_play_only(opponent)
+    if simulator.action_mode != "simple" and run.eval_opponents == RunConfig().eval_opponents:
+        # the default bots play [move, rotate]: in other action modes the server's own teams
+        run = dataclasses.replace(run, eval_opponents=tuple(RCSS_TEAMS))
     try:
         run = dataclasses.replace(
             run, eval_opponents=with_init_team(run.eval_opponents, init_from=init_from)

@@ -64,6 +64,7 @@ class RunConfig:
 
     eval_every: int = 10  # iterations; 0 disables
     eval_games: int = 50
+    # the bots; with `simulator.action_mode=hybrid` (where they cannot play) the server's teams
     eval_opponents: tuple[str, ...] = ("random", "naive", "teamwork")
     checkpoint_every: int = 10  # iterations; 0 disables
     keep_checkpoints: int = 3

@@ -493,8 +493,10 @@ def test_hybrid_actions_size_the_head_and_leave_out_the_bots(hydra_context, fake
     assert built.spec.network.action_size == 11
     assert built.spec.simulator.action_size == 11
     assert settings("env=rcss_2v2", f"simulator.binary={fake_server}").spec.network.action_size == 2
+    # the default evaluation opponents follow the action mode: the server's own teams
+    assert settings(*server, "opponent=polyak").spec.run.eval_opponents == ("rcss_naive",)
     with pytest.raises(ConfigError, match=r"^run\.eval_opponents: team 'random': 'random' plays"):
-        settings(*server, "opponent=polyak")
+        settings(*server, "opponent=polyak", "run.eval_opponents=[random]")
     with pytest.raises(ConfigError, match=r"^opponent\.handcrafted: \['random', 'naive', 'team"):
         settings(*server, "opponent=league_laptop", "run.eval_opponents=[rcss_naive]")
     with pytest.raises(ConfigError, match=r"^opponent\.team: 'random' plays \[move, rotate\]"):
