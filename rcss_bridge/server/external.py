@@ -33,6 +33,7 @@ import time
 import weakref
 from pathlib import Path
 
+from rcss_bridge.server.guardian import guard, release
 from rcss_bridge.server.process import RcssError, ServerPorts
 
 logger = logging.getLogger(__name__)
@@ -94,7 +95,11 @@ def team_arguments(ports: ServerPorts, *, name: str, size: int) -> list[str]:
 
 
 def _kill_group(
-    pgid: int, process: subprocess.Popen[bytes], workdir: str, timeout_s: float
+    pgid: int,
+    process: subprocess.Popen[bytes],
+    workdir: str,
+    timeout_s: float,
+    watcher: subprocess.Popen[bytes] | None = None,
 ) -> None:
     """SIGTERM every process of the group, SIGKILL what is left after `timeout_s`, reap the
     script and remove its folder (also run at garbage collection and exit)."""
@@ -114,6 +119,7 @@ def _kill_group(
     except subprocess.TimeoutExpired:
         logger.warning("external team: the start script (pid %d) did not exit", process.pid)
     shutil.rmtree(workdir, ignore_errors=True)
+    release(watcher)
 
 
 def _group_alive(pgid: int) -> bool:
@@ -178,7 +184,13 @@ class ExternalTeam:
                 ) from None
         self._process, self._workdir = process, workdir
         self._finalizer = weakref.finalize(
-            self, _kill_group, process.pid, process, workdir, STOP_TIMEOUT_S
+            self,
+            _kill_group,
+            process.pid,
+            process,
+            workdir,
+            STOP_TIMEOUT_S,
+            guard(workdir, pgid=process.pid),  # if this process is killed: the same
         )
         logger.info("external team %r: %s (process group %d)", self.name, self.script, process.pid)
 

@@ -57,9 +57,10 @@ import time
 import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from functools import cache
 from pathlib import Path
 from typing import TypeAlias
+
+from rcss_bridge.server.guardian import guard, orphan_guard, release
 
 logger = logging.getLogger(__name__)
 
@@ -205,17 +206,6 @@ def server_version(binary: str) -> str:
     return lines[0] if lines else ""
 
 
-@cache
-def orphan_guard() -> tuple[str, ...]:
-    """The command prefix that ends a child with SIGTERM when the thread that started it
-    ends (`setpriv --pdeathsig TERM --`), or () where `setpriv` is not installed."""
-    setpriv = shutil.which("setpriv")
-    if setpriv is None:
-        logger.info("setpriv not found: servers of a killed trainer will keep running")
-        return ()
-    return (setpriv, "--pdeathsig", "TERM", "--")
-
-
 def format_option(value: OptionValue) -> str:
     """Option text as rcssserver reads it: `true`/`false` for booleans."""
     if isinstance(value, bool):
@@ -275,8 +265,14 @@ def free_udp_ports(count: int) -> tuple[int, ...]:
             sock.close()
 
 
-def _shutdown(process: subprocess.Popen[bytes], workdir: str, timeout_s: float) -> None:
-    """Stop a server process and remove its directory (also run at garbage collection)."""
+def _shutdown(
+    process: subprocess.Popen[bytes],
+    workdir: str,
+    timeout_s: float,
+    watcher: subprocess.Popen[bytes] | None,
+) -> None:
+    """Stop a server process, remove its directory and end its watcher (also run at
+    garbage collection)."""
     if process.poll() is None:
         process.terminate()  # rcssserver catches SIGTERM and exits cleanly
         try:
@@ -285,6 +281,7 @@ def _shutdown(process: subprocess.Popen[bytes], workdir: str, timeout_s: float) 
             process.kill()
             process.wait()
     shutil.rmtree(workdir, ignore_errors=True)
+    release(watcher)
 
 
 class RcssServer:
@@ -400,8 +397,9 @@ class RcssServer:
             )
         self._process, self._ports, self._workdir = process, ports, workdir
         self._output_read = self._missed = 0
+        watcher = guard(workdir)  # removes the folder if this process is killed
         self._finalizer = weakref.finalize(
-            self, _shutdown, process, workdir, self.config.stop_timeout_s
+            self, _shutdown, process, workdir, self.config.stop_timeout_s, watcher
         )
 
     def _wait_ready(self) -> bool:

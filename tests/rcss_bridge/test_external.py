@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-from orphans import running
+from orphans import running, what_a_killed_team_owner_leaves
 
 from rcss_bridge.env.config import RcssEnvConfig
 from rcss_bridge.server import external
@@ -22,6 +22,7 @@ from rcss_bridge.server.external import (
     external_script,
     team_arguments,
 )
+from rcss_bridge.server.guardian import orphan_guard
 from rcss_bridge.server.process import ServerPorts
 
 PORTS = ServerPorts(6100, 6101, 6102)
@@ -158,3 +159,13 @@ def test_a_script_that_cannot_run(tmp_path):
 def test_the_example_team_is_an_executable_script():
     assert os.access(EXAMPLE, os.X_OK)
     assert check_script(EXAMPLE) == EXAMPLE
+
+
+@pytest.mark.skipif(orphan_guard() == (), reason="util-linux's setpriv is not installed")
+def test_a_killed_owner_takes_its_teams_players_and_folder_with_it(tmp_path):
+    """A trainer SIGKILLed while an external team plays: the players its script left
+    running (in a session of their own) are stopped and its folder removed all the same."""
+    start = script(tmp_path, "sleep 300 &\nsleep 300 &\n")
+    left = what_a_killed_team_owner_leaves(str(start))
+    assert not left.running
+    assert not left.folder

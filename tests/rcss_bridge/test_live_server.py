@@ -11,7 +11,7 @@ import shutil
 import signal
 
 import pytest
-from orphans import server_outlives_a_killed_owner
+from orphans import what_a_killed_owner_leaves
 
 from rcss_bridge.naive import NaivePlayer
 from rcss_bridge.protocol import commands
@@ -185,4 +185,6 @@ def test_naive_team_attacks_and_localises():
 @needs_server
 @pytest.mark.skipif(orphan_guard() == (), reason="util-linux's setpriv is not installed")
 def test_a_killed_trainer_leaves_no_server_running():
-    assert not server_outlives_a_killed_owner(None)
+    left = what_a_killed_owner_leaves(None)
+    assert not left.running
+    assert not left.folder

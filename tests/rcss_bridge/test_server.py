@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from orphans import server_outlives_a_killed_owner
+from orphans import what_a_killed_owner_leaves
 
 from rcss_bridge.server.process import (
     MISSED_CYCLE,
@@ -247,8 +247,10 @@ def test_dead_server_is_reported_and_restart_works(fake_binary):
 @pytest.mark.skipif(orphan_guard() == (), reason="util-linux's setpriv is not installed")
 def test_a_killed_owner_takes_its_server_with_it(fake_binary):
     """A process that started a server and is killed with SIGKILL (no cleanup runs) leaves
-    no server behind: the kernel sends the server SIGTERM (`orphan_guard`)."""
-    assert not server_outlives_a_killed_owner(str(fake_binary))
+    no server behind (the kernel sends the server SIGTERM, `orphan_guard`) and no folder."""
+    left = what_a_killed_owner_leaves(str(fake_binary))
+    assert not left.running
+    assert not left.folder  # its folder is removed by its watcher (`guardian`)
 
 
 def test_port_clash_is_retried(fake_binary, tmp_path, monkeypatch):
