@@ -41,7 +41,8 @@ No server outlives the process that started it: where util-linux's `setpriv` is 
 so the kernel sends it SIGTERM when the thread that started it ends, a trainer killed with
 SIGKILL included. The runners start their servers on the main thread (Ray runs an actor's
 methods and its tasks there too); a server started from a thread that ends before it would
-be stopped with it. Without `setpriv` a trainer that is killed leaves its servers running.
+be stopped with it. Its private folder goes too: a watcher (`guardian.guard`) removes it.
+Without `setpriv` a trainer that is killed leaves its servers and their folders behind.
 """
 
 from __future__ import annotations
