@@ -41,6 +41,9 @@ TARGETS: dict[str, dict[str, float]] = {  # preset -> bot -> score to reach (iss
     "laptop_1v1": {"naive": 0.85},
     "laptop_2v2": {"naive": 0.9, "teamwork": 0.8},
     "laptop_11v11": {"naive": 0.95, "teamwork": 0.85, "init": 0.65},
+    # the paper's method (issue 22): the 3-hour goal of the 11v11 team, and the 2v2 team's
+    "laptop_paper_11v11": {"naive": 0.97, "teamwork": 0.9},
+    "laptop_paper_2v2": {"naive": 0.9, "teamwork": 0.8},
 }
 # the evaluation opponents reported where a run has them: the bots, `init` (the team an
 # `init_from=` run started from, `run.eval_opponents`) and the RoboCup server's naive team
