@@ -304,16 +304,21 @@ def test_schema_has_every_field_and_default_of_its_dataclass(real, schema_type, 
 
 def test_a_key_that_moved_is_a_one_line_error_naming_the_new_one(tmp_path):
     for old, new in schema.MOVED_KEYS.items():
-        done = subprocess.run(
-            [sys.executable, "-m", "mappo.train", f"{old}=8", "iterations=1"],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
-        assert done.returncode == 1
-        assert done.stderr.strip() == f"config error: {old} is now {new} ({new}=8)"
-    assert list(tmp_path.iterdir()) == []  # stopped before Hydra made a run folder
+        assert schema.moved_key(["seed=1", f"+{old}=8,16"]) == f"{old} is now {new} ({new}=8,16)"
+    assert schema.moved_key(["rollout.num_workers=2", "system.runner=ray"]) is None
+    done = subprocess.run(  # the command line, before Hydra composes
+        [sys.executable, "-m", "mappo.train", "system.games_per_worker=8", "iterations=1"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 1
+    assert done.stderr.strip() == (
+        "config error: system.games_per_worker is now rollout.games_per_worker "
+        "(rollout.games_per_worker=8)"
+    )
+    assert list(tmp_path.iterdir()) == []  # no run folder
 
 
 def test_omegaconf_types_of_the_annotations():
