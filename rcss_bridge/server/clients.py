@@ -114,19 +114,11 @@ class SyncClients(ClientSockets):
     `(think)`; `current` is what they received in it, `step` answers it and waits for the next.
     """
 
-    def __init__(
-        self,
-        players: Sequence[PlayerClient],
-        trainer: ClientEndpoint | None,
-        *,
-        eye: bool,
-        liveness: Callable[[], None] | None = None,
-    ) -> None:
-        super().__init__(players, trainer, eye=eye, liveness=liveness)
-        self._current: Cycle | None = None
-        self._behind: list[int] | None = None  # between send and receive: (think)s before
-        self._parked = False  # between park and unpark: keep_alive answers every (think)
-        self._closed = False
+    # the lockstep's state (the sockets are `ClientSockets`'), set as it goes
+    _current: Cycle | None = None  # the cycle the clients are in
+    _behind: list[int] | None = None  # between send and receive: (think)s before
+    _parked = False  # between park and unpark: keep_alive answers every (think)
+    _closed = False
 
     @classmethod
     def connect(
