@@ -149,7 +149,7 @@ def test_naive_rcss_team_scores_against_a_standing_team():
         cycles = 0
         while cycles < 800:
             cycles += 1
-            texts = [bot.act(game.messages[i]) for i, bot in enumerate(bots)]
+            texts = [bot.act(game.players.messages[i]) for i, bot in enumerate(bots)]
             actions = {
                 f"home_{i}": hybrid_action(command=parse(text), limits=game.limits)
                 for i, text in enumerate(texts)
@@ -184,7 +184,7 @@ def test_a_ball_kicked_out_is_put_back_while_shaping():
         heard = []
         for action in [kick] + [idle] * 6:
             env.step({"home_0": action, "away_0": idle})
-            heard += [m.message for m in game.messages[1] if isinstance(m, Hear)]
+            heard += [m.message for m in game.players.messages[1] if isinstance(m, Hear)]
         assert "kick_in_r" in heard
         assert heard[-1] == "play_on"  # put back in play by the trainer
         assert game.truth is not None
