@@ -16,6 +16,8 @@ server or team was stopped normally.
 from __future__ import annotations
 
 import logging
+import os
+import select
 import shutil
 import signal
 import subprocess
@@ -26,10 +28,11 @@ logger = logging.getLogger(__name__)
 
 STOP_GRACE_S = 2.0  # between the watcher's SIGTERM and SIGKILL to the group
 
-# run with `python -S` (no site: a few MB and milliseconds); argv: pgid ("" for none), folder
+# run with `python -S` (no site: a few MB and milliseconds); argv: pgid ("" for none), folder,
+# the pid of the process it watches; it says "armed" on stdout once its handlers are in place
 _WATCHER = f"""
 import os, shutil, signal, sys, time
-pgid, folder = int(sys.argv[1] or 0), sys.argv[2]
+pgid, folder, owner = int(sys.argv[1] or 0), sys.argv[2], int(sys.argv[3])
 def clean_up(*_):
     for sig in (signal.SIGTERM, signal.SIGKILL) if pgid else ():
         try:
@@ -48,9 +51,13 @@ def clean_up(*_):
 signal.signal(signal.SIGTERM, clean_up)
 signal.signal(signal.SIGUSR1, lambda *_: os._exit(0))
 signal.signal(signal.SIGINT, signal.SIG_IGN)
+if os.getppid() != owner:  # it died before the kernel could be told to signal us
+    clean_up()
+print("armed", flush=True)
 while True:
     signal.pause()
 """
+ARM_TIMEOUT_S = 10.0  # how long `guard` waits for its watcher to be armed
 
 
 @cache
@@ -66,18 +73,25 @@ def orphan_guard() -> tuple[str, ...]:
 
 def guard(workdir: str, *, pgid: int | None = None) -> subprocess.Popen[bytes] | None:
     """A watcher that, when this thread's process dies, stops process group `pgid` (if
-    given) and removes `workdir`; None where `setpriv` is missing (nothing is cleaned up
-    after a killed trainer there)."""
+    given) and removes `workdir`, armed when this returns; None where `setpriv` is missing
+    (nothing is cleaned up after a killed trainer there)."""
     prefix = orphan_guard()
     if not prefix:
         return None
-    return subprocess.Popen(
-        [*prefix, sys.executable, "-S", "-c", _WATCHER, str(pgid or ""), workdir],
+    watcher = subprocess.Popen(
+        [*prefix, sys.executable, "-S", "-c", _WATCHER, str(pgid or ""), workdir, str(os.getpid())],
         stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         start_new_session=True,  # a Ctrl-C to the trainer's group is the trainer's to handle
     )
+    # until its handlers are in place a SIGTERM would end it without cleaning up: wait
+    assert watcher.stdout is not None
+    armed, _, _ = select.select([watcher.stdout], [], [], ARM_TIMEOUT_S)
+    if not armed or not watcher.stdout.readline().startswith(b"armed"):
+        logger.warning("the watcher of %s did not start: nothing cleans up after a kill", workdir)
+    watcher.stdout.close()
+    return watcher
 
 
 def release(watcher: subprocess.Popen[bytes] | None) -> None:
