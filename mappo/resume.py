@@ -20,7 +20,13 @@ from omegaconf import OmegaConf
 
 from mappo.algorithm.learner import Learner
 from mappo.cli import HYDRA_DIR, Stopped
-from mappo.config.schema import ConfigError, TrainSettings, resumed_run_folder
+from mappo.config.schema import (
+    CHECKPOINTS_DIR,
+    ConfigError,
+    TrainSettings,
+    override_key,
+    resumed_run_folder,
+)
 from mappo.config.spec import ExperimentSpec
 from mappo.loop.checkpoint import (
     CONFIG_KEY,
@@ -71,9 +77,9 @@ def check_resumable(
     if first is not None:
         # the run's overrides where they define it, this command's everywhere else
         mine = [o for o in run_overrides() if not _defines_run(o)]
-        taken = {_override_key(o) for o in mine}
+        taken = {override_key(o) for o in mine}
         theirs = [str(o) for o in OmegaConf.load(first) if not _skipped(str(o))]
-        kept = [o for o in theirs if _defines_run(o) or _override_key(o) not in taken]
+        kept = [o for o in theirs if _defines_run(o) or override_key(o) not in taken]
         go_on = shlex.join(["python", "-m", "mappo.train", *kept, *mine])
         message += f"; continue with: {go_on} resume={settings.resume}"
     raise ConfigError(message)
@@ -95,13 +101,9 @@ def first_overrides(resume: Path | None) -> Path | None:
     return folder / HYDRA_DIR / OVERRIDES_FILE
 
 
-def _override_key(override: str) -> str:
-    return override.lstrip("+~").split("=", 1)[0]
-
-
 def _defines_run(override: str) -> bool:
     """An override of a `RUN_DEFINING` section, or a preset (which sets them)."""
-    return _override_key(override).split(".")[0] in (*RUN_DEFINING, "experiment")
+    return override_key(override).split(".")[0] in (*RUN_DEFINING, "experiment")
 
 
 def _skipped(override: str) -> bool:
@@ -141,5 +143,5 @@ def initial_weights(source: Path, spec: ExperimentSpec) -> dict[str, Any]:
 
 def checkpoint_source(path: Path) -> Path:
     """A checkpoint file or folder; an earlier run's output folder means its checkpoints/."""
-    nested = path / "checkpoints"
+    nested = path / CHECKPOINTS_DIR
     return nested if path.is_dir() and nested.is_dir() else path

@@ -73,12 +73,17 @@ MOVED_KEYS = {
 }
 
 
+def override_key(override: str) -> str:
+    """The key a command-line override sets: `+a.b=1` and `~a.b` set `a.b`."""
+    return override.lstrip("+~").split("=", 1)[0]
+
+
 def moved_key(overrides: list[str]) -> str | None:
     """The one-line message for the first override of a key that moved (`MOVED_KEYS`), or
     None. Checked on the command line before Hydra composes (it would reject the key with
     its own multi-line error)."""
     for override in overrides:
-        key = override.lstrip("+~").split("=", 1)[0]
+        key = override_key(override)
         if key in MOVED_KEYS:
             value = override.split("=", 1)[1] if "=" in override else ""
             return f"{key} is now {MOVED_KEYS[key]} ({MOVED_KEYS[key]}={value})"
