@@ -18,11 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from football_env import kernels, observe_kernels
+from football_env import kernels, observe_kernels, server_kernels
 from football_env.kernels import kernel_params
 from football_env.observation import GlobalState, Observation, view_arrays
 from football_env.params import FORMATION_11, TEAM_NAMES, EnvParams
-from football_env.state import EnvState, game_keys
+from football_env.state import EnvState, fresh_stamina, game_keys
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,8 @@ def reset(params: EnvParams, num_games: int, seed: int = 0, first_game: int = 0)
         t=np.zeros(b, dtype=np.int64),
         rng_key=game_keys(seed, b, first_game),
         rng_counter=np.zeros(b, dtype=np.uint64),
+        stamina=fresh_stamina(b, p),
+        owed_turn=np.zeros((b, p)),
     )
     kernels.reset_kernel(state.arrays(), FORMATION_11, kernel_params(params))
     return state
@@ -133,7 +135,8 @@ def advance(
     nxt = state if inplace else state.copy()
     if out is None:
         out = empty_step_output(state.num_games, params.num_players)
-    code = kernels.step_kernel(
+    kernel = server_kernels.step_kernel if params.physics == "rcss" else kernels.step_kernel
+    code = kernel(
         nxt.arrays(),
         FORMATION_11,
         kernel_params(params),

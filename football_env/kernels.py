@@ -24,7 +24,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from football_env.params import EnvParams
+from football_env.params import (
+    BALL_SPEED_SCALE,
+    LENGTH_SCALE,
+    PLAYER_SPEED_SCALE,
+    WIDTH_SCALE,
+    EnvParams,
+)
+from football_env.server_model import SERVER_MODEL
 
 # The state arrays every kernel takes, as one tuple in this order (`EnvState`'s fields).
 STATE_FIELDS = (
@@ -39,6 +46,8 @@ STATE_FIELDS = (
     "t",
     "rng_key",
     "rng_counter",
+    "stamina",
+    "owed_turn",
 )
 
 
@@ -69,6 +78,57 @@ class KernelParams(NamedTuple):
     episode: int
     n_home: int
     n_away: int
+    # the observation's units (football_env.observation): positions, ball and player speeds
+    len_scale: float
+    wid_scale: float
+    ball_scale: float
+    player_scale: float
+    # kick-off formation and its noise scaled onto the pitch (1 for the paper's physics)
+    form_x: float
+    form_y: float
+    # physics "rcss": the server's model (football_env.server_model), its noise scaled
+    rcss: bool
+    rcss_noise: float
+    player_size: float
+    ball_size: float
+    kickable: float
+    kick_margin: float
+    player_decay: float
+    player_accel: float
+    player_speed: float
+    player_rand: float
+    dash_rate: float
+    max_dash: float
+    back_dash_rate: float
+    side_dash_rate: float
+    inertia: float
+    max_moment: float
+    turn_step: float
+    ball_decay: float
+    ball_rand: float
+    ball_speed: float
+    ball_accel: float
+    kick_rate: float
+    max_power: float
+    kick_rand: float
+    kick_power: float
+    stamina_max: float
+    stamina_inc: float
+    extra_stamina: float
+    effort_max: float
+    effort_min: float
+    effort_dec_thr: float
+    effort_dec: float
+    effort_inc_thr: float
+    effort_inc: float
+    recover_dec_thr: float
+    recover_dec: float
+    recover_min: float
+    bounce: float
+    out_margin: float
+    out_damping: float
+    post: float
+    pitch_margin: float
 
 
 TWO_PI = 2.0 * math.pi
@@ -102,6 +162,7 @@ def kernel_params(params: EnvParams) -> np.ndarray:
 
 def _values(params: EnvParams) -> KernelParams:
     n_home, n_away = params.team_sizes
+    m, rcss = SERVER_MODEL, params.physics == "rcss"
     return KernelParams(
         half_length=float(params.half_length),
         half_width=float(params.half_width),
@@ -127,6 +188,54 @@ def _values(params: EnvParams) -> KernelParams:
         episode=int(params.episode_length),
         n_home=int(n_home),
         n_away=int(n_away),
+        len_scale=params.half_length if rcss else LENGTH_SCALE,
+        wid_scale=params.half_width if rcss else WIDTH_SCALE,
+        ball_scale=m.ball_speed_max if rcss else BALL_SPEED_SCALE,
+        player_scale=m.player_speed_max * m.player_decay if rcss else PLAYER_SPEED_SCALE,
+        form_x=params.half_length / LENGTH_SCALE if rcss else 1.0,
+        form_y=params.half_width / WIDTH_SCALE if rcss else 1.0,
+        rcss=rcss,
+        rcss_noise=float(params.rcss_noise),
+        player_size=m.player_size,
+        ball_size=m.ball_size,
+        kickable=m.kickable_area,
+        kick_margin=m.kickable_margin,
+        player_decay=m.player_decay,
+        player_accel=m.player_accel_max,
+        player_speed=m.player_speed_max,
+        player_rand=m.player_rand,
+        dash_rate=m.dash_power_rate,
+        max_dash=m.max_dash_power,
+        back_dash_rate=m.back_dash_rate,
+        side_dash_rate=m.side_dash_rate,
+        inertia=m.inertia_moment,
+        max_moment=m.max_moment,
+        turn_step=m.turn_step,
+        ball_decay=m.ball_decay,
+        ball_rand=m.ball_rand,
+        ball_speed=m.ball_speed_max,
+        ball_accel=m.ball_accel_max,
+        kick_rate=m.kick_power_rate,
+        max_power=m.max_power,
+        kick_rand=m.kick_rand,
+        kick_power=m.kick_power,
+        stamina_max=m.stamina_max,
+        stamina_inc=m.stamina_inc_max,
+        extra_stamina=m.extra_stamina,
+        effort_max=m.effort_max,
+        effort_min=m.effort_min,
+        effort_dec_thr=m.effort_dec_thr,
+        effort_dec=m.effort_dec,
+        effort_inc_thr=m.effort_inc_thr,
+        effort_inc=m.effort_inc,
+        recover_dec_thr=m.recover_dec_thr,
+        recover_dec=m.recover_dec,
+        recover_min=m.recover_min,
+        bounce=m.collision_bounce,
+        out_margin=m.ball_margin,
+        out_damping=m.wall_damping,
+        post=m.goal_post_radius,
+        pitch_margin=m.pitch_margin,
     )
 
 
@@ -139,6 +248,15 @@ def named(params):
         p.max_ball, p.friction, p.stop, p.damping, p.move, p.turn, p.noise,
         p.spawn_random, p.ball_random, p.ball_margin, p.shaping, p.goal_reward,
         p.ball_weight, p.player_weight, p.episode, p.n_home, p.n_away,
+        p.len_scale, p.wid_scale, p.ball_scale, p.player_scale, p.form_x, p.form_y,
+        p.rcss, p.rcss_noise, p.player_size, p.ball_size, p.kickable, p.kick_margin,
+        p.player_decay, p.player_accel, p.player_speed, p.player_rand, p.dash_rate,
+        p.max_dash, p.back_dash_rate, p.side_dash_rate, p.inertia, p.max_moment, p.turn_step,
+        p.ball_decay, p.ball_rand, p.ball_speed, p.ball_accel, p.kick_rate, p.max_power,
+        p.kick_rand, p.kick_power, p.stamina_max, p.stamina_inc, p.extra_stamina, p.effort_max,
+        p.effort_min, p.effort_dec_thr, p.effort_dec, p.effort_inc_thr, p.effort_inc,
+        p.recover_dec_thr, p.recover_dec, p.recover_min, p.bounce, p.out_margin,
+        p.out_damping, p.post, p.pitch_margin,
     )  # fmt: skip
 
 
@@ -183,15 +301,17 @@ def kickoff(b, full, state, formation, kp):
     draw each player uniformly in its own half. Headings are uniform. The away team is drawn
     the same way and rotated by pi about the centre spot.
     """
-    pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, score, t, keys, counters = state
+    pos, heading, vel, last_action, start_pos, ball_pos, ball_vel, score, t = state[:9]
+    keys, counters, stamina, owed = state[9:]
     hl, hw = kp.half_length, kp.half_width
+    nx, ny = kp.noise * kp.form_x, kp.noise * kp.form_y
     key, c = keys[b], counters[b]
     for p in range(pos.shape[1]):
         team_n = kp.n_home if p < kp.n_home else pos.shape[1] - kp.n_home
         slot = p if p < kp.n_home else p - kp.n_home
         if team_n == formation.shape[0] and not kp.spawn_random:
-            x = formation[slot, 0] + _uniform(key, c, -kp.noise, kp.noise)
-            y = formation[slot, 1] + _uniform(key, c + np.uint64(1), -kp.noise, kp.noise)
+            x = formation[slot, 0] * kp.form_x + _uniform(key, c, -nx, nx)
+            y = formation[slot, 1] * kp.form_y + _uniform(key, c + np.uint64(1), -ny, ny)
             x = min(max(x, -hl), 0.0)
             y = min(max(y, -hw), hw)
         else:
@@ -210,6 +330,10 @@ def kickoff(b, full, state, formation, kp):
         vel[b, p, 1] = 0.0
         last_action[b, p, 0] = 0.0
         last_action[b, p, 1] = 0.0
+        stamina[b, p, 0] = kp.stamina_max
+        stamina[b, p, 1] = kp.effort_max
+        stamina[b, p, 2] = 1.0
+        owed[b, p] = 0.0
     if kp.ball_random:
         m = kp.ball_margin
         ball_pos[b, 0] = _uniform(key, c, -hl + m, hl - m)

@@ -3,7 +3,9 @@ state for a whole batch, and a step followed by both teams' observations in one 
 
 They take what the physics kernels take (`football_env.kernels`): the state's arrays as one
 tuple and a `KernelParams`; a team's output arrays come as one tuple too
-(`football_env.observation.view_arrays`).
+(`football_env.observation.view_arrays`). Positions and speeds are divided by the units the
+params name (`KernelParams.len_scale` ...): football_env's for the paper's physics, the
+bridge's (`rcss_bridge.contract.frames.Scales`) for the server's.
 """
 
 from __future__ import annotations
@@ -13,8 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from football_env import server_kernels
 from football_env.kernels import named, step_kernel
-from football_env.params import BALL_SPEED_SCALE, LENGTH_SCALE, PLAYER_SPEED_SCALE, WIDTH_SCALE
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
@@ -40,8 +42,8 @@ def observe_kernel(state, params, team, views):
     opp0 = n_home if team == 0 else 0
     opp_n = n_players - own_n
     s = 1.0 if team == 0 else -1.0
-    inv_len, inv_wid = 1.0 / LENGTH_SCALE, 1.0 / WIDTH_SCALE
-    inv_ball, inv_player = 1.0 / BALL_SPEED_SCALE, 1.0 / PLAYER_SPEED_SCALE
+    inv_len, inv_wid = 1.0 / kp.len_scale, 1.0 / kp.wid_scale
+    inv_ball, inv_player = 1.0 / kp.ball_scale, 1.0 / kp.player_scale
     f_ent = o_opps.shape[3]
     flat_mates, flat_m_mates = o_mates.reshape(-1), m_mates.reshape(-1)
     flat_opps, flat_m_opps = o_opps.reshape(-1), m_opps.reshape(-1)
@@ -129,8 +131,12 @@ def step_observe_kernel(state, formation, params, actions, auto_reset, out, home
     """`step_kernel`, then both teams' `observe_kernel`, in one call (one dispatch); `out` is
     (rewards, goals, done, final_score)."""
     rewards, goals, done, final_score = out
-    code = step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done,
-                       final_score)  # fmt: skip
+    if named(params).rcss:
+        code = server_kernels.step_kernel(state, formation, params, actions, auto_reset,
+                                          rewards, goals, done, final_score)  # fmt: skip
+    else:
+        code = step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done,
+                           final_score)  # fmt: skip
     if code >= 0:
         return code
     observe_kernel(state, params, 0, home_views)

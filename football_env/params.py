@@ -13,12 +13,16 @@ from typing import Literal
 
 import numpy as np
 
+from football_env.server_model import SERVER_MODEL
+
 MAX_TEAM_SIZE = 11
 HOME, AWAY = 0, 1
 TEAM_NAMES = ("home", "away")
 
 SpawnMode = Literal["formation", "random"]
 BallSpawn = Literal["random", "centre"]
+Physics = Literal["paper", "rcss"]
+PHYSICS: tuple[Physics, ...] = ("paper", "rcss")
 
 # The 11-a-side kick-off formation of the left (home) team: GK, four defenders, three
 # midfielders, three attackers. The right team is this mirrored through the centre spot.
@@ -51,6 +55,9 @@ F_BALL = 5  # visible, ego x, ego y, ego vx, ego vy
 F_ENTITY = 8  # ego x, ego y, cos/sin relative heading, ego vx, ego vy, last move, last rotate
 F_GLOBAL_BALL = 5  # x, y, vx, vy, time remaining
 F_GLOBAL_ENTITY = 10  # x, y, cos h, sin h, vx, vy, start x, start y, last move, last rotate
+
+# rcssserver's pitch (football_env.server_model): length, width, goal width, in metres
+RCSS_PITCH = (SERVER_MODEL.pitch_length, SERVER_MODEL.pitch_width, SERVER_MODEL.goal_width)
 
 
 @dataclass(frozen=True)
@@ -85,6 +92,10 @@ class EnvParams:
     goal_reward: float = 1.0
     ball_reward_weight: float = 0.1  # times ball velocity towards the opponents' goal
     player_reward_weight: float = 0.05  # times own velocity towards the ball
+    # "paper": the rules above; "rcss": rcssserver 19's players, ball and pitch
+    # (`football_env.server_model`), whose constants replace the physics fields above
+    physics: Physics = "paper"
+    rcss_noise: float = 1.0  # "rcss": scale of the server's random terms (0: none)
 
     def __post_init__(self) -> None:
         sizes = tuple(self.team_sizes)
@@ -106,6 +117,18 @@ class EnvParams:
             raise ValueError(f"ball_spawn must be 'random' or 'centre', got {self.ball_spawn!r}")
         if not 0.0 < self.goal_width <= self.pitch_width:
             raise ValueError(f"goal_width must be in (0, pitch_width], got {self.goal_width}")
+        if self.physics not in PHYSICS:
+            raise ValueError(f"physics must be one of {PHYSICS}, got {self.physics!r}")
+        if self.physics == "rcss":
+            pitch = (self.pitch_length, self.pitch_width, self.goal_width)
+            if pitch != RCSS_PITCH:
+                raise ValueError(
+                    f"physics 'rcss' plays on the server's pitch: pitch_length, pitch_width, "
+                    f"goal_width = {RCSS_PITCH}, got {pitch} (EnvParams.rcss and the env "
+                    "options 2v2_rcss, 11v11_rcss set them)"
+                )
+        if not self.rcss_noise >= 0.0:
+            raise ValueError(f"rcss_noise must be >= 0, got {self.rcss_noise}")
 
     def __hash__(self) -> int:
         # Params key several caches on the hot path; hash the fields once.
@@ -119,6 +142,12 @@ class EnvParams:
     def for_team_size(cls, team_size: int, **overrides: object) -> EnvParams:
         """Params for an n-vs-n game."""
         return cls(team_sizes=(team_size, team_size), **overrides)  # type: ignore[arg-type]
+
+    @classmethod
+    def rcss(cls, team_size: int, **overrides: object) -> EnvParams:
+        """Params for an n-vs-n game in the server's physics (`physics="rcss"`)."""
+        pitch = dict(zip(("pitch_length", "pitch_width", "goal_width"), RCSS_PITCH, strict=True))
+        return cls.for_team_size(team_size, physics="rcss", **{**pitch, **overrides})
 
     def replace(self, **changes: object) -> EnvParams:
         return dataclasses.replace(self, **changes)  # type: ignore[arg-type]

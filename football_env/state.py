@@ -14,6 +14,7 @@ import numpy as np
 
 from football_env import kernels
 from football_env.params import HOME, EnvParams
+from football_env.server_model import SERVER_MODEL
 
 
 @dataclass
@@ -29,6 +30,9 @@ class EnvState:
     t: np.ndarray  # [B] int64, steps played this episode
     rng_key: np.ndarray  # [B] uint64, per-game random key
     rng_counter: np.ndarray  # [B] uint64, draws made so far
+    # physics "rcss" only (`football_env.server_model`; untouched by "paper"):
+    stamina: np.ndarray  # [B, P, 3] float64, each player's stamina, effort and recovery
+    owed_turn: np.ndarray  # [B, P] float64, degrees of rotation asked for and not yet turned
 
     @property
     def num_games(self) -> int:
@@ -52,6 +56,8 @@ class EnvState:
             self.t,
             self.rng_key,
             self.rng_counter,
+            self.stamina,
+            self.owed_turn,
         )
 
     def copy(self) -> EnvState:
@@ -78,6 +84,8 @@ class EnvState:
             "t": (b,),
             "rng_key": (b,),
             "rng_counter": (b,),
+            "stamina": (b, p, 3),
+            "owed_turn": (b, p),
         }
         for name, shape in expected.items():
             value = getattr(self, name)
@@ -107,8 +115,17 @@ def mirror(state: EnvState, params: EnvParams) -> tuple[EnvState, EnvParams]:
         t=state.t.copy(),
         rng_key=state.rng_key.copy(),
         rng_counter=state.rng_counter.copy(),
+        stamina=state.stamina[:, order].copy(),
+        owed_turn=state.owed_turn[:, order].copy(),
     )
     return mirrored, params.replace(team_sizes=(away, home))
+
+
+def fresh_stamina(num_games: int, num_players: int) -> np.ndarray:
+    """`stamina [B, P, 3]` of rested players: the server's stamina_max, effort and recovery 1
+    (what the kick-off kernel restores too)."""
+    rested = np.array([SERVER_MODEL.stamina_max, SERVER_MODEL.effort_max, 1.0])
+    return np.broadcast_to(rested, (num_games, num_players, 3)).copy()
 
 
 def game_keys(seed: int, num_games: int, first_game: int = 0) -> np.ndarray:
@@ -161,6 +178,8 @@ def make_state(
         t=batched(np.asarray(t), (), np.int64),
         rng_key=game_keys(seed, b),
         rng_counter=np.zeros(b, dtype=np.uint64),
+        stamina=fresh_stamina(b, p),
+        owed_turn=np.zeros((b, p)),
     )
     state.validate(params)
     return state

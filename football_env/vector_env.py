@@ -217,7 +217,10 @@ class VectorFootballEnv(BatchedEnv):
     def load_state_dict(self, saved: Mapping[str, Any]) -> VecStep:
         """Continue the games of a `state_dict` (same number of games and team sizes);
         returns their observations now, with zero rewards, as `reset` does."""
-        state = EnvState(**{k: _like(v, getattr(self.state, k)) for k, v in saved["state"].items()})
+        arrays = {k: _like(v, getattr(self.state, k)) for k, v in saved["state"].items()}
+        for f in dataclasses.fields(EnvState):  # a state saved before the field existed
+            arrays.setdefault(f.name, getattr(self.state, f.name).copy())
+        state = EnvState(**arrays)
         if len(state.t) != self.num_games:
             raise ValueError(f"the saved state has {len(state.t)} games, this env {self.num_games}")
         state.validate(self.params)
