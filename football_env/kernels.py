@@ -31,7 +31,7 @@ from football_env.params import (
     WIDTH_SCALE,
     EnvParams,
 )
-from football_env.server_model import SERVER_MODEL
+from football_env.server_model import SERVER_MODEL, ServerModel
 
 # The state arrays every kernel takes, as one tuple in this order (`EnvState`'s fields).
 STATE_FIELDS = (
@@ -150,19 +150,20 @@ KERNEL_PARAMS = np.dtype(
 
 
 @functools.lru_cache(maxsize=64)
-def kernel_params(params: EnvParams) -> np.ndarray:
+def kernel_params(params: EnvParams, model: ServerModel = SERVER_MODEL) -> np.ndarray:
     """The params of `params` the kernels need, a read-only `KERNEL_PARAMS` record array of
-    one element (cached: one per distinct `EnvParams`)."""
+    one element (cached: one per distinct `EnvParams` and server `model`, the constants of
+    `physics="rcss"`)."""
     record = np.zeros(1, dtype=KERNEL_PARAMS)
-    for name, value in zip(KernelParams._fields, _values(params), strict=True):
+    for name, value in zip(KernelParams._fields, _values(params, model), strict=True):
         record[name] = value
     record.flags.writeable = False
     return record
 
 
-def _values(params: EnvParams) -> KernelParams:
+def _values(params: EnvParams, m: ServerModel) -> KernelParams:
     n_home, n_away = params.team_sizes
-    m, rcss = SERVER_MODEL, params.physics == "rcss"
+    rcss = params.physics == "rcss"
     return KernelParams(
         half_length=float(params.half_length),
         half_width=float(params.half_width),
