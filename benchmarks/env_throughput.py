@@ -6,7 +6,8 @@
 What is timed, per configuration (best of `--repeats` runs of `--seconds` each):
 - batched core: `VectorFootballEnv(copy=False).step` — physics, auto-reset, rewards and all
   players' egocentric observations plus both critics' global states — with random actions
-  drawn from a pre-generated pool;
+  drawn from a pre-generated pool; then the same with the server's physics
+  (`EnvParams.rcss`, noise on) beside the paper's;
 - the PettingZoo adapter on one game, random actions from a pre-generated pool;
 - naive vs teamwork (both handcrafted teams deciding every step), batched.
 Compile time is measured separately in fresh processes (cold cache, then warm cache).
@@ -68,8 +69,11 @@ def best_rate(run_steps, units_per_call: float, seconds: float, repeats: int) ->
     return max(rates)
 
 
-def batched_rate(team_size: int, num_games: int, seconds: float, repeats: int) -> float:
-    params = EnvParams.for_team_size(team_size)
+def batched_rate(
+    team_size: int, num_games: int, seconds: float, repeats: int, physics: str = "paper"
+) -> float:
+    make = EnvParams.rcss if physics == "rcss" else EnvParams.for_team_size
+    params = make(team_size)
     env = VectorFootballEnv(num_games, params, seed=0, copy=False)
     env.reset()
     pool = np.random.default_rng(0).uniform(-1, 1, (16, 2, num_games, team_size, 2))
@@ -168,6 +172,12 @@ def main(argv: list[str] | None = None) -> int:
     for n in team_sizes:
         rates = [batched_rate(n, b, seconds, args.repeats) for b in batches]
         print(f"| {n} | " + " | ".join(fmt(r) for r in rates) + " |")
+
+    print("\n### The server's physics (`physics=\"rcss\"`) against the paper's, B = 256\n")
+    print("| players per side | paper | rcss | rcss / paper |\n|---|---:|---:|---:|")
+    for n in team_sizes:
+        paper, rcss = (batched_rate(n, 256, seconds, args.repeats, p) for p in ("paper", "rcss"))
+        print(f"| {n} | {fmt(paper)} | {fmt(rcss)} | {rcss / paper:.2f} |")
 
     print("\n### PettingZoo adapter, one game: steps/s\n")
     print("| players per side | steps/s |\n|---|---:|")
