@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
 import sys
 from collections.abc import Callable, Iterator
 from typing import Any, cast
@@ -15,6 +14,7 @@ from typing import Any, cast
 import numpy as np
 import pytest
 import torch
+from subprocesses import HANG_S, run_guarded
 
 from football_env.vector_env import VecStep, VectorFootballEnv
 
@@ -48,17 +48,12 @@ class CutShort:
 
 @pytest.fixture
 def script_report() -> Callable[..., dict[str, Any]]:
-    """`script_report(script, *args, timeout=)`: run a test file as a script (a Ray cluster of
-    its own) and return the JSON report its last line prints (its stderr's end if it fails)."""
+    """`script_report(script, *args, timeout=HANG_S)`: run a test file as a script (a Ray
+    cluster of its own) and return the JSON report its last line prints (its stderr's end if
+    it fails; the end of its output if it runs out of time, `subprocesses.run_guarded`)."""
 
-    def run(script: str, *args: str, timeout: float) -> dict[str, Any]:
-        done = subprocess.run(
-            [sys.executable, script, *args],
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-            check=False,
-        )
+    def run(script: str, *args: str, timeout: float = HANG_S) -> dict[str, Any]:
+        done = run_guarded([sys.executable, script, *args], timeout=timeout, check=False)
         assert done.returncode == 0, done.stderr[-4000:]
         return cast(dict[str, Any], json.loads(done.stdout.strip().splitlines()[-1]))
 

@@ -513,7 +513,7 @@ def test_a_pool_whose_workers_stay_silent_says_so_and_gives_up(ray_cluster, monk
 
 
 def test_the_system_spreads_over_two_nodes(script_report) -> None:
-    report = script_report(__file__, "--multinode", timeout=180)
+    report = script_report(__file__, "--multinode")
     assert len(report["cluster_nodes"]) == 2
     assert report["learner_node"] == report["driver_node"]
     # the head could hold the learner and both workers (3 CPUs), but SPREAD uses both nodes
@@ -562,7 +562,7 @@ def multinode_main() -> None:
 
 
 def test_a_run_survives_losing_a_worker_node(script_report, tmp_path) -> None:
-    report = script_report(__file__, "--node-loss", str(tmp_path), timeout=600)
+    report = script_report(__file__, "--node-loss", str(tmp_path))
     assert report["learner_node"] == report["driver_node"]  # pinned: a worker node may go
     assert report["lost_node"] != report["driver_node"]
     assert report["lost_node"] in report["nodes_before"]

@@ -32,7 +32,7 @@ def test_a_cuda_learner_without_cuda_says_how_to_fix_it() -> None:
 
 
 def test_the_learner_gets_the_clusters_gpu_only_when_asked(script_report) -> None:
-    report = script_report(__file__, "--fake-gpu", timeout=240)
+    report = script_report(__file__, "--fake-gpu")
     auto = report["auto"]
     assert auto["learner_bundle"] == {"CPU": 1.0, "GPU": 1.0}
     assert "sees no CUDA device" in auto["error"]

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from subprocesses import run_guarded
 
 from mappo.loop.checkpoint import load_checkpoint
 
@@ -53,12 +54,9 @@ def run_sweep(tmp_path, *overrides: str) -> tuple[subprocess.CompletedProcess, P
     """`python -m mappo.train -m <launcher> <overrides> seed=0,1` in `tmp_path`; it must pass."""
     sweep = tmp_path / "sweep"
     command = [sys.executable, "-m", "mappo.train", "-m", *LAUNCHER, *overrides, "seed=0,1"]
-    done = subprocess.run(
+    done = run_guarded(
         [*command, f"hydra.sweep.dir={sweep}"],
         cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
         env={**os.environ, "WANDB_MODE": "disabled", "WANDB_SILENT": "true"},
     )
     assert done.returncode == 0, done.stderr[-3000:]

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from subprocesses import run_guarded
 
 from football_env.params import EnvParams
 from league import FixedConfig, SchemeConfig, SelfPlayConfig
@@ -108,12 +108,9 @@ def train_on_the_server(tmp_path: Path, *overrides: str) -> Path:
         f"hydra.run.dir={out}",
         *overrides,
     ]
-    done = subprocess.run(
+    done = run_guarded(
         [sys.executable, "-m", "mappo.train", *command],
         cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
         env={**os.environ, "WANDB_MODE": "disabled"},
     )
     assert done.returncode == 0, done.stderr[-3000:]

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 from orphans import running
+from subprocesses import HANG_S, run_guarded
 from tiny_train import TINY, run_train
 
 from mappo.logs.history import read_history
@@ -40,7 +41,7 @@ def start_train(cwd: Path, *overrides: str) -> subprocess.Popen[str]:
     )
 
 
-def wait_for_rows(out: Path, rows: int, process: subprocess.Popen[str], timeout_s=300.0) -> None:
+def wait_for_rows(out: Path, rows: int, process: subprocess.Popen[str], timeout_s=HANG_S) -> None:
     deadline = time.monotonic() + timeout_s
     metrics = out / "metrics.jsonl"
     while time.monotonic() < deadline:
@@ -76,7 +77,7 @@ def test_a_stopped_run_saves_its_last_update_and_resumes_in_its_folder(
     wait_for_rows(out, 2, process)
     group = descendants(process.pid)
     os.killpg(process.pid, signum)  # as Ctrl-C (or a scheduler) signals the whole group
-    _, stderr = process.communicate(timeout=180)
+    _, stderr = process.communicate(timeout=HANG_S)
     assert process.returncode == 128 + signum
     assert "Traceback" not in stderr
     (line,) = [ln for ln in stderr.splitlines() if ln.startswith("stopped by")]
@@ -200,11 +201,5 @@ def test_resuming_with_another_network_stops_with_the_command_that_goes_on(
     )
     assert sorted(p.relative_to(out) for p in out.rglob("*")) == before  # nothing added
     # the command it names goes on
-    subprocess.run(
-        [sys.executable, *go_on[1:], "logger=disabled"],
-        cwd=tmp_path,
-        check=True,
-        capture_output=True,
-        timeout=300,
-    )
+    run_guarded([sys.executable, *go_on[1:], "logger=disabled"], cwd=tmp_path, check=True)
     assert [row["iteration"] for row in read_history(out)] == [1, 2, 3]

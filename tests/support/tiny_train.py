@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from subprocesses import run_guarded
+
 EPISODE = 50  # steps per episode of the tiny runs
 TINY = (
     "experiment=smoke",
@@ -26,12 +28,9 @@ def run_train(
 ) -> subprocess.CompletedProcess[str]:
     """`python -m mappo.train` on the tiny settings in `cwd`; `check`: it must succeed."""
     cwd.mkdir(parents=True, exist_ok=True)
-    done = subprocess.run(
+    done = run_guarded(
         [sys.executable, "-m", "mappo.train", *flags, *TINY, *overrides],
         cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
         env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
     )
     if check:
