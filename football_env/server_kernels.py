@@ -205,10 +205,11 @@ def _collisions(b, state, kp, c, moved, hits, hit):
     n = pos.shape[1]
     ball_reach = kp.ball_size + kp.player_size
     player_reach = 2.0 * kp.player_size
-    hit[:] = False
+    for k in range(n + 1):  # loops, not slice fills: numba's cost hundreds of ns here
+        hit[k] = False
     for _ in range(10):
-        moved[:] = 0.0
-        hits[:] = 0.0
+        for k in range(n + 1):
+            moved[k, 0], moved[k, 1], hits[k] = 0.0, 0.0, 0.0
         for p in range(n):
             dx, dy = ball_pos[b, 0] - pos[b, p, 0], ball_pos[b, 1] - pos[b, p, 1]
             if dx * dx + dy * dy < ball_reach * ball_reach:
@@ -320,7 +321,8 @@ def _advance(b, state, formation, kp, cmd, scratch, auto_reset, rewards, goals, 
     phases after `_commands`)."""
     accel, before, moved, hits, hit = scratch
     pos, ball_pos, score, t, counters = state[0], state[5], state[7], state[8], state[10]
-    before[:, :] = pos[b]
+    for p in range(pos.shape[1]):  # a loop, not `before[:, :] = pos[b]` (4x slower here)
+        before[p, 0], before[p, 1] = pos[b, p, 0], pos[b, p, 1]
     bx0, by0 = ball_pos[b, 0], ball_pos[b, 1]
     c = counters[b]
     bax, bay, c = _apply_commands(b, state, kp, cmd, c, accel)
