@@ -71,7 +71,16 @@ def settings(*overrides: str) -> TrainSettings:
 
 
 def test_every_group_has_the_options_the_design_names():
-    assert options("env") == ["11v11", "1v1", "2v2", "5v5", "rcss_11v11", "rcss_2v2"]
+    assert options("env") == [
+        "11v11",
+        "11v11_rcss",
+        "1v1",
+        "2v2",
+        "2v2_rcss",
+        "5v5",
+        "rcss_11v11",
+        "rcss_2v2",
+    ]
     assert options("network") == ["attention", "feedforward"]
     assert options("opponent") == [
         "fixed",
