@@ -471,6 +471,26 @@ def _add_team_rewards(b, rewards, kp, scorer, b_home, b_away):
             rewards[b, p] += -g_home + kp.ball_weight * b_away
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def end_step(b, state, formation, kp, scorer, b_home, b_away, auto_reset, rewards, goals, done,
+             final_score):  # fmt: skip
+    """The end of game b's step, once the ball has moved (both physics): the goal flags, the
+    goal rewards and ball terms, the score (a goal restarts play), the clock, `done` and the
+    final score (a finished episode restarts when `auto_reset`)."""
+    score, t = state[7], state[8]
+    goals[b, 0] = 1 if scorer == 0 else 0
+    goals[b, 1] = 1 if scorer == 1 else 0
+    _add_team_rewards(b, rewards, kp, scorer, b_home, b_away)
+    if scorer >= 0:
+        score[b, scorer] += 1
+        kickoff(b, False, state, formation, kp)
+    t[b] += 1
+    done[b] = t[b] >= kp.episode
+    final_score[b, 0], final_score[b, 1] = score[b, 0], score[b, 1]
+    if done[b] and auto_reset:
+        kickoff(b, True, state, formation, kp)
+
+
 @njit(cache=True, error_model="numpy")
 def step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done, final_score):
     """Advance every game one step, phase by phase in the module docstring's order.
@@ -484,7 +504,7 @@ def step_kernel(state, formation, params, actions, auto_reset, rewards, goals, d
     if bad >= 0:
         return bad
     kp = named(params)
-    ball_pos, ball_vel, score, t = state[5], state[6], state[7], state[8]
+    ball_pos, ball_vel = state[5], state[6]
     hl = kp.half_length
     for b in range(ball_pos.shape[0]):
         _move_players(b, state, kp, actions, rewards)
@@ -498,15 +518,6 @@ def step_kernel(state, formation, params, actions, auto_reset, rewards, goals, d
         scorer, bx, by, bvx, bvy = _goal_or_walls(bx, by, bvx, bvy, kp)
         ball_pos[b, 0], ball_pos[b, 1] = bx, by
         ball_vel[b, 0], ball_vel[b, 1] = bvx, bvy
-        goals[b, 0] = 1 if scorer == 0 else 0
-        goals[b, 1] = 1 if scorer == 1 else 0
-        _add_team_rewards(b, rewards, kp, scorer, b_home, b_away)
-        if scorer >= 0:
-            score[b, scorer] += 1
-            kickoff(b, False, state, formation, kp)
-        t[b] += 1
-        done[b] = t[b] >= kp.episode
-        final_score[b, 0], final_score[b, 1] = score[b, 0], score[b, 1]
-        if done[b] and auto_reset:
-            kickoff(b, True, state, formation, kp)
+        end_step(b, state, formation, kp, scorer, b_home, b_away, auto_reset, rewards, goals,
+                 done, final_score)  # fmt: skip
     return -1

@@ -24,12 +24,11 @@ import numpy as np
 from numba import njit
 
 from football_env.kernels import (
-    _add_team_rewards,
     _first_non_finite,
     _towards,
     _uniform,
     _wrap,
-    kickoff,
+    end_step,
     named,
 )
 
@@ -320,7 +319,7 @@ def _advance(b, state, formation, kp, cmd, scratch, auto_reset, rewards, goals, 
     """Game b's cycle once its commands `cmd [P, 3]` are known (the module docstring's
     phases after `_commands`)."""
     accel, before, moved, hits, hit = scratch
-    pos, ball_pos, score, t, counters = state[0], state[5], state[7], state[8], state[10]
+    pos, ball_pos, counters = state[0], state[5], state[10]
     for p in range(pos.shape[1]):  # a loop, not `before[:, :] = pos[b]` (4x slower here)
         before[p, 0], before[p, 1] = pos[b, p, 0], pos[b, p, 1]
     bx0, by0 = ball_pos[b, 0], ball_pos[b, 1]
@@ -332,17 +331,8 @@ def _advance(b, state, formation, kp, cmd, scratch, auto_reset, rewards, goals, 
     scorer = _referee(b, state, kp, bx0, by0)
     _recover(b, state, kp)
     b_home, b_away = _shaping(b, state, kp, rewards, before, bx0, by0)
-    goals[b, 0] = 1 if scorer == 0 else 0
-    goals[b, 1] = 1 if scorer == 1 else 0
-    _add_team_rewards(b, rewards, kp, scorer, b_home, b_away)
-    if scorer >= 0:
-        score[b, scorer] += 1
-        kickoff(b, False, state, formation, kp)
-    t[b] += 1
-    done[b] = t[b] >= kp.episode
-    final_score[b, 0], final_score[b, 1] = score[b, 0], score[b, 1]
-    if done[b] and auto_reset:
-        kickoff(b, True, state, formation, kp)
+    end_step(b, state, formation, kp, scorer, b_home, b_away, auto_reset, rewards, goals, done,
+             final_score)  # fmt: skip
 
 
 @njit(cache=True, inline="always", error_model="numpy")
