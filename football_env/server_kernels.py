@@ -195,6 +195,17 @@ def _apart(ax, ay, bx, by, reach, key, c):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _add_pushes(moved, hits, i, ix, iy, j, jx, jy):
+    """One overlapping pair's pushes into a round's sums: objects i and j to (ix, iy), (jx, jy)."""
+    moved[i, 0] += ix
+    moved[i, 1] += iy
+    moved[j, 0] += jx
+    moved[j, 1] += jy
+    hits[i] += 1.0
+    hits[j] += 1.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _collisions(b, state, kp, c, moved, hits, hit):
     """Overlapping ball-player and player-player pairs of game b pushed apart, each object to
     the mean of its pushes, for up to 10 rounds; what collided has its velocity times
@@ -214,24 +225,14 @@ def _collisions(b, state, kp, c, moved, hits, hit):
             if dx * dx + dy * dy < ball_reach * ball_reach:
                 qx, qy, px, py, c = _apart(ball_pos[b, 0], ball_pos[b, 1], pos[b, p, 0],
                                            pos[b, p, 1], ball_reach, key, c)  # fmt: skip
-                moved[n, 0] += qx
-                moved[n, 1] += qy
-                moved[p, 0] += px
-                moved[p, 1] += py
-                hits[n] += 1.0
-                hits[p] += 1.0
+                _add_pushes(moved, hits, n, qx, qy, p, px, py)
         for i in range(n - 1):
             for j in range(i + 1, n):
                 dx, dy = pos[b, i, 0] - pos[b, j, 0], pos[b, i, 1] - pos[b, j, 1]
                 if dx * dx + dy * dy < player_reach * player_reach:
                     ix, iy, jx, jy, c = _apart(pos[b, i, 0], pos[b, i, 1], pos[b, j, 0],
                                                pos[b, j, 1], player_reach, key, c)  # fmt: skip
-                    moved[i, 0] += ix
-                    moved[i, 1] += iy
-                    moved[j, 0] += jx
-                    moved[j, 1] += jy
-                    hits[i] += 1.0
-                    hits[j] += 1.0
+                    _add_pushes(moved, hits, i, ix, iy, j, jx, jy)
         if hits.sum() == 0.0:
             break
         for k in range(n + 1):
