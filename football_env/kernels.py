@@ -112,6 +112,7 @@ class KernelParams(NamedTuple):
     max_power: float
     kick_rand: float
     kick_power: float
+    kick_at_goal: bool
     stamina_max: float
     stamina_inc: float
     extra_stamina: float
@@ -220,6 +221,7 @@ def _values(params: EnvParams, m: ServerModel) -> KernelParams:
         max_power=m.max_power,
         kick_rand=m.kick_rand,
         kick_power=m.kick_power,
+        kick_at_goal=params.kick_aim == "goal",
         stamina_max=m.stamina_max,
         stamina_inc=m.stamina_inc_max,
         extra_stamina=m.extra_stamina,
@@ -254,10 +256,10 @@ def named(params):
         p.player_decay, p.player_accel, p.player_speed, p.player_rand, p.dash_rate,
         p.max_dash, p.back_dash_rate, p.side_dash_rate, p.inertia, p.max_moment, p.turn_step,
         p.ball_decay, p.ball_rand, p.ball_speed, p.ball_accel, p.kick_rate, p.max_power,
-        p.kick_rand, p.kick_power, p.stamina_max, p.stamina_inc, p.extra_stamina, p.effort_max,
-        p.effort_min, p.effort_dec_thr, p.effort_dec, p.effort_inc_thr, p.effort_inc,
-        p.recover_dec_thr, p.recover_dec, p.recover_min, p.bounce, p.out_margin,
-        p.out_damping, p.post, p.pitch_margin,
+        p.kick_rand, p.kick_power, p.kick_at_goal, p.stamina_max, p.stamina_inc,
+        p.extra_stamina, p.effort_max, p.effort_min, p.effort_dec_thr, p.effort_dec,
+        p.effort_inc_thr, p.effort_inc, p.recover_dec_thr, p.recover_dec, p.recover_min,
+        p.bounce, p.out_margin, p.out_damping, p.post, p.pitch_margin,
     )  # fmt: skip
 
 

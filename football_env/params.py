@@ -23,6 +23,8 @@ SpawnMode = Literal["formation", "random"]
 BallSpawn = Literal["random", "centre"]
 Physics = Literal["paper", "rcss"]
 PHYSICS: tuple[Physics, ...] = ("paper", "rcss")
+KickAim = Literal["ahead", "goal"]
+KICK_AIMS: tuple[KickAim, ...] = ("ahead", "goal")
 
 # The 11-a-side kick-off formation of the left (home) team: GK, four defenders, three
 # midfielders, three attackers. The right team is this mirrored through the centre spot.
@@ -96,6 +98,10 @@ class EnvParams:
     # (`football_env.server_model`), whose constants replace the physics fields above
     physics: Physics = "paper"
     rcss_noise: float = 1.0  # "rcss": scale of the server's random terms (0: none)
+    # "rcss" and the server: where the kick of a [move, rotate] action sends the ball when it
+    # is kickable: "ahead" (where the player faces) or "goal" (the opponents' goal centre, as
+    # rcss_naive kicks); "paper" physics has no kick command (the ball bounces off bodies)
+    kick_aim: KickAim = "ahead"
 
     def __post_init__(self) -> None:
         sizes = tuple(self.team_sizes)
@@ -129,6 +135,14 @@ class EnvParams:
                 )
         if not self.rcss_noise >= 0.0:
             raise ValueError(f"rcss_noise must be >= 0, got {self.rcss_noise}")
+        if self.kick_aim not in KICK_AIMS:
+            raise ValueError(f"kick_aim must be one of {KICK_AIMS}, got {self.kick_aim!r}")
+        if self.kick_aim != "ahead" and self.physics != "rcss":
+            raise ValueError(
+                f"kick_aim {self.kick_aim!r} aims the server's kick command: it needs "
+                "physics 'rcss' (the env options 2v2_rcss, 11v11_rcss), also for games on "
+                "the server; the paper's physics has no kick"
+            )
 
     def __hash__(self) -> int:
         # Params key several caches on the hot path; hash the fields once.

@@ -49,8 +49,8 @@ def _simple_commands(b, state, kp, actions, cmd):
     """Game b's `[move, rotate]` actions as the bridge's `simple` mode sends them
     (`rcss_bridge.contract.actions.simple_command`) into `cmd [P, 3]`: a turn when the owed
     rotation reaches a full step (or the player stands still), else a kick of `kick_power`
-    ahead when the ball is kickable, else a dash of |move| · max_dash_power forwards or
-    backwards, else nothing."""
+    when the ball is kickable (ahead, or at the goal's centre with `kick_aim="goal"`), else
+    a dash of |move| · max_dash_power forwards or backwards, else nothing."""
     pos, vel, ball_pos, owed = state[0], state[2], state[5], state[12]
     bx, by = ball_pos[b, 0], ball_pos[b, 1]
     for p in range(pos.shape[1]):
@@ -65,6 +65,10 @@ def _simple_commands(b, state, kp, actions, cmd):
             o = 0.0 if abs(left) < 1e-9 else left
         elif dx * dx + dy * dy <= kp.kickable * kp.kickable:
             kind, value = KICK, kp.kick_power
+            if kp.kick_at_goal:  # at the centre of the goal the player's team attacks
+                goal_x = kp.half_length if p < kp.n_home else -kp.half_length
+                to_goal = math.atan2(-pos[b, p, 1], goal_x - pos[b, p, 0])
+                direction = math.degrees(_wrap(state[1][b, p] - to_goal))
         elif move != 0.0:
             kind, value, direction = DASH, abs(move) * kp.max_dash, 0.0 if move > 0.0 else 180.0
         owed[b, p] = o

@@ -18,6 +18,9 @@ same keys; the canonical frame (the team attacks +x) lets one bot play either si
 |            | before their own goal, turned to face a ball in their half, and clear a ball |
 |            | that comes within `clear_distance` of their spot forwards and out to the     |
 |            | nearer sideline; the others attack like `naive`. A team of one is `naive`    |
+| `chaser`   | each player turns to the ball it sees and runs straight at it, the rule of   |
+|            | the server's `rcss_naive`: with `physics="rcss"`, `kick_aim="goal"` its      |
+|            | kicks go at the goal as rcss_naive's do (not one of the paper's three bots)  |
 
     team = make_team("teamwork", params, AWAY, seed=0)
     out = env.reset()
@@ -31,6 +34,7 @@ spots) lives in `football_env.steering`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import KW_ONLY, dataclass, fields, replace
 from typing import Any, Final, Protocol
@@ -56,6 +60,7 @@ from football_env.steering import (
 RANDOM: Final = "random"
 NAIVE: Final = "naive"
 TEAMWORK: Final = "teamwork"
+CHASER: Final = "chaser"
 
 ACTION_DTYPE = np.float32
 
@@ -352,6 +357,42 @@ class TeamworkTeam(NaiveTeam):
         return np.where(near[..., None], clear, hold)
 
 
+@dataclass(eq=False)
+class ChaserTeam:
+    """Every player runs straight at the ball, the rule of the server's `rcss_naive`: turn
+    to a ball more than `aim_tolerance` off the heading (standing, so the whole turn is one
+    command on the server), else run at it at full speed; turn on the spot to find a ball
+    out of sight. It never aims: the ball goes where the physics sends it, at the goal
+    centre with `physics="rcss"` and `kick_aim="goal"` (deterministic)."""
+
+    params: EnvParams
+    team: int
+    _: KW_ONLY
+    seed: int = 0  # unused
+    aim_tolerance: float = math.radians(10.0)
+
+    def __post_init__(self) -> None:
+        self.num_players = self.params.team_sizes[self.team]
+
+    def act(self, obs: Observation) -> np.ndarray:
+        _batch_shape(obs, self.num_players)
+        ball = obs[BALL].astype(np.float64)
+        sees = ball[..., 0] > 0.5
+        off = np.arctan2(ball[..., 2], ball[..., 1])  # the ball's bearing, left positive
+        rotate = np.where(sees, turn_towards(ego_direction=ball[..., 1:3], params=self.params), 1.0)
+        move = np.where(sees & (np.abs(off) <= self.aim_tolerance), 1.0, 0.0)
+        return np.stack([move, rotate], axis=-1).astype(ACTION_DTYPE)
+
+    def reset(self) -> None:
+        """No memory to forget."""
+
+    def state_dict(self) -> dict[str, Any]:
+        return {}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        pass
+
+
 def _batch_shape(obs: Observation, num_players: int) -> tuple[int, int]:
     b, n = obs[SELF].shape[:2]
     if n != num_players:
@@ -363,7 +404,9 @@ TEAM_REGISTRY: Final[dict[str, Callable[..., Team]]] = {
     RANDOM: RandomTeam,
     NAIVE: NaiveTeam,
     TEAMWORK: TeamworkTeam,
+    CHASER: ChaserTeam,
 }
+PAPER_TEAMS: Final = (RANDOM, NAIVE, TEAMWORK)  # the paper's three, the default evaluations
 
 
 def make_team(name: str, params: EnvParams, team: int, *, seed: int = 0, **options: Any) -> Team:

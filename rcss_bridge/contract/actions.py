@@ -26,7 +26,9 @@ one command a cycle, so the rotation is owed until it is turned (`simple_command
    M = owed · (1 + inertia_moment · speed), the moment the server's inertia divides back to
    `owed` (clipped to [minmoment, maxmoment]); what the clip leaves stays owed
 3. else, when the ball is kickable (`kickable`, from the trainer's true state), a kick of
-   `kick_power` towards the facing direction: the ball goes where the player looks
+   `kick_power` towards the facing direction: the ball goes where the player looks; with
+   `EnvParams.kick_aim="goal"` towards the centre of the opponents' goal as the player's
+   own pose estimate places it (`kick_direction`), as `rcss_naive` kicks
 4. else a dash of |move| · max_dash_power, forwards (move > 0) or backwards (direction 180)
 5. else (move = 0) the owed rotation is turned, or nothing is sent
 
@@ -206,11 +208,13 @@ def simple_command(
     kickable: bool,
     limits: ActionLimits,
     kick_power: float,
+    kick_direction: float = 0.0,
 ) -> tuple[BodyCommand, float]:
     """The body command of a `simple` action and the rotation (degrees) still owed after it.
 
     `owed` is what earlier actions left unturned, `speed` the player's speed in its last
-    sense_body (the server divides a turn's moment by 1 + inertia_moment · speed).
+    sense_body (the server divides a turn's moment by 1 + inertia_moment · speed); a kick
+    goes `kick_direction` degrees off the body (0: ahead).
     """
     move = min(max(float(move), -1.0), 1.0)
     owed = owed + TURN_STEP * min(max(float(rotate), -1.0), 1.0)
@@ -221,7 +225,7 @@ def simple_command(
         left = owed - moment / inertia
         return BodyCommand("turn", moment), 0.0 if abs(left) < 1e-9 else left
     if kickable:
-        return BodyCommand("kick", kick_power, 0.0), owed
+        return BodyCommand("kick", kick_power, kick_direction), owed
     if move != 0.0:
         power = abs(move) * limits.dash_power[1]
         return BodyCommand("dash", power, 0.0 if move > 0.0 else BACKWARDS), owed

@@ -64,10 +64,12 @@ def player_command(
     kickable: bool,
     limits: A.ActionLimits,
     kick_power: float,
+    kick_direction: float = 0.0,
 ) -> Sent:
     """The command of a player with `action [A]` (ignored when `script` plays it, deciding
     from `messages`, its last cycle), sent at `speed` (its last sense_body) with `owed`
-    degrees still to turn and the ball `kickable` or not."""
+    degrees still to turn and the ball `kickable` or not; a `simple` kick goes
+    `kick_direction` degrees off the body."""
     if script is not None or mode == "hybrid":
         command = (
             script.decide(messages)
@@ -84,6 +86,7 @@ def player_command(
             kickable=kickable,
             limits=limits,
             kick_power=kick_power,
+            kick_direction=kick_direction,
         )
         played = np.clip(action, -1.0, 1.0)
     turned = A.body_turn(command=command, speed=speed, inertia_moment=limits.inertia_moment)

@@ -21,12 +21,14 @@ from rcss_bridge.contract.frames import Scales
 from rcss_bridge.contract.observe import Truth
 from rcss_bridge.contract.policy_io import player_command, team_observation
 from rcss_bridge.env.config import RcssEnvConfig
-from rcss_bridge.naive import NaivePlayer
-from rcss_bridge.perception.localisation import Localiser, polar_offset
+from rcss_bridge.naive import OPPONENT_GOAL, NaivePlayer, kick_direction
+from rcss_bridge.perception.localisation import Localiser, Pose, polar_offset
 from rcss_bridge.perception.see import PlayerKey, SeenWorld, seen_world
+from rcss_bridge.protocol.landmarks import LANDMARKS
 from rcss_bridge.protocol.messages import Message, See, SenseBody, Side, latest
 
 SIDES: tuple[Side, Side] = ("l", "r")
+GOALS = {side: LANDMARKS[OPPONENT_GOAL[side]] for side in SIDES}  # the goal each side attacks
 
 
 class GamePlayers:
@@ -101,9 +103,22 @@ class GamePlayers:
             kickable=bool(distance <= limits.kickable_distance),
             limits=limits,
             kick_power=self.config.kick_power,
+            kick_direction=self._kick_direction(p, truth),
         )
         self.last_action[p], self.owed[p] = sent.action, sent.owed
         return sent.text, sent.turned
+
+    def _kick_direction(self, p: int, truth: Truth) -> float:
+        """Where player p's `simple` kick goes, degrees off its body: ahead, or with
+        `kick_aim="goal"` at the opponents' goal centre as its own pose estimate places it
+        (the trainer's truth until it has one)."""
+        if self.config.params.kick_aim != "goal":
+            return 0.0
+        pose = self.localisers[p].pose
+        if pose is None:
+            x, y = truth.pos[p]
+            pose = Pose(float(x), float(y), float(truth.body[p]), 0.0, landmarks=0)
+        return kick_direction(pose=pose, goal=GOALS[SIDES[self.team_of(p)]])
 
     def take_in(
         self,

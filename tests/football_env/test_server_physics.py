@@ -120,6 +120,23 @@ def test_a_kick_of_a_ball_at_the_side_goes_ahead_weaker():
     np.testing.assert_allclose(state.ball_pos[0], [accel, 1.0], atol=1e-12)
 
 
+def test_a_kick_aimed_at_the_goal_goes_at_its_centre_whichever_way_the_player_faces():
+    # facing +y at (30, 10), the ball 0.5 ahead (the power of the first kick case); the ball
+    # leaves towards the goal centre (52.5, 0), 24 degrees right of +x, not along +y
+    params = PARAMS.replace(kick_aim="goal")
+    start = state_of(player=(30.0, 10.0), heading=math.pi / 2, ball=(30.0, 10.5), params=params)
+    state, _ = run(start, (1.0, 0.0), params=params)
+    accel = 100 * 0.027 * (1 - 0.25 * 0.115 / 0.7)
+    to_goal = np.array([22.5, -10.0]) / math.hypot(22.5, 10.0)
+    np.testing.assert_allclose(state.ball_vel[0], accel * 0.94 * to_goal, atol=1e-12)
+    np.testing.assert_allclose(state.ball_pos[0], [30.0, 10.5] + accel * to_goal, atol=1e-12)
+    # the away team attacks -x: a player there kicks at (-52.5, 0)
+    away = make_state(params, pos=np.array([FAR, (-30.0, 10.0)]), ball_pos=np.array([-30, 10.5]),
+                      heading=np.array([0.0, math.pi / 2]))  # fmt: skip
+    away, _ = step(away, np.array([[(0.0, 0.0), (1.0, 0.0)]]), params)
+    np.testing.assert_allclose(away.ball_vel[0], accel * 0.94 * to_goal * [-1, 1], atol=1e-12)
+
+
 def test_a_ball_just_out_of_reach_is_not_kicked_and_the_player_dashes():
     state, _ = run(state_of(ball=(1.09, 0.0)), (1.0, 0.0))
     np.testing.assert_array_equal(state.ball_vel[0], [0.0, 0.0])
@@ -197,8 +214,9 @@ def test_observations_are_in_the_bridges_units():
     np.testing.assert_allclose(glob[G_TEAM][0, 0, 4], 1.0, atol=1e-7)
 
 
-def test_the_server_physics_is_symmetric_under_swapping_the_teams():
-    params = EnvParams.rcss(2, rcss_noise=0.0)
+@pytest.mark.parametrize("kick_aim", ["ahead", "goal"])
+def test_the_server_physics_is_symmetric_under_swapping_the_teams(kick_aim):
+    params = EnvParams.rcss(2, rcss_noise=0.0, kick_aim=kick_aim)
     rng = np.random.default_rng(0)
     pos, heading, vel = (
         rng.uniform(-3, 3, (4, 2)),
@@ -266,3 +284,10 @@ def test_commands_play_as_the_simple_actions_they_stand_for():
 def test_physics_rcss_needs_the_servers_pitch():
     with pytest.raises(ValueError, match="physics 'rcss' plays on the server's pitch"):
         EnvParams(team_sizes=(2, 2), physics="rcss")
+
+
+def test_a_kick_aimed_at_the_goal_needs_the_servers_physics():
+    with pytest.raises(ValueError, match="kick_aim 'goal' aims the server's kick command"):
+        EnvParams.for_team_size(2, kick_aim="goal")
+    with pytest.raises(ValueError, match="kick_aim must be one of"):
+        EnvParams.rcss(2, kick_aim="post")

@@ -101,7 +101,36 @@ def test_naive_away_player_kicks_towards_the_home_goal():
     assert nxt.ball_vel[0, 0] < -4.0
 
 
-@pytest.mark.parametrize("name", ["naive", "teamwork"])
+@pytest.mark.parametrize(
+    ("ball", "action"),
+    [((10.0, 0.0), (1.0, 0.0)),  # ahead: full speed
+     ((10.0, 1.0), (1.0, -math.atan2(1, 10) / 0.4)),  # 5.7° left, within 10°: runs, turns
+     ((10.0, 10.0), (0.0, -1.0)),  # 45° left: turns a full step on the spot
+     ((10.0, -3.0), (0.0, math.atan2(3, 10) / 0.4)),  # 16.7° right: turns it at once
+     ((-10.0, 0.0), (0.0, 1.0))],  # behind, out of sight: searches clockwise
+)  # fmt: skip
+def test_chaser_turns_to_the_ball_then_runs_at_it(ball, action):
+    got, _ = home_action("chaser", (0.0, 0.0), 0.0, ball)
+    np.testing.assert_allclose(got, action, atol=1e-5)
+
+
+def test_chaser_with_kicks_at_the_goal_scores_in_the_servers_physics():
+    # physics="rcss", kick_aim="goal": the rcss_naive rule scores about 3 goals a game
+    # against random (0.2 with kicks ahead); 20 games, the chaser at home
+    results = {}
+    for aim in ("ahead", "goal"):
+        params = EnvParams.rcss(2, kick_aim=aim, spawn="random", shaping=False)
+        env = VectorFootballEnv(num_games=20, params=params, seed=0)
+        teams = [make_team("chaser", params, HOME), make_team("random", params, AWAY)]
+        out = env.reset()
+        while not out.done.all():
+            out = env.step(*(team.act(out.obs[side]) for side, team in enumerate(teams)))
+        results[aim] = out.final_score.mean(axis=0)
+    assert results["goal"][0] >= 2.0 > 1.0 >= results["ahead"][0]
+    assert results["goal"][1] <= 0.1
+
+
+@pytest.mark.parametrize("name", ["naive", "teamwork", "chaser"])
 def test_bots_play_either_side_alike(name):
     # Home's actions in a state equal away's actions in the mirrored state.
     params = EnvParams(team_sizes=(5, 5))
