@@ -60,6 +60,7 @@ F_GLOBAL_ENTITY = 10  # x, y, cos h, sin h, vx, vy, start x, start y, last move,
 
 # rcssserver's pitch (football_env.server_model): length, width, goal width, in metres
 RCSS_PITCH = (SERVER_MODEL.pitch_length, SERVER_MODEL.pitch_width, SERVER_MODEL.goal_width)
+PITCH_FIELDS = ("pitch_length", "pitch_width", "goal_width")  # of EnvParams, as in RCSS_PITCH
 
 
 @dataclass(frozen=True)
@@ -160,8 +161,25 @@ class EnvParams:
     @classmethod
     def rcss(cls, team_size: int, **overrides: object) -> EnvParams:
         """Params for an n-vs-n game in the server's physics (`physics="rcss"`)."""
-        pitch = dict(zip(("pitch_length", "pitch_width", "goal_width"), RCSS_PITCH, strict=True))
+        pitch = dict(zip(PITCH_FIELDS, RCSS_PITCH, strict=True))
         return cls.for_team_size(team_size, physics="rcss", **{**pitch, **overrides})
+
+    def under(
+        self, *, physics: Physics | None = None, kick_aim: KickAim | None = None
+    ) -> EnvParams:
+        """These params under other rules (None keeps one): a game going to `physics` "rcss"
+        from the paper's pitch moves to the server's (the only one it allows), and back."""
+        changes: dict[str, object] = {}
+        if physics is not None and physics != self.physics:
+            pitch = tuple(getattr(self, name) for name in PITCH_FIELDS)
+            paper = tuple(getattr(EnvParams, name) for name in PITCH_FIELDS)
+            old, new = (paper, RCSS_PITCH) if physics == "rcss" else (RCSS_PITCH, paper)
+            if pitch == old:
+                changes.update(zip(PITCH_FIELDS, new, strict=True))
+            changes["physics"] = physics
+        if kick_aim is not None:
+            changes["kick_aim"] = kick_aim
+        return self.replace(**changes) if changes else self
 
     def replace(self, **changes: object) -> EnvParams:
         return dataclasses.replace(self, **changes)  # type: ignore[arg-type]

@@ -32,7 +32,7 @@ import logging
 import math
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final, List, Optional  # noqa: UP035 (OmegaConf needs them)
@@ -45,7 +45,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import MISSING, DictConfig, OmegaConf
 
 from football_env.params import EnvParams
-from football_env.teams import TEAM_REGISTRY
+from football_env.teams import PAPER_TEAMS
 from mappo.cli import run_command
 from mappo.config import schema
 from mappo.config.schema import (
@@ -60,6 +60,8 @@ from mappo.config.schema import (
 from mappo.config.simulator import SimulatorConfig
 from mappo.evaluation.analysis import report, tables
 from mappo.evaluation.contestants import (
+    RULES,
+    Contestant,
     TeamError,
     TeamSpec,
     check_contestant,
@@ -68,6 +70,7 @@ from mappo.evaluation.contestants import (
     check_source,
     load_contestant,
     parse_team,
+    team_rules,
 )
 from mappo.evaluation.games import n_games
 from mappo.evaluation.tournament import Dispatch, TournamentResult, run_tournament
@@ -86,7 +89,14 @@ TEAM_METRICS_TABLE: Final = "tournament/team_metrics"  # `tables.METRIC_COLUMNS`
 METRICS_TABLE: Final = "tournament/metrics"  # `tables.METRIC_COLUMNS`, every pairing
 IMAGE_PREFIX: Final = "tournament/figures/"  # + the PNG's file stem
 
-EnvSchema = mirror(EnvParams, exclude=("team_sizes", "shaping"))
+
+@dataclass
+class EnvSchema(mirror(EnvParams, exclude=("team_sizes", "shaping", *RULES))):  # type: ignore[misc]
+    """The tournament's game settings (`env`): EnvParams' fields but the team sizes
+    (`team_size`) and shaping (off); the rules are the policies' own unless given."""
+
+    physics: Optional[str] = None  # noqa: UP045  None: as the policies trained ("paper" for bots)
+    kick_aim: Optional[str] = None  # noqa: UP045  None: as the policies trained ("ahead")
 
 
 @dataclass
@@ -94,7 +104,7 @@ class EvaluateSchema:
     """The primary config of `python -m mappo.evaluate` (`conf/evaluate.yaml`)."""
 
     name: str = "evaluate"  # names the output folder and the wandb run
-    teams: List[str] = field(default_factory=lambda: list(TEAM_REGISTRY))  # noqa: UP006
+    teams: List[str] = field(default_factory=lambda: list(PAPER_TEAMS))  # noqa: UP006
     games: int = 500  # per pairing, sides swapped for half (the paper plays 500)
     team_size: int = 11  # players per side; checkpoints play at this size whatever they trained at
     batch: int = 250  # games played at once (memory grows with it)
@@ -129,10 +139,11 @@ class EvaluateSettings:
     deterministic: bool
     progress: bool
     out: Path
-    params: EnvParams
+    params: EnvParams  # under the rules given (`rules`), else the defaults till teams load
     logger: WandbConfig
     simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
     torch_threads: int = 1
+    rules: Mapping[str, Any] = field(default_factory=dict)  # env.physics, env.kick_aim if given
 
 
 def register() -> None:
@@ -153,12 +164,13 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         if values[key] < low:
             raise ConfigError(f"{key} must be an integer >= {low}, got {values[key]}")
     size = values["team_size"]
+    env = {key: value for key, value in values["env"].items() if key not in RULES}
+    rules = {key: values["env"][key] for key in RULES if values["env"][key] is not None}
     params = make_config(
-        "env",
-        EnvParams,
-        {**values["env"], "team_sizes": (size, size), "shaping": False},
+        "env", EnvParams, {**env, "team_sizes": (size, size), "shaping": False},
         paths={"team_sizes": "team_size"},
-    )
+    )  # fmt: skip
+    params = under_rules(params, rules)
     simulator = make_config("simulator", SimulatorConfig, values["simulator"])
     check_server(simulator)
     try:
@@ -188,7 +200,30 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         params=params,
         logger=make_config("logger", WandbConfig, values["logger"]),
         simulator=simulator,
+        rules=rules,
     )
+
+
+def under_rules(params: EnvParams, rules: Mapping[str, Any]) -> EnvParams:
+    """`params` under `rules` (`EnvParams.under`: physics "rcss" puts the game on the
+    server's pitch unless another is given); `ConfigError` naming the env keys."""
+    try:
+        return params.under(**rules)
+    except ValueError as error:
+        keys = ", ".join(f"env.{key}" for key in rules) or "env"
+        raise ConfigError(f"{keys}: {error}") from None
+
+
+def teams_params(settings: EvaluateSettings, contestants: Sequence[Contestant]) -> EnvParams:
+    """The games' params: `settings.params` under the rules the policies trained under
+    (`team_rules`), those given in `env` first; `ConfigError` when they cannot combine."""
+    given = settings.rules
+    rules = {} if set(given) >= set(RULES) else team_rules(contestants)
+    params = under_rules(settings.params, {**rules, **given})
+    if params != settings.params:
+        adopted = ", ".join(f"{key} {value}" for key, value in rules.items() if key not in given)
+        log.info("playing by the rules the policies trained under: %s", adopted)
+    return params
 
 
 def evaluate_teams(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> TournamentResult:
@@ -204,7 +239,11 @@ def evaluate_teams(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> 
         except CheckpointError as error:
             one_line = " ".join(str(error).split())  # torch's messages span lines
             raise CheckpointError(f"team {spec.label!r}: {one_line}") from None
-    n = settings.params.team_sizes[0]
+    try:
+        params = teams_params(settings, contestants)
+    except TeamError as error:
+        raise ConfigError(f"teams: {error}") from None
+    n = params.team_sizes[0]
     log.info(
         "%s: %d teams, %d games per pairing, %dv%d on %s, batch %d, %s",
         settings.name,
@@ -222,7 +261,7 @@ def evaluate_teams(settings: EvaluateSettings, *, config: Mapping[str, Any]) -> 
                     os.cpu_count() or 1)  # fmt: skip
     result = run_tournament(
         contestants,
-        params=settings.params,
+        params=params,
         games=settings.games,
         batch=settings.batch,
         seed=settings.seed,

@@ -26,6 +26,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from football_env.params import EnvParams
 from football_env.teams import TEAM_REGISTRY
@@ -115,6 +116,33 @@ def load_contestant(spec: TeamSpec) -> Contestant:
             *trained.env.team_sizes,
         )
     return Contestant(spec.label, trained.policy, spec.nearest, trained.env)
+
+
+RULES = ("physics", "kick_aim")  # what a policy's observations and actions mean (EnvParams)
+
+
+def team_rules(contestants: Sequence[Contestant]) -> dict[str, Any]:
+    """The rules (`RULES`) that the policies among `contestants` trained under, from their
+    checkpoints (empty when none recorded its env); `TeamError` when two differ: a policy
+    trained in the paper's physics reads the server's units wrongly, and one trained with
+    kicks at the goal does not aim."""
+    rules: dict[str, Any] = {}
+    first = ""
+    for contestant in contestants:
+        if contestant.trained_on is None:
+            continue
+        mine = {key: getattr(contestant.trained_on, key) for key in RULES}
+        if not rules:
+            rules, first = mine, contestant.label
+        elif mine != rules:
+            differ = ", ".join(
+                f"{k} {rules[k]!r} vs {mine[k]!r}" for k in RULES if mine[k] != rules[k]
+            )
+            raise TeamError(
+                f"teams {first!r} and {contestant.label!r} trained under different rules "
+                f"({differ}); give env.physics= and env.kick_aim= to play them under one"
+            )
+    return rules
 
 
 INIT_TEAM = "init"  # an evaluation opponent: the team of the run's `init_from=`

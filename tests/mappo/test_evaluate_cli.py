@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from PIL import Image
 from specs import small_spec
 
+from football_env.params import EnvParams
 from mappo import evaluate as E
 from mappo.algorithm.learner import Learner
 from mappo.config.learning import NetworkConfig
@@ -29,7 +30,7 @@ from mappo.config.schema import ConfigError
 from mappo.config.simulator import SimulatorConfig
 from mappo.evaluation.analysis import plots, report
 from mappo.evaluation.analysis.heatmaps import figure_pixels
-from mappo.evaluation.contestants import TeamSpec
+from mappo.evaluation.contestants import Contestant, TeamError, TeamSpec
 from mappo.logs.wandb_reader import read_run
 from mappo.loop.checkpoint import save_checkpoint, with_config
 
@@ -121,6 +122,42 @@ def test_the_simulator_key(hydra_context: None, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"^simulator\.binary: no rcssserver at '/no/rcssserver'"):
         settings("simulator.name=rcss", "simulator.binary=/no/rcssserver")
     assert s.teams[0] == TeamSpec("rcss_naive", "rcss_naive")
+
+
+SERVER_RULES = EnvParams.rcss(2, kick_aim="goal")  # a policy trained for the server
+
+
+def test_the_games_follow_the_rules_the_policies_trained_under(hydra_context: None) -> None:
+    bots = [Contestant("naive", "naive"), Contestant("random", "random")]
+    s = settings("env.episode_length=100")
+    assert E.teams_params(s, bots) == s.params  # the paper's physics, kicks ahead
+    assert (s.params.physics, s.params.kick_aim) == ("paper", "ahead")
+    mine = Contestant("mine", "naive", trained_on=SERVER_RULES)  # `who`: any team here
+    params = E.teams_params(s, [*bots, mine])
+    assert (params.physics, params.kick_aim, params.pitch_length) == ("rcss", "goal", 105.0)
+    assert (params.team_sizes, params.episode_length) == ((11, 11), 100)  # the rest as set
+    # rules given in `env` come first, and must make a game
+    given = settings("env.physics=rcss", "env.kick_aim=ahead")
+    assert (given.params.physics, given.params.goal_width) == ("rcss", 14.02)
+    assert E.teams_params(given, [mine]).kick_aim == "ahead"
+    with pytest.raises(
+        ConfigError, match=r"env.physics, env.kick_aim: kick_aim 'goal' .* physics 'rcss'"
+    ):
+        E.teams_params(settings("env.physics=paper"), [mine])
+
+
+def test_policies_trained_under_different_rules_do_not_meet_unless_told(
+    hydra_context: None,
+) -> None:
+    paper = Contestant("paper", "naive", trained_on=EnvParams.for_team_size(2))
+    server = Contestant("server", "naive", trained_on=SERVER_RULES)
+    differ = r"\(physics 'paper' vs 'rcss', kick_aim 'ahead' vs 'goal'\)"
+    with pytest.raises(
+        TeamError, match=rf"'paper' and 'server' trained under different rules {differ}"
+    ):
+        E.teams_params(settings(), [paper, server])
+    told = settings("env.physics=rcss", "env.kick_aim=goal")
+    assert E.teams_params(told, [paper, server]) == told.params
 
 
 @pytest.mark.parametrize(

@@ -228,6 +228,33 @@ def test_simple_rotate_turns_0_4_rad_and_missed_cycles_are_counted():
         env.close()
 
 
+@pytest.mark.parametrize(("kick_aim", "direction"), [("ahead", 90.0), ("goal", -23.96)])
+def test_a_simple_kick_goes_ahead_or_at_the_goal(kick_aim, direction):
+    # home 1 at (30, 10) facing 90 (server frame: +y), the ball 0.5 in front: ahead it goes
+    # along +y; aimed, at the right goal's centre (52.5, 0), atan2(-10, 22.5) = -24 degrees
+    params = EnvParams.rcss(1, episode_length=50, kick_aim=kick_aim)
+    env = RCSSParallelEnv(RcssEnvConfig(params=params, action_mode="simple"))
+    try:
+        env.reset(seed=0)
+        game = env.game
+        game.add_trainer_commands([commands.move_player("home", 1, 30, 10, 90, 0, 0)])
+        idle, kick = {"home_0": np.zeros(2), "away_0": np.zeros(2)}, np.array([1.0, 0.0])
+        for _ in range(4):  # a see or two: the player's pose estimate settles
+            env.step(idle)
+        game.add_trainer_commands([commands.move_ball(30, 10.5, 0, 0)])
+        env.step(idle)
+        env.step({**idle, "home_0": kick})
+        env.step(idle)
+        assert game.truth is not None
+        vx, vy = game.truth.ball_vel
+        assert math.hypot(vx, vy) > 1.0  # kicked
+        assert normalize_angle(math.degrees(math.atan2(vy, vx)) - direction) == pytest.approx(
+            0.0, abs=12.0
+        )  # the kick's noise and the pose estimate's error
+    finally:
+        env.close()
+
+
 def test_killed_server_truncates_and_the_next_reset_restarts_it():
     env = RCSSParallelEnv(config(1, 1, 50, action_mode="simple"))
     try:
