@@ -5,6 +5,7 @@ size)."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from pathlib import Path
 
@@ -226,6 +227,12 @@ def test_markdown_tables() -> None:
     assert "| metric (against b) | a | c |" in metrics
     assert "| outcome | 0.500 ± 0.289 | 0.500 ± 0.204 |" in metrics
     assert "(3 / 4 games against b)" in metrics
+    assert "(own goal at x = -50)" in metrics
+    assert "distances are pitch units (the pitch is 100 x 70)" in metrics
+    server = dataclasses.replace(hand_made(), params=EnvParams.rcss(2))
+    metrics = tables.team_metrics_markdown(server, reference="b")
+    assert "(own goal at x = -52.5)" in metrics
+    assert "distances are metres (the pitch is 105 x 68)" in metrics
 
 
 def test_format_estimate() -> None:

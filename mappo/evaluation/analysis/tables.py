@@ -165,13 +165,15 @@ def team_metrics_markdown(result: TournamentResult, *, reference: str) -> str:
         cells = [format_estimate(estimates[t][metric], decimals) for t in teams]
         lines.append(f"| {METRIC_TITLES[metric]} | " + " | ".join(cells) + " |")
     games = " / ".join(str(estimates[t][OUTCOME].games) for t in teams)
+    p = result.params
+    units = "metres" if p.physics == "rcss" else "pitch units"
     lines += [
         "",
         f"Mean over games ± standard error ({games} games against {reference}). A game's "
-        "value is the mean over its steps, in the team's frame (own goal at x = -50): "
-        "actions are the mean move and rotate components (rotate > 0 turns clockwise) and "
-        "the mean absolute rotate; distances are pitch units (the pitch is 100 x 70), "
-        "between teammates the mean over all pairs, to the own goal from the centre of the "
-        "goal line.",
+        f"value is the mean over its steps, in the team's frame (own goal at x = "
+        f"-{p.half_length:g}): actions are the mean move and rotate components (rotate > 0 "
+        f"turns clockwise) and the mean absolute rotate; distances are {units} (the pitch "
+        f"is {p.pitch_length:g} x {p.pitch_width:g}), between teammates the mean over all "
+        "pairs, to the own goal from the centre of the goal line.",
     ]
     return "\n".join(lines)
