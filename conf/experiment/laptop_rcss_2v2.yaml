@@ -17,7 +17,7 @@
 defaults:
   - override /env: 2v2_rcss  # spawn: random; the server's pitch, players, ball and noise
   - override /network: attention
-  - override /opponent: league_laptop  # 20 snapshots, the latest policy, the bots
+  - override /opponent: league_rcss  # league_laptop (20 snapshots, the latest policy) + chaser
   - override /system: local
   - override /logger: wandb_offline
 
@@ -26,9 +26,6 @@ iterations: 100000  # the wall-clock budget ends the run
 
 env:
   kick_aim: goal
-
-opponent:
-  handcrafted: [random, naive, teamwork, chaser]
 
 network:
   hidden_size: 64

@@ -32,8 +32,8 @@ pytestmark = pytest.mark.skipif(
 EPISODE = 50  # steps per episode of the tiny runs
 TINY = (
     "experiment=smoke",
-    "system=local",  # each job trains in its Ray task; Ray-system jobs are shown in the README
-    "iterations=1",
+    "system=ray_local",  # each job's Ray system joins the launcher's Ray
+    "iterations=2",
     "rollout.games_per_worker=4",
     f"rollout.fragment_length={EPISODE}",
     f"env.episode_length={EPISODE}",
@@ -63,26 +63,21 @@ def run_sweep(tmp_path, *overrides: str) -> tuple[subprocess.CompletedProcess, P
     return done, sweep
 
 
-def test_a_ray_launcher_sweep_trains_every_job_into_its_own_folder(tmp_path):
+def test_a_sweep_of_ray_system_jobs_trains_each_into_its_folder_taking_turns(tmp_path):
+    """Every job of the sweep trains, checkpoints and evaluates into its own folder. Each
+    job's Ray system joins the launcher's Ray, and its actors want the whole 2-CPU cluster:
+    each job reserves them at once (a placement group), so the second waits for the first
+    instead of both deadlocking. (A `system=local` job is a plain function in its Ray task,
+    the simpler case of the same launch.)"""
     done, sweep = run_sweep(tmp_path, *TINY)
     assert "Ray Launcher is launching 2 jobs" in done.stdout + done.stderr
     assert sorted(p.name for p in sweep.iterdir()) == ["0", "1", "multirun.yaml"]
     for seed in (0, 1):
         job = sweep / str(seed)
-        assert load_checkpoint(job / "checkpoints")["iteration"] == 1
+        assert load_checkpoint(job / "checkpoints")["iteration"] == 2
         assert (job / "eval.csv").is_file()
         assert f"seed: {seed}\n" in (job / ".hydra" / "config.yaml").read_text()
-        assert f"writing to {job}" in (job / "train.log").read_text()
+        log = (job / "train.log").read_text()
+        assert f"writing to {job}" in log
+        assert "using the Ray instance already initialised" in log
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep"]  # nothing else in cwd
-
-
-def test_ray_system_jobs_of_one_sweep_take_turns_on_a_small_cluster(tmp_path):
-    """Two jobs whose actors each want the whole 2-CPU cluster: each reserves them at once
-    (a placement group), so the second waits for the first instead of both deadlocking."""
-    tiny = [o for o in TINY if o != "system=local"]
-    # the job's Ray system joins the launcher's Ray
-    _, sweep = run_sweep(tmp_path, *tiny, "system=ray_local", "iterations=2")
-    for seed in (0, 1):
-        job = sweep / str(seed)
-        assert load_checkpoint(job / "checkpoints")["iteration"] == 2
-        assert "using the Ray instance already initialised" in (job / "train.log").read_text()

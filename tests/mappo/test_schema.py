@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Literal, Optional
 
 import pytest
+import yaml
 from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf import DictConfig
@@ -88,6 +89,7 @@ def test_every_group_has_the_options_the_design_names():
         "league_keep_first",
         "league_laptop",
         "league_mixed",
+        "league_rcss",
         "polyak",
         "self_play",
     ]
@@ -140,6 +142,10 @@ def test_every_preset_composes_and_builds(hydra_context, preset, fake_server):
         assert built.spec.network.action_size == 11
         assert built.spec.env.episode_length == 400
         assert isinstance(built.spec.opponent, PolyakConfig)
+    if preset == "laptop_rcss_2v2":  # the server's physics, kicks at the goal, the chaser
+        bots = ("chaser", "naive", "teamwork")
+        assert (built.spec.env.physics, built.spec.env.kick_aim) == ("rcss", "goal")
+        assert "chaser" in built.spec.opponent.handcrafted
     if preset == "rcss_2v2_transfer":  # a football_env team: its actions, its league
         bots = ("rcss_naive",)  # and `init`, left out without init_from
         assert built.spec.simulator.action_mode == "simple"
@@ -267,13 +273,26 @@ def test_command_line_overrides_beat_the_preset(hydra_context):
 
 @pytest.mark.parametrize("preset", options("experiment"))
 def test_every_preset_takes_every_opponent(hydra_context, preset):
-    # presets set no opponent keys, so `opponent=<any>` composes (the other groups' options
-    # share one schema each)
-    # options that are another scheme's settings
-    schemes = {"league_mixed": "league", "league_laptop": "league", "league_keep_first": "league"}
-    for option in options("opponent"):
-        name = composed(f"experiment={preset}", f"opponent={option}").opponent.name
-        assert name == schemes.get(option, option)
+    # presets set no opponent keys (only which option, in their defaults), so
+    # `opponent=<any>` composes with each: the opponent options compose with one preset
+    # below, and the other groups' options share one schema each
+    assert "opponent" not in yaml.safe_load(
+        (CONFIG_DIR / "experiment" / f"{preset}.yaml").read_text()
+    )
+    composed(f"experiment={preset}", "opponent=fixed")  # the schema with the fewest keys
+
+
+@pytest.mark.parametrize("option", options("opponent"))
+def test_every_opponent_option_composes(hydra_context, option):
+    schemes = {
+        "league_mixed": "league",
+        "league_laptop": "league",
+        "league_keep_first": "league",
+        "league_rcss": "league",
+    }  # fmt: skip  (options that are another scheme's settings)
+    assert composed("experiment=laptop_2v2", f"opponent={option}").opponent.name == schemes.get(
+        option, option
+    )
 
 
 # -- the schemas mirror the real dataclasses --------------------------------------------
@@ -364,7 +383,7 @@ def test_the_ray_keys_reach_the_ray_system_config(hydra_context):
         ),
         (["opponent=polyak", "opponent.alpha=0"], r"^opponent\.alpha: .*in \(0, 1\], got 0\.0"),
         (["opponent=polyak", "opponent.alpha=1.5"], r"^opponent\.alpha: .*in \(0, 1\], got 1\.5"),
-        (["opponent=fixed", "opponent.team=messi"], r"^opponent\.team: .*\['naive', 'random'"),
+        (["opponent=fixed", "opponent.team=messi"], r"^opponent\.team: .*\['chaser', 'naive'"),
         (["env.team_sizes=[0,0]"], r"^env\.team_sizes: .* = 0 is outside 1\.\.11"),
         (["env.team_sizes=[2,12]"], r"^env\.team_sizes: .* = 12 is outside 1\.\.11"),
         (["env.spawn=everywhere"], r"^env\.spawn: spawn must be 'formation' or 'random'"),

@@ -288,11 +288,11 @@ def test_a_wall_clock_budget_ends_the_run_with_its_checkpoint_and_evaluation(tmp
     assert read_history(out)[-1]["seconds"] >= 4.5
 
 
-def test_a_resumed_run_spends_only_the_rest_of_its_budget(tmp_path):
+def test_a_resumed_run_spends_only_the_rest_of_its_budget(tiny_run, tmp_path):
     """The checkpoint keeps the run's clock: resumed with the budget already spent, the run
     makes no more updates; its metrics' seconds go on from the checkpoint's."""
-    first, second = tmp_path / "first", tmp_path / "second"
-    run_train(tmp_path / "cwd", "iterations=2", f"hydra.run.dir={first}")
+    _, first, _ = tiny_run
+    second = tmp_path / "second"
     spent = load_checkpoint(first / "checkpoints")["seconds"]
     assert spent > 0
     budget = f"run.max_minutes={spent / 60 / 2}"  # half of what the first run took

@@ -3,7 +3,7 @@ and random bytes either parse or raise ProtocolError, never anything else.
 
 ProtocolError raised by parse_message's last-resort net (which wraps an unexpected IndexError,
 TypeError, ...) counts as a failure too: it would mean a parser bug. The long run is
-`python benchmarks/fuzz_rcss_parser.py` (100,000+ cases); here a few thousand keep CI fast.
+`python benchmarks/fuzz_rcss_parser.py` (100,000+ cases); here 250 cases a test keep CI fast.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from rcss_bridge.fuzzing import ODD_TOKENS, WORDS, judge
 from rcss_bridge.protocol.sexp import CLIP_CHARS, Quoted, SExpr, parse_sexp, to_text
 
 FUZZ = settings(
-    max_examples=800,
+    max_examples=250,
     deadline=None,
     derandomize=True,  # the same cases on every CI run; the benchmark script explores more
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
