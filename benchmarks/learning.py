@@ -45,9 +45,11 @@ TARGETS: dict[str, dict[str, float]] = {  # preset -> bot -> score to reach (iss
     "laptop_paper_11v11": {"naive": 0.97, "teamwork": 0.9},
     "laptop_paper_2v2": {"naive": 0.9, "teamwork": 0.8},
 }
-# the evaluation opponents reported where a run has them: the bots, `init` (the team an
-# `init_from=` run started from, `run.eval_opponents`) and the RoboCup server's naive team
-TEAMS = ("random", "naive", "teamwork", "init", "rcss_naive")
+# the evaluation opponents reported where a run has them: the bots (chaser: the rule of the
+# server's naive team, which laptop_rcss_2v2 evaluates against in football_env), `init` (the
+# team an `init_from=` run started from, `run.eval_opponents`) and the RoboCup server's naive
+# team
+TEAMS = ("random", "naive", "teamwork", "chaser", "init", "rcss_naive")
 BEATEN = 0.5  # a score above this beats the team
 
 
@@ -195,8 +197,8 @@ def main(argv: list[str] | None = None) -> int:
     played = {t for s in seeds for t in s.teams}
     curves = [
         curve(args.preset, histories, metric=M.eval_metric(team, "score"), x="hours")
-        for team in ("naive", "teamwork", "init", "rcss_naive")
-        if team in played
+        for team in TEAMS
+        if team in played and team != "random"
     ]
     figure = plot_curves(curves, x="hours", path=args.out / f"learning_{args.preset}.png")
     table = write_csv(curves, figure.with_suffix(".csv"))
