@@ -11,8 +11,9 @@ the server's parameter names):
 
 - **command**: `[move, rotate]` becomes one command as the bridge's `simple` mode sends it
   (`rcss_bridge.contract.actions.simple_command`): a turn when the owed rotation reaches
-  22.9°, else a kick of 100 when the ball is kickable, else a dash of |move| · 100 forwards
-  or backwards.
+  22.9°, else a kick of 100 when the ball is kickable (ahead, or with
+  `EnvParams.kick_aim="goal"` at the centre of the goal the team attacks), else a dash of
+  |move| · 100 forwards or backwards.
 - **turn**: body += moment · (1 + u) / (1 + inertia_moment · speed), u ~ U(±player_rand).
 - **kick**: the ball is kickable within player_size + ball_size + kickable_margin (1.085) of
   the player's centre; its acceleration is power · kick_power_rate · (1 − 0.25 · dir_diff /
