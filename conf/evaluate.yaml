@@ -19,7 +19,8 @@ out: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}  # tables, figures, .hydra/, evalu
 # The other keys keep their schema's defaults; what each means, and its default:
 #   teams, games, team_size, batch, workers, address, seed, reference, deterministic,
 #   progress, torch_threads                 mappo/evaluate.py (EvaluateSchema)
-#   env (without team_sizes and shaping)    football_env/params.py (EnvParams)
+#   env (without team_sizes and shaping)    football_env/params.py (EnvParams); env.physics
+#                                           and env.kick_aim: the policies' own unless given
 #   simulator (football_env or rcss)        mappo/config/simulator.py (SimulatorConfig)
 # `python -m mappo.evaluate --cfg job [overrides]` prints the composed config.
 

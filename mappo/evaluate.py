@@ -19,9 +19,10 @@ see `mappo.evaluation.tournament`). `simulator` (`mappo.config.simulator.Simulat
 where the games run: football_env, or `rcss`, the RoboCup server through `rcss_bridge`,
 where `rcss_naive` (the rcss naive team) may play too, every game of a batch on its own
 rcssserver (so `batch` is the number of servers at once) and the team metrics and heatmaps
-come from the trainer's true state. Everything lands in `out` (default
-`outputs/evaluate/<date_time>`, Hydra's run folder; `<out>/<job number>` in a `-m` sweep):
-the files of `mappo.evaluation.analysis.report`, `.hydra/` and `evaluate.log`. A bad key,
+come from the trainer's true state. The games follow the rules the policies trained under
+(`env.physics`, `env.kick_aim` from their checkpoints, unless given). Everything lands in
+`out` (default `outputs/evaluate/<date_time>`, Hydra's run folder; `<out>/<job number>` in a
+`-m` sweep): the files of `mappo.evaluation.analysis.report`, `.hydra/` and `evaluate.log`. A bad key,
 value, team or checkpoint stops the run before any game with one `config error: ...` or
 `checkpoint error: ...` line and exit status 1; the result files are written only once every
 game is played."""
