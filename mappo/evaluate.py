@@ -22,8 +22,8 @@ rcssserver (so `batch` is the number of servers at once) and the team metrics an
 come from the trainer's true state. The games follow the rules the policies trained under
 (`env.physics`, `env.kick_aim` from their checkpoints, unless given). Everything lands in
 `out` (default `outputs/evaluate/<date_time>`, Hydra's run folder; `<out>/<job number>` in a
-`-m` sweep): the files of `mappo.evaluation.analysis.report`, `.hydra/` and `evaluate.log`. A bad key,
-value, team or checkpoint stops the run before any game with one `config error: ...` or
+`-m` sweep): the files of `mappo.evaluation.analysis.report`, `.hydra/` and `evaluate.log`.
+A bad key, value, team or checkpoint stops the run before any game with one `config error: ...` or
 `checkpoint error: ...` line and exit status 1; the result files are written only once every
 game is played."""
 
