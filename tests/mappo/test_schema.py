@@ -90,6 +90,7 @@ def test_every_group_has_the_options_the_design_names():
         "league_laptop",
         "league_mixed",
         "league_rcss",
+        "league_rcss_keep_first",
         "polyak",
         "self_play",
     ]
@@ -142,10 +143,12 @@ def test_every_preset_composes_and_builds(hydra_context, preset, fake_server):
         assert built.spec.network.action_size == 11
         assert built.spec.env.episode_length == 400
         assert isinstance(built.spec.opponent, PolyakConfig)
-    if preset == "laptop_rcss_2v2":  # the server's physics, kicks at the goal, the chaser
-        bots = ("chaser", "naive", "teamwork")
+    if preset.startswith("laptop_rcss_"):  # the server's physics, kicks at the goal, the chaser
+        bots = ("chaser", "naive", "teamwork")  # and, at 11v11, `init` (none here)
         assert (built.spec.env.physics, built.spec.env.kick_aim) == ("rcss", "goal")
         assert "chaser" in built.spec.opponent.handcrafted
+        assert built.spec.env.team_sizes == ((2, 2) if preset.endswith("2v2") else (11, 11))
+        assert built.spec.opponent.keep_first == preset.endswith("11v11")
     if preset == "rcss_2v2_transfer":  # a football_env team: its actions, its league
         bots = ("rcss_naive",)  # and `init`, left out without init_from
         assert built.spec.simulator.action_mode == "simple"
@@ -289,6 +292,7 @@ def test_every_opponent_option_composes(hydra_context, option):
         "league_laptop": "league",
         "league_keep_first": "league",
         "league_rcss": "league",
+        "league_rcss_keep_first": "league",
     }  # fmt: skip  (options that are another scheme's settings)
     assert composed("experiment=laptop_2v2", f"opponent={option}").opponent.name == schemes.get(
         option, option
