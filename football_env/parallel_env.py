@@ -90,6 +90,9 @@ class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
             f"{TEAM_NAMES[AWAY]}_{i}" for i in range(n_away)
         ]
         self._team_agents = (self.possible_agents[:n_home], self.possible_agents[n_home:])
+        self._agent_set = frozenset(self.possible_agents)
+        self._agent_teams = [team for team, agents in enumerate(self._team_agents) for _ in agents]
+        self._actions_shape = (len(self.possible_agents), action_space.shape[0])
         self._obs_spaces = {
             agent: observation_space(params, team)
             for team, agents in enumerate(self._team_agents)
@@ -139,18 +142,14 @@ class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
     ]:
         if not self.agents:
             raise RuntimeError("step() called before reset() or after the episode ended")
-        missing = [agent for agent in self.agents if agent not in actions]
-        unknown = [agent for agent in actions if agent not in self._obs_spaces]
-        if missing or unknown:
-            raise ValueError(
-                f"actions must name every live agent: missing {missing}, unknown {unknown}"
-            )
+        if actions.keys() != self._agent_set:  # the usual case, every agent, needs no listing
+            self._check_agents(actions)
         out = self._advance(self._stack_actions(actions))
         agents = self.agents
         rewards = dict(zip(agents, out.reward.tolist(), strict=True))
         terminations = dict.fromkeys(agents, False)
         truncations = dict.fromkeys(agents, bool(out.done))
-        obs, infos = self._split(out.obs), self._infos(out)
+        obs, infos = self._observations(out), self._infos(out)
         if out.done:
             self.agents = []
         return obs, rewards, terminations, truncations, infos
@@ -159,14 +158,23 @@ class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
         """The home team's global state, flattened (PettingZoo's optional `state()`)."""
         return np.concatenate([value.ravel() for value in self.global_state(HOME).values()])
 
+    def _check_agents(self, actions: dict[AgentID, np.ndarray]) -> None:
+        """Raise unless `actions` names every live agent and no other."""
+        missing = [agent for agent in self.agents if agent not in actions]
+        unknown = [agent for agent in actions if agent not in self._obs_spaces]
+        if missing or unknown:
+            raise ValueError(
+                f"actions must name every live agent: missing {missing}, unknown {unknown}"
+            )
+
     def _stack_actions(self, actions: dict[AgentID, np.ndarray]) -> np.ndarray:
-        """All agents' actions as one [P, A] array, each checked for its shape."""
-        size = self._action_space.shape[0]
+        """All agents' actions as one [P, A] float64 array, each checked for its shape."""
         try:
-            stacked = np.array([actions[agent] for agent in self.possible_agents], np.float64)
+            stacked = np.array(list(map(actions.__getitem__, self.possible_agents)), np.float64)
         except (ValueError, TypeError):
             stacked = np.empty(0)
-        if stacked.shape != (len(self.possible_agents), size):
+        if stacked.shape != self._actions_shape:  # find the agent to name
+            size = self._actions_shape[1]
             meaning = " = [move, rotate]" if size == 2 else ""
             for agent in self.possible_agents:
                 if np.shape(actions[agent]) != (size,):
@@ -176,16 +184,19 @@ class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
                     )
         return stacked
 
+    def _observations(self, step: TeamStep) -> dict[AgentID, Observation]:
+        """Each agent's observation of `step` (a subclass may have a faster way)."""
+        return self._split(step.obs)
+
     def _split(self, team_obs: tuple[Observation, Observation]) -> dict[AgentID, Observation]:
         """Per-agent observation dicts from each team's `[N_team, ...]` arrays."""
         result: dict[AgentID, Observation] = {}
         for agents, obs in zip(self._team_agents, team_obs, strict=True):
-            if len(agents) == 1:  # one view per key; cheaper than list() of one row
+            if len(agents) == 1:  # one view per key; cheaper than iterating one row
                 result[agents[0]] = player_observation(*(obs[key][0] for key in OBS_KEYS))
-                continue
-            columns = [list(obs[key]) for key in OBS_KEYS]  # per key, a view per player
-            for agent, *entries in zip(agents, *columns, strict=True):
-                result[agent] = player_observation(*entries)
+            else:  # iterating a key's array gives a view per player
+                per_player = map(player_observation, *map(obs.__getitem__, OBS_KEYS))
+                result.update(zip(agents, per_player, strict=True))
         return result
 
     def _infos(self, step: TeamStep) -> dict[AgentID, dict[str, Any]]:
@@ -201,11 +212,8 @@ class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
         if step.done:
             per_team[HOME][OUTCOME] = 0.5 + 0.5 * float(np.sign(home - away))
             per_team[AWAY][OUTCOME] = 1.0 - per_team[HOME][OUTCOME]
-        return {
-            agent: per_team[team].copy()
-            for team, agents in enumerate(self._team_agents)
-            for agent in agents
-        }
+        own_copies = map(dict.copy, map(per_team.__getitem__, self._agent_teams))
+        return dict(zip(self.possible_agents, own_copies, strict=True))  # a dict per agent
 
 
 class FootballParallelEnv(TeamParallelEnv):
