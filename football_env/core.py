@@ -179,6 +179,34 @@ def advance_and_observe(
     return code, out
 
 
+def advance_and_observe_block(
+    state: EnvState,
+    actions: np.ndarray,
+    params: EnvParams,
+    block: np.ndarray,
+    *,
+    auto_reset: bool = True,
+    out: StepOutput | None = None,
+) -> tuple[int, StepOutput]:
+    """`advance_and_observe` writing both teams' observations and global states into one flat
+    float32 `block` of `observation.block_layout`'s size (see `observation.block_views`).
+
+    One array to pass instead of eighteen views, most of the call's cost for one game.
+    """
+    if out is None:
+        out = empty_step_output(state.num_games, params.num_players)
+    code = observe_kernels.step_observe_block_kernel(
+        state.arrays(),
+        FORMATION_11,
+        kernel_params(params),
+        actions,
+        auto_reset,
+        _output_args(out),
+        block,
+    )
+    return code, out
+
+
 def empty_step_output(num_games: int, num_players: int) -> StepOutput:
     return StepOutput(
         rewards=np.empty((num_games, num_players), dtype=np.float32),

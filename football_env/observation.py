@@ -27,12 +27,15 @@ The critic's global state per team (same canonical frame):
 |             |                | last move, last rotate                                        |
 | `opponents` | `[N_opp, 10]`  | as `team`                                                     |
 
-Batched arrays add leading `[B, N_team]` (observations) or `[B]` (global state) axes.
+Batched arrays add leading `[B, N_team]` (observations) or `[B]` (global state) axes. All of
+them, both teams', can also live in one flat float32 block (`block_layout`, `block_views`),
+which a compiled kernel takes as one argument instead of eighteen.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from typing import Final
 
 import numpy as np
@@ -40,6 +43,7 @@ from gymnasium import spaces
 
 from football_env import kernels, observe_kernels
 from football_env.params import (
+    AWAY,
     F_BALL,
     F_ENTITY,
     F_GLOBAL_BALL,
@@ -149,6 +153,46 @@ def empty_global_state(params: EnvParams, team: int, num_games: int) -> GlobalSt
     """Uninitialised `[B, ...]` global-state arrays of `team`."""
     _, shapes = _batched_shapes(params, team, num_games)
     return {key: np.empty(shape, dtype=OBS_DTYPE) for key, shape in shapes}
+
+
+BlockEntry = tuple[str, slice, tuple[int, ...]]  # key, where in the block, batched shape
+TeamBlock = tuple[tuple[BlockEntry, ...], tuple[BlockEntry, ...]]  # observation, global state
+
+
+@functools.lru_cache(maxsize=256)
+def block_layout(params: EnvParams, num_games: int) -> tuple[int, tuple[TeamBlock, TeamBlock]]:
+    """Where one flat float32 block holds both teams' observations and global states.
+
+    Returns the block's size and, per team (home, away), its observation entries (`OBS_KEYS`
+    order) and global-state entries (`GLOBAL_KEYS`), each (key, slice, `[B, ...]` shape): the
+    home team's observation, its global state, then the away team's, each entry C-contiguous.
+    `observe_kernels.step_observe_block_kernel` writes the same layout.
+    """
+    at = 0
+    teams = []
+    for team in (HOME, AWAY):
+        parts = []
+        for shapes in _batched_shapes(params, team, num_games):
+            entries = []
+            for key, shape in shapes:
+                size = math.prod(shape)
+                entries.append((key, slice(at, at + size), shape))
+                at += size
+            parts.append(tuple(entries))
+        teams.append((parts[0], parts[1]))
+    return at, (teams[0], teams[1])
+
+
+def block_views(
+    block: np.ndarray, params: EnvParams, num_games: int
+) -> tuple[tuple[Observation, GlobalState], tuple[Observation, GlobalState]]:
+    """Per team (home, away), its observation and global state as views of `block`."""
+    _, teams = block_layout(params, num_games)
+    home, away = (
+        tuple({key: block[where].reshape(shape) for key, where, shape in part} for part in team)
+        for team in teams
+    )
+    return (home[0], home[1]), (away[0], away[1])
 
 
 def view_arrays(obs: Observation, glob: GlobalState) -> tuple[np.ndarray, ...]:

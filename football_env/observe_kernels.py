@@ -3,9 +3,10 @@ state for a whole batch, and a step followed by both teams' observations in one 
 
 They take what the physics kernels take (`football_env.kernels`): the state's arrays as one
 tuple and a `KernelParams`; a team's output arrays come as one tuple too
-(`football_env.observation.view_arrays`). Positions and speeds are divided by the units the
-params name (`KernelParams.len_scale` ...): football_env's for the paper's physics, the
-bridge's (`rcss_bridge.contract.frames.Scales`) for the server's.
+(`football_env.observation.view_arrays`), or both teams' as one flat block
+(`football_env.observation.block_layout`), which is cheaper to pass. Positions and speeds
+are divided by the units the params name (`KernelParams.len_scale` ...): football_env's for
+the paper's physics, the bridge's (`rcss_bridge.contract.frames.Scales`) for the server's.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from numba import njit
 
 from football_env import server_kernels
 from football_env.kernels import named, step_kernel
+from football_env.params import F_BALL, F_ENTITY, F_GLOBAL_BALL, F_GLOBAL_ENTITY, F_SELF
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
@@ -142,3 +144,43 @@ def step_observe_kernel(state, formation, params, actions, auto_reset, out, home
     observe_kernel(state, params, 0, home_views)
     observe_kernel(state, params, 1, away_views)
     return -1
+
+
+@njit(cache=True, error_model="numpy")
+def step_observe_block_kernel(state, formation, params, actions, auto_reset, out, block):
+    """`step_observe_kernel` writing both teams' observations and global states into one flat
+    float32 `block` laid out as `football_env.observation.block_layout` says. Each array
+    handed to a compiled call costs about 0.1 us to pass; one block instead of eighteen views
+    is most of that call's cost for a single game."""
+    n_games, n_players = state[0].shape[0], state[0].shape[1]
+    n_home = named(params).n_home
+    home, at = _team_block(block, 0, n_games, n_home, n_players - n_home)
+    away, at = _team_block(block, at, n_games, n_players - n_home, n_home)
+    if at != block.size:
+        raise ValueError("the observation block's size does not match the game")
+    return step_observe_kernel(state, formation, params, actions, auto_reset, out, home, away)
+
+
+@njit(cache=True, inline="always")
+def _team_block(block, at, n_games, own, opp):
+    """One team's observation and global-state arrays, views of `block` from offset `at` in
+    `OBS_KEYS` then `GLOBAL_KEYS` order, and the offset after them."""
+    o_self, at = _take(block, at, (n_games, own, F_SELF))
+    o_ball, at = _take(block, at, (n_games, own, F_BALL))
+    o_mates, at = _take(block, at, (n_games, own, own - 1, F_ENTITY))
+    m_mates, at = _take(block, at, (n_games, own, own - 1))
+    o_opps, at = _take(block, at, (n_games, own, opp, F_ENTITY))
+    m_opps, at = _take(block, at, (n_games, own, opp))
+    g_ball, at = _take(block, at, (n_games, F_GLOBAL_BALL))
+    g_team, at = _take(block, at, (n_games, own, F_GLOBAL_ENTITY))
+    g_opps, at = _take(block, at, (n_games, opp, F_GLOBAL_ENTITY))
+    return (o_self, o_ball, o_mates, m_mates, o_opps, m_opps, g_ball, g_team, g_opps), at
+
+
+@njit(cache=True, inline="always")
+def _take(block, at, shape):
+    """The next `shape` of `block` from offset `at`, and the offset after it."""
+    size = 1
+    for n in shape:
+        size *= n
+    return block[at : at + size].reshape(shape), at + size

@@ -12,7 +12,9 @@
 
 Infos per agent: `score` (own, opponent), `goals` scored this step by (own, opponent), and at the
 end `outcome` (win 1, draw 0.5, loss 0). The adapter is a thin layer over a batch of one game
-of the batched core.
+of the batched core: one compiled call per step writes both teams' observations into a new
+flat block (`observation.block_layout`), and each agent's arrays are views of it, so what a
+caller keeps from a step stays as it was.
 
 `TeamParallelEnv` is what it shares with `rcss_bridge`'s `RCSSParallelEnv` (the same game on
 the RoboCup server): the agents and their spaces, seeding, the checks of `step`'s actions,
@@ -22,8 +24,7 @@ per-agent observations and infos, `state()`. A subclass plays the game (`_start`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar, NamedTuple, Protocol
 
 import numpy as np
 from gymnasium import spaces
@@ -31,12 +32,13 @@ from pettingzoo import ParallelEnv
 
 from football_env import core
 from football_env.observation import (
+    OBS_DTYPE,
     OBS_KEYS,
     GlobalState,
     Observation,
     action_space,
-    empty_global_state,
-    empty_observation,
+    block_layout,
+    block_views,
     observation_space,
     observe,
     player_observation,
@@ -45,6 +47,7 @@ from football_env.params import AWAY, HOME, TEAM_NAMES, EnvParams
 from football_env.state import EnvState
 
 AgentID = str
+Shape = tuple[int, ...]
 SCORE, GOALS, OUTCOME = "score", "goals", "outcome"  # the info keys of every agent
 
 
@@ -67,13 +70,20 @@ class TeamStep(Protocol):
     def done(self) -> bool: ...  # the episode ended: every agent is truncated
 
 
-@dataclass(frozen=True)
-class _Step:
-    obs: tuple[Observation, Observation]
+class _Step(NamedTuple):
+    """A step of `FootballParallelEnv`'s game: its observations are views of `block`."""
+
+    block: np.ndarray  # both teams' observations and global states (`block_layout`)
+    params: EnvParams
     reward: np.ndarray
     goals: np.ndarray
     score: np.ndarray
     done: bool
+
+    @property
+    def obs(self) -> tuple[Observation, Observation]:
+        (home, _), (away, _) = block_views(self.block, self.params, 1)
+        return {k: v[0] for k, v in home.items()}, {k: v[0] for k, v in away.items()}
 
 
 class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
@@ -129,7 +139,7 @@ class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
             self._seeds = np.random.default_rng(seed)
         step = self._start(self._seeds)
         self.agents = list(self.possible_agents)
-        return self._split(step.obs), self._infos(step)
+        return self._observations(step), self._infos(step)
 
     def step(
         self, actions: dict[AgentID, np.ndarray]
@@ -243,52 +253,73 @@ class FootballParallelEnv(TeamParallelEnv):
             )
         self.render_mode = render_mode
         self._setup(self.params, action_space())
-        self._actions = np.zeros((1, self.params.num_players, 2))
-        # Buffers that never leave the adapter (observations handed out are always fresh).
-        self._step_out = core.empty_step_output(1, self.params.num_players)
-        self._globals = tuple(empty_global_state(self.params, team, 1) for team in (HOME, AWAY))
+        self._step_out = core.empty_step_output(1, self.params.num_players)  # reused
+        self._block_size, teams = block_layout(self.params, 1)
+        # Per team, its agents and where each observation entry (`OBS_KEYS` order) lies in a
+        # step's block: its slice and the shape to view that as, `[N_team, ...]`, or for a
+        # team of one the player's own shape (None for a 1-D one, which the slice has).
+        self._agent_entries: list[tuple[list[AgentID], list[tuple[slice, Shape | None]]]] = []
+        for agents, (obs_entries, _) in zip(self._team_agents, teams, strict=True):
+            if len(agents) == 1:  # shapes [1, 1, ...]
+                entries = [
+                    (at, shape[2:] if len(shape) > 3 else None) for _, at, shape in obs_entries
+                ]
+            else:
+                entries = [(at, shape[1:]) for _, at, shape in obs_entries]
+            self._agent_entries.append((agents, entries))
         self.game_state: EnvState | None = None
 
     def _start(self, rng: np.random.Generator) -> TeamStep:
         self.game_state = core.reset(self.params, 1, int(rng.integers(2**63)))
-        obs = tuple(
-            observe(self.game_state, self.params, team, (None, self._globals[team]))[0]
-            for team in (HOME, AWAY)
-        )
+        block = self._fresh_block()
+        for team, views in enumerate(block_views(block, self.params, 1)):
+            observe(self.game_state, self.params, team, views)
         no_goals = np.zeros(2, dtype=np.int64)
         rewards = np.zeros(self.params.num_players, dtype=np.float32)
-        return self._game_step(obs, rewards, no_goals, done=False)
+        return self._game_step(block, rewards, no_goals, done=False)
 
     def _advance(self, actions: np.ndarray) -> TeamStep:
         assert self.game_state is not None
-        self._actions[0] = core.check_actions(actions, (len(self.possible_agents), 2))
-        fresh = tuple(empty_observation(self.params, team, 1) for team in (HOME, AWAY))
-        views = ((fresh[HOME], self._globals[HOME]), (fresh[AWAY], self._globals[AWAY]))
-        code, out = core.advance_and_observe(
+        block = self._fresh_block()
+        code, out = core.advance_and_observe_block(
             self.game_state,
-            self._actions,
+            core.check_actions(actions, self._actions_shape)[np.newaxis],  # a batch of one
             self.params,
-            views=views,
+            block,
             auto_reset=False,
             out=self._step_out,
         )
         if code >= 0:
             raise core.team_non_finite_error(code, 1, self.params)
-        return self._game_step(fresh, out.rewards[0], out.goals[0], done=bool(out.done[0]))
+        return self._game_step(block, out.rewards[0], out.goals[0], done=bool(out.done[0]))
+
+    def _fresh_block(self) -> np.ndarray:
+        """A new block for one step's observations (those handed out are views of it, so they
+        stay as they were when later steps write blocks of their own)."""
+        return np.empty(self._block_size, OBS_DTYPE)
 
     def _game_step(
-        self, obs: tuple[Observation, ...], rewards: np.ndarray, goals: np.ndarray, *, done: bool
-    ) -> TeamStep:
-        """A `TeamStep` of game 0: its teams' `[1, N_team, ...]` arrays as `[N_team, ...]`."""
+        self, block: np.ndarray, rewards: np.ndarray, goals: np.ndarray, *, done: bool
+    ) -> _Step:
+        """The step of game 0 whose observations `block` holds."""
         assert self.game_state is not None
-        per_team = tuple({key: value[0] for key, value in team.items()} for team in obs)
-        return _Step(
-            obs=(per_team[HOME], per_team[AWAY]),
-            reward=rewards,
-            goals=goals,
-            score=self.game_state.score[0],
-            done=done,
-        )
+        return _Step(block, self.params, rewards, goals, self.game_state.score[0], done)
+
+    def _observations(self, step: TeamStep) -> dict[AgentID, Observation]:
+        """Each agent's observation: views of the step's block, as few calls as can make them."""
+        assert isinstance(step, _Step)
+        block = step.block
+        result: dict[AgentID, Observation] = {}
+        for agents, entries in self._agent_entries:
+            arrays = [
+                block[where] if shape is None else block[where].reshape(shape)
+                for where, shape in entries
+            ]
+            if len(agents) == 1:
+                result[agents[0]] = player_observation(*arrays)
+            else:  # iterating an [N_team, ...] array gives a view per player
+                result.update(zip(agents, map(player_observation, *arrays), strict=True))
+        return result
 
     def global_state(self, team: int) -> GlobalState:
         """`team`'s critic state now, as `observe` gives it for a batch of one game."""

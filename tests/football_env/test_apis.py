@@ -73,22 +73,37 @@ def test_parallel_env_rejects_bad_actions():
         FootballParallelEnv(team_size=12)
 
 
-@pytest.mark.parametrize("n", [1, 2])
-def test_parallel_env_is_a_batch_of_one(n):
+@pytest.mark.parametrize("sizes", [(1, 1), (2, 2), (3, 1), (1, 4)])
+def test_parallel_env_is_a_batch_of_one(sizes):
     # The adapter's observations are the batched core's for the same game.
-    env = FootballParallelEnv(team_size=n)
+    n, m = sizes
+    env = FootballParallelEnv(EnvParams(team_sizes=sizes))
     obs, _ = env.reset(seed=3)
     vec = VectorFootballEnv(1, env.params)
     vec.state = env.game_state.copy()
-    actions = np.random.default_rng(0).uniform(-1, 1, (2 * n, 2))
+    actions = np.random.default_rng(0).uniform(-1, 1, (n + m, 2))
     obs, rewards, *_ = env.step(dict(zip(env.agents, actions, strict=True)))
     out = vec.step(actions[None, :n], actions[None, n:])
-    last = f"away_{n - 1}"
-    for key in OBS_KEYS:
-        np.testing.assert_array_equal(obs[last][key], out.obs[AWAY][key][0, n - 1])
-        np.testing.assert_array_equal(obs["home_0"][key], out.obs[HOME][key][0, 0])
-    assert rewards[f"home_{n - 1}"] == pytest.approx(float(out.reward[HOME][0, n - 1]))
-    assert env.state().shape == (5 + 2 * n * 10,)
+    for team, size in ((HOME, n), (AWAY, m)):
+        for i in range(size):
+            agent = f"{('home', 'away')[team]}_{i}"
+            assert list(obs[agent]) == list(OBS_KEYS)
+            for key in OBS_KEYS:
+                np.testing.assert_array_equal(obs[agent][key], out.obs[team][key][0, i])
+            assert rewards[agent] == pytest.approx(float(out.reward[team][0, i]))
+    assert env.state().shape == (5 + (n + m) * 10,)
+
+
+def test_parallel_env_observations_stay_as_handed_out():
+    # Each step's observations are new arrays: what a caller keeps is not overwritten later.
+    env = FootballParallelEnv(team_size=2)
+    kept, _ = env.reset(seed=0)
+    copies = {agent: {k: v.copy() for k, v in o.items()} for agent, o in kept.items()}
+    for _ in range(3):
+        env.step({agent: np.ones(2) for agent in env.agents})
+    for agent, entries in copies.items():
+        for key, value in entries.items():
+            np.testing.assert_array_equal(kept[agent][key], value)
 
 
 def test_vector_env_shapes_and_auto_reset():
