@@ -149,16 +149,31 @@ def step_observe_kernel(state, formation, params, actions, auto_reset, out, home
 @njit(cache=True, error_model="numpy")
 def step_observe_block_kernel(state, formation, params, actions, auto_reset, out, block):
     """`step_observe_kernel` writing both teams' observations and global states into one flat
-    float32 `block` laid out as `football_env.observation.block_layout` says. Each array
-    handed to a compiled call costs about 0.1 us to pass; one block instead of eighteen views
-    is most of that call's cost for a single game."""
+    float32 `block` laid out as `football_env.observation.block_layout` says.
+
+    Made for one game, where the call's overhead is most of the step: each array handed to a
+    compiled call costs about 0.1 us to pass, so one block instead of eighteen views, and the
+    step and observe kernels are called from here directly (through `step_observe_kernel`,
+    whose body this repeats, the arrays would cost as much again).
+    """
     n_games, n_players = state[0].shape[0], state[0].shape[1]
     n_home = named(params).n_home
     home, at = _team_block(block, 0, n_games, n_home, n_players - n_home)
     away, at = _team_block(block, at, n_games, n_players - n_home, n_home)
     if at != block.size:
         raise ValueError("the observation block's size does not match the game")
-    return step_observe_kernel(state, formation, params, actions, auto_reset, out, home, away)
+    rewards, goals, done, final_score = out
+    if named(params).rcss:
+        code = server_kernels.step_kernel(state, formation, params, actions, auto_reset,
+                                          rewards, goals, done, final_score)  # fmt: skip
+    else:
+        code = step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done,
+                           final_score)  # fmt: skip
+    if code >= 0:
+        return code
+    observe_kernel(state, params, 0, home)
+    observe_kernel(state, params, 1, away)
+    return -1
 
 
 @njit(cache=True, inline="always")
