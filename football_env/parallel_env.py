@@ -217,8 +217,9 @@ class TeamParallelEnv(ParallelEnv[AgentID, Observation, np.ndarray]):
             {SCORE: (away, home), GOALS: (away_goals, home_goals)},
         ]
         extra = self._extra_infos(step)
-        for team in per_team:
-            team.update(extra)
+        if extra:
+            for team in per_team:
+                team.update(extra)
         if step.done:
             per_team[HOME][OUTCOME] = 0.5 + 0.5 * float(np.sign(home - away))
             per_team[AWAY][OUTCOME] = 1.0 - per_team[HOME][OUTCOME]
@@ -270,19 +271,22 @@ class FootballParallelEnv(TeamParallelEnv):
         self.game_state: EnvState | None = None
 
     def _start(self, rng: np.random.Generator) -> TeamStep:
-        self.game_state = core.reset(self.params, 1, int(rng.integers(2**63)))
-        block = self._fresh_block()
+        self.game_state = state = core.reset(self.params, 1, int(rng.integers(2**63)))
+        block = np.empty(self._block_size, OBS_DTYPE)
         for team, views in enumerate(block_views(block, self.params, 1)):
-            observe(self.game_state, self.params, team, views)
+            observe(state, self.params, team, views)
         no_goals = np.zeros(2, dtype=np.int64)
         rewards = np.zeros(self.params.num_players, dtype=np.float32)
-        return self._game_step(block, rewards, no_goals, done=False)
+        return _Step(block, self.params, rewards, no_goals, state.score[0], False)
 
     def _advance(self, actions: np.ndarray) -> TeamStep:
-        assert self.game_state is not None
-        block = self._fresh_block()
+        state = self.game_state
+        assert state is not None
+        # A new block every step: the observations handed out are views of it, so they stay
+        # as they were when later steps write blocks of their own.
+        block = np.empty(self._block_size, OBS_DTYPE)
         code, out = core.advance_and_observe_block(
-            self.game_state,
+            state,
             core.check_actions(actions, self._actions_shape)[np.newaxis],  # a batch of one
             self.params,
             block,
@@ -291,19 +295,8 @@ class FootballParallelEnv(TeamParallelEnv):
         )
         if code >= 0:
             raise core.team_non_finite_error(code, 1, self.params)
-        return self._game_step(block, out.rewards[0], out.goals[0], done=bool(out.done[0]))
-
-    def _fresh_block(self) -> np.ndarray:
-        """A new block for one step's observations (those handed out are views of it, so they
-        stay as they were when later steps write blocks of their own)."""
-        return np.empty(self._block_size, OBS_DTYPE)
-
-    def _game_step(
-        self, block: np.ndarray, rewards: np.ndarray, goals: np.ndarray, *, done: bool
-    ) -> _Step:
-        """The step of game 0 whose observations `block` holds."""
-        assert self.game_state is not None
-        return _Step(block, self.params, rewards, goals, self.game_state.score[0], done)
+        done = bool(out.done[0])
+        return _Step(block, self.params, out.rewards[0], out.goals[0], state.score[0], done)
 
     def _observations(self, step: TeamStep) -> dict[AgentID, Observation]:
         """Each agent's observation: views of the step's block, as few calls as can make them."""
