@@ -8,7 +8,8 @@ What is timed, per configuration (best of `--repeats` runs of `--seconds` each):
   players' egocentric observations plus both critics' global states — with random actions
   drawn from a pre-generated pool; then the same with the server's physics
   (`EnvParams.rcss`, noise on) beside the paper's;
-- the PettingZoo adapter on one game, random actions from a pre-generated pool;
+- the PettingZoo adapter on one game, random actions from a pre-generated pool, beside the
+  batched core's B = 1 rate (the same game without per-agent dicts);
 - naive vs teamwork (both handcrafted teams deciding every step), batched.
 Compile time is measured separately in fresh processes (cold cache, then warm cache).
 
@@ -169,8 +170,10 @@ def main(argv: list[str] | None = None) -> int:
     print("### Batched core: game-steps/s (one core; all players' observations included)\n")
     print("| players per side | " + " | ".join(f"B = {b}" for b in batches) + " |")
     print("|---|" + "---:|" * len(batches))
+    one_game = {}  # the batched core's rate at B = 1 (batches[0]), for the PettingZoo table
     for n in team_sizes:
         rates = [batched_rate(n, b, seconds, args.repeats) for b in batches]
+        one_game[n] = rates[0]
         print(f"| {n} | " + " | ".join(fmt(r) for r in rates) + " |")
 
     print("\n### The server's physics (`physics=\"rcss\"`) against the paper's, B = 256\n")
@@ -179,10 +182,10 @@ def main(argv: list[str] | None = None) -> int:
         paper, rcss = (batched_rate(n, 256, seconds, args.repeats, p) for p in ("paper", "rcss"))
         print(f"| {n} | {fmt(paper)} | {fmt(rcss)} | {rcss / paper:.2f} |")
 
-    print("\n### PettingZoo adapter, one game: steps/s\n")
-    print("| players per side | steps/s |\n|---|---:|")
+    print("\n### PettingZoo adapter, one game: steps/s, beside the batched core's B = 1\n")
+    print("| players per side | PettingZoo | batched, B = 1 |\n|---|---:|---:|")
     for n in team_sizes:
-        print(f"| {n} | {fmt(pettingzoo_rate(n, seconds, args.repeats))} |")
+        print(f"| {n} | {fmt(pettingzoo_rate(n, seconds, args.repeats))} | {fmt(one_game[n])} |")
 
     print("\n### Handcrafted teams deciding every step (naive vs teamwork, 11v11)\n")
     print("| games in the batch | game-steps/s |\n|---|---:|")
