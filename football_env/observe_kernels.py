@@ -151,10 +151,10 @@ def step_observe_block_kernel(state, formation, params, actions, auto_reset, out
     """`step_observe_kernel` writing both teams' observations and global states into one flat
     float32 `block` laid out as `football_env.observation.block_layout` says.
 
-    Made for one game, where the call's overhead is most of the step: each array handed to a
-    compiled call costs about 0.1 us to pass, so one block instead of eighteen views, and the
-    step and observe kernels are called from here directly (through `step_observe_kernel`,
-    whose body this repeats, the arrays would cost as much again).
+    Made for one game, where passing the arrays is much of the step: each costs about 0.1 us
+    per compiled call, so one block instead of eighteen views, and the step and observe
+    kernels are called from here directly (through `step_observe_kernel`, whose body this
+    repeats, a 1v1 step's compiled part took half as long again).
     """
     n_games, n_players = state[0].shape[0], state[0].shape[1]
     n_home = named(params).n_home

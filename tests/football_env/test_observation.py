@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from football_env import AWAY, HOME, EnvParams, make_state, mirror, observe, reset, step
+from football_env import AWAY, HOME, EnvParams, core, make_state, mirror, observe, reset, step
 from football_env.observation import (
     BALL,
     G_BALL,
@@ -18,6 +18,10 @@ from football_env.observation import (
     SELF,
     TEAMMATES,
     TEAMMATES_MASK,
+    block_layout,
+    block_views,
+    empty_global_state,
+    empty_observation,
     observation_space,
 )
 
@@ -153,3 +157,29 @@ def test_observe_writes_into_given_buffers():
     for key in fresh[0]:
         np.testing.assert_array_equal(written[0][key], fresh[0][key])
     assert written[1][G_TEAM].shape == (3, 2, 10)
+
+
+@pytest.mark.parametrize("params", [EnvParams(team_sizes=(3, 2)), EnvParams.rcss(2)])
+def test_one_block_holds_what_separate_views_hold(params):
+    # advance_and_observe_block writes every entry of the block, each where block_views
+    # finds it, with what advance_and_observe writes into arrays of their own.
+    state = played(params, num_games=3)
+    twin = state.copy()
+    actions = np.random.default_rng(1).uniform(-1, 1, (3, params.num_players, 2))
+    views = tuple(
+        (empty_observation(params, team, 3), empty_global_state(params, team, 3))
+        for team in (HOME, AWAY)
+    )
+    size, _ = block_layout(params, 3)
+    block = np.full(size, np.nan, np.float32)
+    code, out = core.advance_and_observe(state, actions, params, views=views)
+    block_code, block_out = core.advance_and_observe_block(twin, actions, params, block)
+    assert code == block_code == -1
+    assert not np.isnan(block).any()
+    for separate, in_block in zip(views, block_views(block, params, 3), strict=True):
+        for arrays, block_arrays in zip(separate, in_block, strict=True):
+            assert list(block_arrays) == list(arrays)
+            for key, value in arrays.items():
+                np.testing.assert_array_equal(block_arrays[key], value)
+    np.testing.assert_array_equal(block_out.rewards, out.rewards)
+    np.testing.assert_array_equal(twin.pos, state.pos)
