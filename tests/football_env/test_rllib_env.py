@@ -16,7 +16,9 @@ from gymnasium import spaces  # noqa: E402
 from ray.rllib.utils.pre_checks.env import check_multiagent_environments  # noqa: E402
 
 from football_env.integrations.rllib_env import (  # noqa: E402
+    ENV_NAME,
     FootballRLlibEnv,
+    register,
     team_policies,
     team_policy,
 )
@@ -83,6 +85,15 @@ def test_one_shared_policy_per_learning_side():
     assert team_policies({"sides": "both"})["policies"] == {"home", "away"}
     with pytest.raises(ValueError, match="sides must be one of"):
         FootballRLlibEnv({"sides": "left"})
+
+
+def test_registered_by_name():
+    from ray.tune.registry import ENV_CREATOR, _global_registry
+
+    register()
+    env = _global_registry.get(ENV_CREATOR, ENV_NAME)({"team_size": 1, "opponent": "random"})
+    assert isinstance(env, FootballRLlibEnv)
+    assert env.possible_agents == ["home_0"]
 
 
 def test_two_iterations_of_rllibs_ppo(ray_cluster, one_thread):
