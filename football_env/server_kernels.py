@@ -14,6 +14,13 @@ live server's commands with it).
 
 `vel` holds the server's velocity (what moves the object next cycle, already decayed), so a
 player's last displacement is vel / player_decay, as the bridge reads the trainer's state.
+
+Speed: numba counts references to the arrays each phase takes out of `state`, and the
+compiler removes the counts it can pair up; each one left in the loop over games is an atomic
+add per game (about 70 were left once, more than half of the kernel's time). It pairs them
+when no array is last used in a branch, after a loop's `break` or an early `return`: hence
+the phases' single exits, and `_advance` a function of its own (`end_step` uses `state` last
+in a branch).
 """
 
 from __future__ import annotations
@@ -47,7 +54,7 @@ def _polar(key, c, radius):
 @njit(cache=True, inline="always", error_model="numpy")
 def _simple_commands(b, state, kp, actions, cmd):
     """Game b's `[move, rotate]` actions as the bridge's `simple` mode sends them
-    (`rcss_bridge.contract.actions.simple_command`) into `cmd [P, 3]`: a turn when the owed
+    (`rcss_bridge.contract.actions.simple_command`) into `cmd [B, P, 3]`: a turn when the owed
     rotation reaches a full step (or the player stands still), else a kick of `kick_power`
     when the ball is kickable (ahead, or at the goal's centre with `kick_aim="goal"`), else
     a dash of |move| · max_dash_power forwards or backwards, else nothing."""
@@ -72,7 +79,7 @@ def _simple_commands(b, state, kp, actions, cmd):
         elif move != 0.0:
             kind, value, direction = DASH, abs(move) * kp.max_dash, 0.0 if move > 0.0 else 180.0
         owed[b, p] = o
-        cmd[p, 0], cmd[p, 1], cmd[p, 2] = kind, value, direction
+        cmd[b, p, 0], cmd[b, p, 1], cmd[b, p, 2] = kind, value, direction
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -86,7 +93,7 @@ def _dash_rate(direction, kp):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _apply_commands(b, state, kp, cmd, c, accel):
-    """Every player's command `cmd [P, 3]` (kind, power or moment, direction in server
+    """Every player's command `cmd[b]` (kind, power or moment, direction in server
     degrees: clockwise from the body) of game b, as the server takes them: turns turn the
     body now, kicks add to the ball's acceleration (returned), dashes fill `accel [P, 2]` and
     spend stamina. The last actions are the bridge's `equivalent_action` of each command.
@@ -98,7 +105,7 @@ def _apply_commands(b, state, kp, cmd, c, accel):
     bspeed = math.sqrt(ball_vel[b, 0] ** 2 + ball_vel[b, 1] ** 2)
     bax = bay = 0.0
     for p in range(pos.shape[1]):
-        kind, value, direction = cmd[p, 0], cmd[p, 1], cmd[p, 2]
+        kind, value, direction = cmd[b, p, 0], cmd[b, p, 1], cmd[b, p, 2]
         h = heading[b, p]
         accel[p, 0] = accel[p, 1] = 0.0
         last_move = last_rotate = 0.0
@@ -215,13 +222,16 @@ def _collisions(b, state, kp, c, moved, hits, hit):
     the mean of its pushes, for up to 10 rounds; what collided has its velocity times
     `bounce`. `moved [P + 1, 2]`, `hits [P + 1]`, `hit [P + 1]` are scratch (the ball last).
     Returns the counter."""
-    pos, vel, ball_pos, ball_vel, key = state[0], state[2], state[5], state[6], state[9][b]
+    pos, ball_pos, key = state[0], state[5], state[9][b]
     n = pos.shape[1]
     ball_reach = kp.ball_size + kp.player_size
     player_reach = 2.0 * kp.player_size
     for k in range(n + 1):  # loops, not slice fills: numba's cost hundreds of ns here
         hit[k] = False
-    for _ in range(10):
+    rounds, overlap = 0, True  # a while loop: no `break` (module docstring, speed)
+    while overlap and rounds < 10:
+        rounds += 1
+        overlap = False
         for k in range(n + 1):
             moved[k, 0], moved[k, 1], hits[k] = 0.0, 0.0, 0.0
         for p in range(n):
@@ -230,6 +240,7 @@ def _collisions(b, state, kp, c, moved, hits, hit):
                 qx, qy, px, py, c = _apart(ball_pos[b, 0], ball_pos[b, 1], pos[b, p, 0],
                                            pos[b, p, 1], ball_reach, key, c)  # fmt: skip
                 _add_pushes(moved, hits, n, qx, qy, p, px, py)
+                overlap = True
         for i in range(n - 1):
             for j in range(i + 1, n):
                 dx, dy = pos[b, i, 0] - pos[b, j, 0], pos[b, i, 1] - pos[b, j, 1]
@@ -237,22 +248,23 @@ def _collisions(b, state, kp, c, moved, hits, hit):
                     ix, iy, jx, jy, c = _apart(pos[b, i, 0], pos[b, i, 1], pos[b, j, 0],
                                                pos[b, j, 1], player_reach, key, c)  # fmt: skip
                     _add_pushes(moved, hits, i, ix, iy, j, jx, jy)
-        if hits.sum() == 0.0:
-            break
-        for k in range(n + 1):
+                    overlap = True
+        for k in range(n + 1):  # no-op in a round without overlaps
             if hits[k] > 0.0:
                 hit[k] = True
                 if k == n:
                     ball_pos[b, 0], ball_pos[b, 1] = moved[k, 0] / hits[k], moved[k, 1] / hits[k]
                 else:
                     pos[b, k, 0], pos[b, k, 1] = moved[k, 0] / hits[k], moved[k, 1] / hits[k]
-    for k in range(n):
+    vel, ball_vel = state[2], state[6]
+    for k in range(n + 1):  # the ball in the loop: no array last used in a branch
         if hit[k]:
-            vel[b, k, 0] *= kp.bounce
-            vel[b, k, 1] *= kp.bounce
-    if hit[n]:
-        ball_vel[b, 0] *= kp.bounce
-        ball_vel[b, 1] *= kp.bounce
+            if k == n:
+                ball_vel[b, 0] *= kp.bounce
+                ball_vel[b, 1] *= kp.bounce
+            else:
+                vel[b, k, 0] *= kp.bounce
+                vel[b, k, 1] *= kp.bounce
     return c
 
 
@@ -262,25 +274,28 @@ def _referee(b, state, kp, x0, y0):
     skipped), after the ball moved from (x0, y0). Returns the scorer: 0 home, 1 away, -1."""
     ball_pos, ball_vel = state[5], state[6]
     x, y = ball_pos[b, 0], ball_pos[b, 1]
+    vx, vy = ball_vel[b, 0], ball_vel[b, 1]
     line = kp.half_length + kp.ball_size
+    scorer, out = -1, abs(y) > kp.half_width + kp.ball_size
     if abs(x) > line:
+        out = True
         if abs(x0) <= line and x != x0:
             side = 1.0 if x > 0.0 else -1.0
             y_line = y0 + (y - y0) / (x - x0) * (side * line - x0)
             if abs(y_line) <= kp.half_goal + kp.post:
-                return 0 if x > 0.0 else 1
-    elif abs(y) <= kp.half_width + kp.ball_size:
-        return -1
-    # out of play: back 1 m inside the lines, the crossed components reflected, damped
-    vx, vy = ball_vel[b, 0] / kp.ball_decay, ball_vel[b, 1] / kp.ball_decay  # its last move
-    limit_x, limit_y = kp.half_length - kp.out_margin, kp.half_width - kp.out_margin
-    if abs(x) > limit_x:
-        vx, vy = -vx * kp.out_damping, vy * kp.out_damping
-    if abs(y) > limit_y:
-        vx, vy = vx * kp.out_damping, -vy * kp.out_damping
-    ball_pos[b, 0], ball_pos[b, 1] = min(max(x, -limit_x), limit_x), min(max(y, -limit_y), limit_y)
+                scorer, out = (0 if x > 0.0 else 1), False
+    if out:  # back 1 m inside the lines, the crossed components reflected, damped
+        vx, vy = vx / kp.ball_decay, vy / kp.ball_decay  # its last move
+        limit_x, limit_y = kp.half_length - kp.out_margin, kp.half_width - kp.out_margin
+        if abs(x) > limit_x:
+            vx, vy = -vx * kp.out_damping, vy * kp.out_damping
+        if abs(y) > limit_y:
+            vx, vy = vx * kp.out_damping, -vy * kp.out_damping
+        x, y = min(max(x, -limit_x), limit_x), min(max(y, -limit_y), limit_y)
+    # one exit, the ball written back even unchanged: no array last used in a branch
+    ball_pos[b, 0], ball_pos[b, 1] = x, y
     ball_vel[b, 0], ball_vel[b, 1] = vx, vy
-    return -1
+    return scorer
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -312,56 +327,53 @@ def _shaping(b, state, kp, rewards, before, bx0, by0):
         a = _towards(vel[b, p, 0] * p_unit, vel[b, p, 1] * p_unit,
                      bx0 - before[p, 0], by0 - before[p, 1])  # fmt: skip
         rewards[b, p] = kp.player_weight * a if kp.shaping else 0.0
-    if not kp.shaping:
-        return 0.0, 0.0
-    bvx, bvy = ball_vel[b, 0] * b_unit, ball_vel[b, 1] * b_unit
-    hl = kp.half_length
-    return _towards(bvx, bvy, hl - bx0, -by0), _towards(bvx, bvy, -hl - bx0, -by0)
+    bvx, bvy = ball_vel[b, 0] * b_unit, ball_vel[b, 1] * b_unit  # outside the branch
+    b_home = b_away = 0.0
+    if kp.shaping:
+        hl = kp.half_length
+        b_home, b_away = _towards(bvx, bvy, hl - bx0, -by0), _towards(bvx, bvy, -hl - bx0, -by0)
+    return b_home, b_away
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _advance(b, state, formation, kp, cmd, scratch, auto_reset, rewards, goals, done, final_score):
-    """Game b's cycle once its commands `cmd [P, 3]` are known (the module docstring's
-    phases after `_commands`)."""
-    accel, before, moved, hits, hit = scratch
+@njit(cache=True, error_model="numpy")
+def _advance(state, formation, kp, cmd, auto_reset, rewards, goals, done, final_score):
+    """Every game's cycle once the commands `cmd [B, P, 3]` are known (the module docstring's
+    phases after `_simple_commands`). Not inlined: `end_step` uses `state` last in a branch
+    (a kick-off), which costs nothing on a function's arguments but leaves the reference
+    counts of an inlined copy in the loop (module docstring, speed)."""
+    n = state[0].shape[1]
+    accel, before = np.empty((n, 2)), np.empty((n, 2))  # dash accelerations, positions before
+    moved, hits, hit = np.empty((n + 1, 2)), np.empty(n + 1), np.empty(n + 1, dtype=np.bool_)
     pos, ball_pos, counters = state[0], state[5], state[10]
-    for p in range(pos.shape[1]):  # a loop, not `before[:, :] = pos[b]` (4x slower here)
-        before[p, 0], before[p, 1] = pos[b, p, 0], pos[b, p, 1]
-    bx0, by0 = ball_pos[b, 0], ball_pos[b, 1]
-    c = counters[b]
-    bax, bay, c = _apply_commands(b, state, kp, cmd, c, accel)
-    c = _move_objects(b, state, kp, bax, bay, c, accel)
-    c = _collisions(b, state, kp, c, moved, hits, hit)
-    counters[b] = c
-    scorer = _referee(b, state, kp, bx0, by0)
-    _recover(b, state, kp)
-    b_home, b_away = _shaping(b, state, kp, rewards, before, bx0, by0)
-    end_step(b, state, formation, kp, scorer, b_home, b_away, auto_reset, rewards, goals, done,
-             final_score)  # fmt: skip
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _scratch(n):
-    """Per-player work arrays of one game: dash accelerations, positions before the
-    cycle, and the collision sums (ball last)."""
-    return (np.empty((n, 2)), np.empty((n, 2)), np.empty((n + 1, 2)), np.empty(n + 1),
-            np.empty(n + 1, dtype=np.bool_))  # fmt: skip
+    for b in range(pos.shape[0]):
+        for p in range(n):  # a loop, not `before[:, :] = pos[b]` (4x slower here)
+            before[p, 0], before[p, 1] = pos[b, p, 0], pos[b, p, 1]
+        bx0, by0 = ball_pos[b, 0], ball_pos[b, 1]
+        c = counters[b]
+        bax, bay, c = _apply_commands(b, state, kp, cmd, c, accel)
+        c = _move_objects(b, state, kp, bax, bay, c, accel)
+        c = _collisions(b, state, kp, c, moved, hits, hit)
+        counters[b] = c
+        scorer = _referee(b, state, kp, bx0, by0)
+        _recover(b, state, kp)
+        b_home, b_away = _shaping(b, state, kp, rewards, before, bx0, by0)
+        end_step(b, state, formation, kp, scorer, b_home, b_away, auto_reset, rewards, goals,
+                 done, final_score)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
 def step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done, final_score):
     """`football_env.kernels.step_kernel` with the server's cycle (module docstring): the
-    same arguments (`actions [B, P, 2]`), outputs and return value."""
+    same arguments (`actions [B, P, 2]`), outputs and return value. Every game's commands
+    first, then every game's cycle (each game's draws and arrays are its own)."""
     bad = _first_non_finite(actions)
     if bad >= 0:
         return bad
     kp = named(params)
-    n = state[0].shape[1]
-    cmd, scratch = np.empty((n, 3)), _scratch(n)
+    cmd = np.empty((state[0].shape[0], state[0].shape[1], 3))
     for b in range(state[0].shape[0]):
         _simple_commands(b, state, kp, actions, cmd)
-        _advance(b, state, formation, kp, cmd, scratch, auto_reset, rewards, goals, done,
-                 final_score)  # fmt: skip
+    _advance(state, formation, kp, cmd, auto_reset, rewards, goals, done, final_score)
     return -1
 
 
@@ -375,9 +387,6 @@ def command_step_kernel(
     bad = _first_non_finite(commands)
     if bad >= 0:
         return bad
-    kp = named(params)
-    scratch = _scratch(state[0].shape[1])
-    for b in range(state[0].shape[0]):
-        _advance(b, state, formation, kp, commands[b], scratch, auto_reset, rewards, goals,
-                 done, final_score)  # fmt: skip
+    _advance(state, formation, named(params), commands, auto_reset, rewards, goals, done,
+             final_score)  # fmt: skip
     return -1
