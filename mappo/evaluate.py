@@ -112,7 +112,8 @@ class EvaluateSchema:
     workers: int = 0  # 0: play here; > 0: Ray tasks, at most this many at a time
     address: Optional[str] = None  # noqa: UP045 (Ray: None starts a local cluster, "auto" joins)
     seed: int = 0
-    reference: str = "naive"  # the opponent of the team-metrics table
+    # the opponent of the team-metrics table; None: naive where it plays, else the first team
+    reference: Optional[str] = None  # noqa: UP045 (OmegaConf needs Optional)
     deterministic: bool = False  # policies play their mean action instead of sampling
     progress: bool = True  # a progress bar with an ETA on stderr
     # torch threads of this process: the policies' batched inference is small, and more
@@ -183,8 +184,11 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
     except TeamError as error:
         raise ConfigError(f"teams: {error}") from None
     labels = [t.label for t in teams]
-    if values["reference"] not in labels:
-        raise ConfigError(f"reference: {values['reference']!r} is not one of the teams {labels}")
+    reference = values["reference"]
+    if reference is None:
+        reference = "naive" if "naive" in labels else labels[0]
+    elif reference not in labels:
+        raise ConfigError(f"reference: {reference!r} is not one of the teams {labels}")
     return EvaluateSettings(
         name=values["name"],
         teams=teams,
@@ -193,7 +197,7 @@ def build(cfg: DictConfig, *, out: str | Path | None = None) -> EvaluateSettings
         workers=values["workers"],
         address=values["address"],
         seed=values["seed"],
-        reference=values["reference"],
+        reference=reference,
         deterministic=values["deterministic"],
         progress=values["progress"],
         torch_threads=values["torch_threads"],

@@ -57,6 +57,7 @@ def test_the_defaults_are_the_papers_tournament(hydra_context: None) -> None:
     s = settings()
     assert [t.label for t in s.teams] == ["random", "naive", "teamwork"]
     assert (s.games, s.batch, s.workers, s.reference) == (500, 250, 0, "naive")
+    assert settings("teams=[teamwork,random]").reference == "teamwork"  # no naive: the first
     assert s.params.team_sizes == (11, 11)
     assert s.params.episode_length == 400
     assert not s.params.shaping
@@ -89,7 +90,7 @@ def test_overrides(hydra_context: None, tmp_path: Path) -> None:
         (("workers=-1",), "workers must be an integer >= 0"),
         (("team_size=12",), "team_size: .*outside 1..11"),
         (("env.episode_length=0",), "env.episode_length"),
-        (("teams=[random,teamwork]",), "reference: 'naive' is not one of the teams"),
+        (("teams=[random,teamwork]", "reference=naive"), "reference: 'naive' is not one of"),
         (("teams=[naive,naive]",), "teams: team label 'naive' appears twice"),
         (("teams=[naive]",), "at least two teams"),
         (("teams=[naive,foo]",), "teams: team 'foo'.*not one of the handcrafted teams"),
