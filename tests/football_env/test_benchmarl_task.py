@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
 
-torch = pytest.importorskip("torch")
 if importlib.util.find_spec("benchmarl") is None:
     pytest.skip(
         "needs benchmarl: pip install --no-deps benchmarl (README, Training with other libraries)",
@@ -16,26 +14,18 @@ if importlib.util.find_spec("benchmarl") is None:
     )
 
 # first: importing it makes benchmarl importable beside torchrl >= 0.13
-from football_env.integrations.benchmarl_task import OBSERVATION, FootballTask  # noqa: E402, I001
-from benchmarl.algorithms import IppoConfig, MappoConfig  # noqa: E402
-from benchmarl.experiment import Callback, Experiment, ExperimentConfig  # noqa: E402
-from benchmarl.models import MlpConfig  # noqa: E402
-from torchrl.envs import TransformedEnv  # noqa: E402
-from torchrl.envs.utils import check_env_specs  # noqa: E402
+from football_env.integrations.benchmarl_task import OBSERVATION, FootballTask  # noqa: I001
+from benchmarl.algorithms import IppoConfig, MappoConfig
+from benchmarl.experiment import Callback, Experiment, ExperimentConfig
+from benchmarl.models import MlpConfig
+from torchrl.envs import TransformedEnv
+from torchrl.envs.utils import check_env_specs
 
-from football_env.observation import obs_shapes  # noqa: E402
-from football_env.params import HOME  # noqa: E402
+from football_env.observation import obs_shapes
+from football_env.params import HOME
 
 EPISODE = 20
 FRAMES = 4 * EPISODE  # frames per iteration: 4 games for one episode each
-
-
-@pytest.fixture
-def one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.mark.parametrize(

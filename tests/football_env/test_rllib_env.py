@@ -2,41 +2,29 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 
 pytest.importorskip(
     "ray.rllib", reason='ray.rllib needs the rllib extra: pip install -e ".[rllib]"'
 )
-torch = pytest.importorskip("torch")
 
-from gymnasium import spaces  # noqa: E402
-from ray.rllib.utils.pre_checks.env import check_multiagent_environments  # noqa: E402
+from gymnasium import spaces
+from ray.rllib.utils.pre_checks.env import check_multiagent_environments
 
-from football_env.integrations.rllib_env import (  # noqa: E402
+from football_env.integrations.rllib_env import (
     ENV_NAME,
     FootballRLlibEnv,
     register,
     team_policies,
     team_policy,
 )
-from football_env.observation import OBS_KEYS  # noqa: E402
-from football_env.parallel_env import FootballParallelEnv  # noqa: E402
-from football_env.params import AWAY  # noqa: E402
-from football_env.teams import make_team  # noqa: E402
+from football_env.observation import OBS_KEYS
+from football_env.parallel_env import FootballParallelEnv
+from football_env.params import AWAY
+from football_env.teams import make_team
 
 EPISODE = 12
-
-
-@pytest.fixture
-def one_thread() -> Iterator[None]:
-    """RLlib's learner and env runner run in this process: one torch thread, as a worker."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.mark.parametrize(
