@@ -128,10 +128,11 @@ def _entity(out, mask, slot, f_ent, w, last_action, b, q, x, y, c, sn, inv_len, 
     out[o + 7] = vis * last_action[b, q, 1]
 
 
-@njit(cache=True, error_model="numpy")
-def step_observe_kernel(state, formation, params, actions, auto_reset, out, home_views, away_views):
-    """`step_kernel`, then both teams' `observe_kernel`, in one call (one dispatch); `out` is
-    (rewards, goals, done, final_score)."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _step_and_observe(state, formation, params, actions, auto_reset, out, home_views, away_views):
+    """The physics' step kernel, then both teams' `observe_kernel` unless the step refused a
+    non-finite action; its return value. One exit (`server_kernels`' module docstring: an
+    early return leaves reference counting in the compiled code)."""
     rewards, goals, done, final_score = out
     if named(params).rcss:
         code = server_kernels.step_kernel(state, formation, params, actions, auto_reset,
@@ -139,11 +140,18 @@ def step_observe_kernel(state, formation, params, actions, auto_reset, out, home
     else:
         code = step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done,
                            final_score)  # fmt: skip
-    if code >= 0:
-        return code
-    observe_kernel(state, params, 0, home_views)
-    observe_kernel(state, params, 1, away_views)
-    return -1
+    if code < 0:
+        observe_kernel(state, params, 0, home_views)
+        observe_kernel(state, params, 1, away_views)
+    return code
+
+
+@njit(cache=True, error_model="numpy")
+def step_observe_kernel(state, formation, params, actions, auto_reset, out, home_views, away_views):
+    """`step_kernel`, then both teams' `observe_kernel`, in one call (one dispatch); `out` is
+    (rewards, goals, done, final_score)."""
+    return _step_and_observe(state, formation, params, actions, auto_reset, out, home_views,
+                             away_views)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
@@ -152,9 +160,9 @@ def step_observe_block_kernel(state, formation, params, actions, auto_reset, out
     float32 `block` laid out as `football_env.observation.block_layout` says.
 
     Made for one game, where passing the arrays is much of the step: each costs about 0.1 us
-    per compiled call, so one block instead of eighteen views, and the step and observe
-    kernels are called from here directly (through `step_observe_kernel`, whose body this
-    repeats, a 1v1 step's compiled part took half as long again).
+    per compiled call, so one block instead of eighteen views; the body is
+    `step_observe_kernel`'s, inlined (a call to that kernel made a 1v1 step's compiled part
+    half as long again).
     """
     n_games, n_players = state[0].shape[0], state[0].shape[1]
     n_home = named(params).n_home
@@ -162,18 +170,7 @@ def step_observe_block_kernel(state, formation, params, actions, auto_reset, out
     away, at = _team_block(block, at, n_games, n_players - n_home, n_home)
     if at != block.size:
         raise ValueError("the observation block's size does not match the game")
-    rewards, goals, done, final_score = out
-    if named(params).rcss:
-        code = server_kernels.step_kernel(state, formation, params, actions, auto_reset,
-                                          rewards, goals, done, final_score)  # fmt: skip
-    else:
-        code = step_kernel(state, formation, params, actions, auto_reset, rewards, goals, done,
-                           final_score)  # fmt: skip
-    if code >= 0:
-        return code
-    observe_kernel(state, params, 0, home)
-    observe_kernel(state, params, 1, away)
-    return -1
+    return _step_and_observe(state, formation, params, actions, auto_reset, out, home, away)
 
 
 @njit(cache=True, inline="always")
