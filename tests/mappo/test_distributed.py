@@ -335,8 +335,12 @@ def test_resume_continues_version_and_league(trained, tmp_path) -> None:
     assert latest_checkpoint(checkpoints).name == "checkpoint_00000002.pt"
     saved_workers = load_checkpoint(checkpoints)[WORKERS_KEY]
     assert len(saved_workers) == 2
-    # each worker's games after a fragment that reached the driver
-    for index, saved in enumerate(saved_workers):
+    # each worker's games after its newest fragment that reached the driver; collection is
+    # asynchronous, so on a busy machine one worker may have delivered all of them (its
+    # slot's state is then None: that worker starts new games on resume)
+    delivered = [(index, saved) for index, saved in enumerate(saved_workers) if saved is not None]
+    assert delivered
+    for index, saved in delivered:
         worker = RolloutWorker(make_spec(), index)
         worker.load_state_dict(saved)
         assert worker.env.state.t.tolist() == saved["env"]["state"]["t"].tolist()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import shutil
 from dataclasses import asdict
 from pathlib import Path
@@ -23,7 +24,7 @@ from mappo.loop.checkpoint import (
     save_checkpoint,
     with_config,
 )
-from mappo.loop.local import LocalRunner
+from mappo.loop.local import LocalRunner, load_worker_states
 from mappo.loop.schedule import CLOCK_KEY, Budget, Hooks, RunClock, run_progress
 from mappo.networks.policy import Policy
 
@@ -257,6 +258,25 @@ def test_a_resumed_run_is_the_run_that_never_stopped(tmp_path: Path) -> None:
         assert torch.equal(resumed.learner.critic.state_dict()[key], value), key
     assert resumed.learner.agent_steps == straight.learner.agent_steps
     assert resumed.league.state_dict() == straight.league.state_dict()
+
+
+def test_worker_states_load_only_where_the_checkpoint_has_one_per_worker(caplog) -> None:
+    loaded: list[tuple[str, object]] = []
+
+    def load(worker: str, state: object) -> None:
+        loaded.append((worker, state))
+
+    load_worker_states(["a", "b"], [{"t": 1}, None], load=load)
+    assert loaded == [("a", {"t": 1})]  # a worker with no state keeps its fresh games
+    loaded.clear()
+    with caplog.at_level(logging.WARNING):
+        load_worker_states(["a", "b"], [{"t": 1}], load=load)
+        load_worker_states(["a", "b"], None, load=load)
+    assert loaded == []
+    assert [r.getMessage() for r in caplog.records] == [
+        "the checkpoint has 1 worker states for 2 workers: the workers start new games",
+        "the checkpoint has no worker states for 2 workers: the workers start new games",
+    ]
 
 
 def test_a_budget_holds_what_the_slowest_of_the_last_steps_says_fits() -> None:
