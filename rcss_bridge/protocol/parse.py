@@ -39,6 +39,7 @@ import logging
 from collections.abc import Callable
 
 from rcss_bridge.protocol import visual
+from rcss_bridge.protocol.fast import read_fast
 from rcss_bridge.protocol.messages import (
     BodyCounts,
     ChangePlayerType,
@@ -87,14 +88,21 @@ logger = logging.getLogger(__name__)
 _UNEXPECTED = (LookupError, TypeError, ValueError, AttributeError, ArithmeticError)
 
 
-def parse_message(text: str | bytes) -> Message:
-    """The typed message in one server datagram; `ProtocolError` if it is malformed."""
+def parse_message(text: str | bytes, *, fast: bool = True) -> Message:
+    """The typed message in one server datagram; `ProtocolError` if it is malformed.
+
+    `fast`: read the per-cycle messages in the server's layout with `protocol.fast` (the same
+    message, sooner); False parses every text with the general S-expression parser.
+    """
     if not isinstance(text, str):
         try:
             text = bytes(text).decode("utf-8")
         except UnicodeDecodeError as error:
             raise ProtocolError("datagram is not UTF-8", repr(text)) from error
     text = text.rstrip("\x00")
+    message = read_fast(text) if fast else None
+    if message is not None:
+        return message
     expr = parse_sexp(text)
     head = expr[0] if expr else None
     if type(head) is not str:

@@ -74,6 +74,8 @@ def _name_parts(name: str) -> tuple[Atom, ...]:
 
 # ("f", "t", "l", 50) -> "f t l 50": the parsed name of every standard landmark and line.
 _NAME_KEYS: dict[tuple[object, ...], str] = {_name_parts(n): n for n in (*LANDMARKS, *LINES)}
+# the same by the name's text as the server writes it ("f t l 50"; rcss_bridge.protocol.fast)
+LANDMARK_NAMES: dict[str, str] = {name: name for name in (*LANDMARKS, *LINES)}
 
 
 def as_side(value: SExpr) -> Side:
@@ -173,7 +175,7 @@ def parse_see(time_value: SExpr, objects: list[SExpr]) -> See:
             label = _landmark_name(kind, name)
             landmarks.append(SeenLandmark(label, kind == "g", *_polar(obj)))
         elif kind == "p" or kind == "P":
-            players.append(_seen_player(kind == "p", name, obj[1:]))
+            players.append(seen_player(kind == "p", name, obj[1:]))
         elif kind == "F" or kind == "G":
             expect_len(name, 1, "(F) or (G)")
             landmarks.append(SeenLandmark(None, kind == "G", *_polar(obj)))
@@ -212,7 +214,7 @@ def _player_name(name: list[SExpr]) -> tuple[str | None, int | None, bool]:
     return team, unum, len(name) == 4
 
 
-def _seen_player(in_view: bool, name: list[SExpr], values: list[SExpr]) -> SeenPlayer:
+def seen_player(in_view: bool, name: list[SExpr], values: list[SExpr]) -> SeenPlayer:
     if not in_view and len(name) > 1:
         raise ProtocolError("(P) carries no name")
     team, unum, goalie = _player_name(name)
@@ -254,13 +256,13 @@ def parse_global_view(time_value: SExpr, objects: list[SExpr], *, is_look: bool)
                 raise ProtocolError("two balls in one view")
             ball = GlobalBall(*(as_float(v) for v in obj[1:]))
         elif kind == "p":
-            players.append(_global_player(name, obj[1:]))
+            players.append(global_player(name, obj[1:]))
         else:
             raise ProtocolError(f"unknown global object {describe(name)}")
     return SeeGlobal(as_int(time_value), tuple(landmarks), ball, tuple(players), is_look=is_look)
 
 
-def _global_player(name: list[SExpr], values: list[SExpr]) -> GlobalPlayer:
+def global_player(name: list[SExpr], values: list[SExpr]) -> GlobalPlayer:
     team, unum, goalie = _player_name(name)
     if team is None or unum is None:
         raise ProtocolError(f"a global player needs team and unum, got {describe(name)}")
