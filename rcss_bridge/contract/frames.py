@@ -23,6 +23,7 @@ decayed, over `player_decay`) by `player_speed_max`.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -38,14 +39,16 @@ def side_sign(side: Side) -> float:
     return 1.0 if side == "l" else -1.0
 
 
+_FLIPS = {"l": np.array([1.0, -1.0]), "r": np.array([-1.0, 1.0])}  # (s, -s) per side
+
+
 def canonical_xy(xy: np.ndarray, side: Side) -> np.ndarray:
     """Server positions or velocities `[..., 2]` in `side`'s canonical frame (y up).
 
     >>> canonical_xy(np.array([10.0, 5.0]), "r").tolist()
     [-10.0, 5.0]
     """
-    s = side_sign(side)
-    return np.stack([s * xy[..., 0], -s * xy[..., 1]], axis=-1)
+    return xy * _FLIPS[side]
 
 
 def server_xy(xy: np.ndarray, side: Side) -> np.ndarray:
@@ -89,9 +92,12 @@ def egocentric(rel: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """
     radians = np.radians(direction)
     cos, sin = np.cos(radians), np.sin(radians)
-    return np.stack(
-        [rel[..., 0] * cos + rel[..., 1] * sin, rel[..., 0] * sin - rel[..., 1] * cos], axis=-1
-    )
+    x, y = rel[..., 0], rel[..., 1]
+    ahead = x * cos + y * sin
+    out = np.empty((*ahead.shape, 2), dtype=ahead.dtype)  # np.stack's result, built in place
+    out[..., 0] = ahead
+    out[..., 1] = x * sin - y * cos
+    return out
 
 
 @dataclass(frozen=True)
@@ -118,9 +124,13 @@ class Scales:
             player_decay=float(player_type.get("player_decay", cls.player_decay)),
         )
 
+    @functools.cached_property
+    def _half_pitch(self) -> np.ndarray:
+        return np.array([self.half_length, self.half_width])
+
     def position(self, xy: np.ndarray) -> np.ndarray:
         """Absolute canonical positions `[..., 2]`, normalised: x / 52.5, y / 34."""
-        return xy / np.array([self.half_length, self.half_width])
+        return xy / self._half_pitch
 
     def player_displacement(self, velocity: np.ndarray) -> np.ndarray:
         """Reported (decayed) player velocities `[..., 2]` as last-cycle displacements over

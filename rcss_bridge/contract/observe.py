@@ -36,6 +36,7 @@ move, last rotate; all in the team's canonical frame (`rcss_bridge.contract.fram
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -133,10 +134,10 @@ def entity_features(
     out = np.zeros((*mask.shape, F_ENTITY), dtype=OBS_DTYPE)
     relative = np.radians(heading - facing)  # [N, M]
     has_heading = ~np.isnan(relative)
-    cos_sin = np.stack([np.cos(relative), -np.sin(relative)], axis=-1)  # y up: sign flips
-    moving = egocentric(np.nan_to_num(scales.player_displacement(vel)), facing)
+    moving = egocentric(_zero_nan(scales.player_displacement(vel)), facing)
     out[..., 0:2] = ego / scales.half_length
-    out[..., 2:4] = np.where(has_heading[..., None], cos_sin, 0.0)
+    out[..., 2] = np.where(has_heading, np.cos(relative), 0.0)
+    out[..., 3] = np.where(has_heading, -np.sin(relative), 0.0)  # y up: the sign flips
     out[..., 4:6] = moving
     out[..., 6:8] = action
     out[~mask] = 0.0
@@ -159,7 +160,7 @@ def ball_features(
     out = np.zeros((len(origin), F_BALL), dtype=OBS_DTYPE)
     out[:, 0] = 1.0
     out[:, 1:3] = ego / scales.half_length
-    out[:, 3:5] = egocentric(np.nan_to_num(scales.ball_velocity(vel)), body)
+    out[:, 3:5] = egocentric(_zero_nan(scales.ball_velocity(vel)), body)
     out[~visible] = 0.0
     return out
 
@@ -190,11 +191,25 @@ def global_state(
     return {G_BALL: ball, G_TEAM: entities[own], G_OPPONENTS: entities[opp]}
 
 
+def _zero_nan(values: np.ndarray) -> np.ndarray:
+    """`values` (a fresh array of finite numbers and NaN) with 0 for NaN, in place."""
+    values[np.isnan(values)] = 0.0
+    return values
+
+
 def entity_order(own: np.ndarray, opp: np.ndarray) -> np.ndarray:
     """`[N, N - 1 + N_opp]` player indices each of `own`'s players sees, in the contract's
-    order: teammates in shirt order without itself, then the opponents."""
-    rows = [np.concatenate([np.delete(own, i), opp]) for i in range(len(own))]
-    return np.array(rows, dtype=np.int64).reshape(len(own), len(own) - 1 + len(opp))
+    order: teammates in shirt order without itself, then the opponents (read-only: one
+    array per team layout)."""
+    return _entity_order(tuple(own.tolist()), tuple(opp.tolist()))
+
+
+@functools.lru_cache(maxsize=64)
+def _entity_order(own: tuple[int, ...], opp: tuple[int, ...]) -> np.ndarray:
+    rows = [[*own[:i], *own[i + 1 :], *opp] for i in range(len(own))]
+    order = np.array(rows, dtype=np.int64).reshape(len(own), len(own) - 1 + len(opp))
+    order.flags.writeable = False
+    return order
 
 
 def pack(
@@ -269,6 +284,9 @@ def see_view(
     heading = np.full((n, m), np.nan)
     known = np.zeros((n, m), dtype=bool)
     action = last_action[order].copy()  # [N, M, 2]
+    seen_at: list[tuple[int, int]] = []  # (viewer, slot) of every player seen, and its view
+    views: list[SeenObject] = []
+    unknown_action: list[tuple[int, int]] = []
     for i, world in enumerate(worlds):
         if world is None:
             continue
@@ -278,26 +296,39 @@ def see_view(
             ages[i] = now - world.cycle
             if world.ball.vel is not None:
                 ball_vel[i] = world.ball.vel
-        slots: list[tuple[int, SeenObject]] = []
         free: dict[str, list[int]] = {}
-        for j, index in enumerate(order[i]):
-            seen = world.players.get(keys[index])
+        players = world.players
+        for j, index in enumerate(order[i].tolist()):
+            key = keys[index]
+            seen = players.get(key)
             if seen is None:
-                free.setdefault(keys[index][0], []).append(j)
+                free.setdefault(key[0], []).append(j)
             else:
-                slots.append((j, seen))
+                seen_at.append((i, j))
+                views.append(seen)
+        here = origin[i].tolist()
         for team, unnamed in world.unnamed.items():
-            near = sorted(unnamed, key=lambda o: math.dist(o.pos, origin[i]))
+            near = sorted(unnamed, key=lambda o: math.dist(o.pos, here))
             for j, seen in zip(free.get(team, []), near, strict=False):
-                slots.append((j, seen))
-                action[i, j] = 0.0
-        for j, seen in slots:
-            known[i, j] = True
-            pos[i, j] = seen.pos
-            if seen.vel is not None:
-                vel[i, j] = seen.vel
-            if seen.body is not None:
-                heading[i, j] = seen.body
+                seen_at.append((i, j))
+                views.append(seen)
+                unknown_action.append((i, j))
+    if seen_at:  # every seen player's slot filled at once
+        at = tuple(np.array(seen_at).T)
+        known[at] = True
+        pos[at] = [seen.pos for seen in views]
+        with_vel = [k for k, seen in enumerate(views) if seen.vel is not None]
+        if with_vel:
+            vel[tuple(np.array([seen_at[k] for k in with_vel]).T)] = [
+                views[k].vel for k in with_vel
+            ]
+        with_body = [k for k, seen in enumerate(views) if seen.body is not None]
+        if with_body:
+            heading[tuple(np.array([seen_at[k] for k in with_body]).T)] = [
+                views[k].body for k in with_body
+            ]
+    if unknown_action:
+        action[tuple(np.array(unknown_action).T)] = 0.0
     moving = ~np.isnan(ball_vel[:, 0])
     ball_pos[moving], ball_vel[moving] = ball_after(
         pos=ball_pos[moving], vel=ball_vel[moving], cycles=ages[moving], decay=scales.ball_decay
