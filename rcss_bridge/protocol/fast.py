@@ -129,7 +129,7 @@ def read_sense_body(text: str) -> SenseBody | None:
 # A seen or global object: `((NAME) VALUE...)`, its name a landmark's or line's short name,
 # the ball, or a player (`p`, a quoted team name, a shirt number, `goalie`); its values
 # numbers, then a player's state flags.
-_NAME = r'(?:[fgl](?: [a-z0-9]+)*|[bBFGP]|p(?: "[^" ()"\\]*"(?: [0-9]{1,2}(?: goalie)?)?)?)'
+_NAME = r'(?:[fgl](?: [a-z0-9]+)*|[bBFGP]|p(?: "[^ ()"\\]*"(?: [0-9]{1,2}(?: goalie)?)?)?)'
 _OBJECT = rf"\(\({_NAME}\)(?: {_NUM})+(?: [tkfyr])*\)"
 _SEE_RE = re.compile(rf"\(see ({_INT})((?: {_OBJECT})*)\)")
 _SEE_GLOBAL_RE = re.compile(rf"\(see_global ({_INT})((?: {_OBJECT})*)\)")
