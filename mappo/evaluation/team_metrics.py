@@ -18,6 +18,8 @@ reports the mean over games with its standard error.
 | `closest_to_ball`     | distance of the team's player nearest the ball                   |
 | `closest_to_own_goal` | distance of the team's player nearest the centre of its own goal |
 |                       | line                                                             |
+| `ball_forward`        | 1 when the ball is in the opponents' half (x > 0), else 0: the    |
+|                       | share of the game the team holds the play in their half          |
 
 Per game (not per step) the tables add `outcome` (win 1, draw 0.5, loss 0), `goals_for` and
 `goals_against`.
@@ -39,6 +41,7 @@ BALL_DISTANCE: Final = "ball_distance"
 TEAMMATE_DISTANCE: Final = "teammate_distance"
 CLOSEST_TO_BALL: Final = "closest_to_ball"
 CLOSEST_TO_OWN_GOAL: Final = "closest_to_own_goal"
+BALL_FORWARD: Final = "ball_forward"
 STEP_METRICS: Final = (
     MOVE,
     ROTATE,
@@ -47,6 +50,7 @@ STEP_METRICS: Final = (
     TEAMMATE_DISTANCE,
     CLOSEST_TO_BALL,
     CLOSEST_TO_OWN_GOAL,
+    BALL_FORWARD,
 )
 
 OUTCOME: Final = "outcome"
@@ -65,6 +69,7 @@ METRIC_TITLES: Final = {
     TEAMMATE_DISTANCE: "distance between teammates",
     CLOSEST_TO_BALL: "closest player to ball",
     CLOSEST_TO_OWN_GOAL: "closest player to own goal",
+    BALL_FORWARD: "ball in opponents' half",
 }
 
 
@@ -114,7 +119,7 @@ def action_means(*, actions: np.ndarray) -> np.ndarray:
 def step_metrics(
     *, pos: np.ndarray, ball: np.ndarray, actions: np.ndarray, own_goal: np.ndarray
 ) -> np.ndarray:
-    """One step's `STEP_METRICS` of a team, [B, 7], in that order.
+    """One step's `STEP_METRICS` of a team, [B, 8], in that order.
 
     pos       # [B, N, 2] the team's players, in its canonical frame
     ball      # [B, 2] the ball, same frame
@@ -129,6 +134,7 @@ def step_metrics(
             mean_pairwise_distance(pos=pos),
             min_distance(pos=pos, target=ball),
             min_distance(pos=pos, target=goal),
+            (ball[:, 0] > 0.0).astype(np.float64),
         ]
     )
 

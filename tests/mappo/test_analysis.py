@@ -58,15 +58,17 @@ def test_action_means_clip_like_the_env() -> None:
 def test_step_metrics_columns() -> None:
     # two players at (-40, 0) and (-30, 0), ball at (-30, 0), own goal (-50, 0):
     # to the ball 10 and 0 (mean 5, closest 0), 10 apart, nearest to the goal 10 away;
-    # actions: moves 1 and 0 (mean 0.5), rotates -0.5 and 0.5 (mean 0, mean |.| 0.5)
-    pos = np.array([[[-40.0, 0.0], [-30.0, 0.0]]])
+    # actions: moves 1 and 0 (mean 0.5), rotates -0.5 and 0.5 (mean 0, mean |.| 0.5);
+    # the ball in the team's own half. A second game: the same with the ball at (20, 0), in
+    # the opponents' half (to the ball 60 and 50, closest 50)
+    pos = np.array([[[-40.0, 0.0], [-30.0, 0.0]]] * 2)
     values = T.step_metrics(
         pos=pos,
-        ball=np.array([[-30.0, 0.0]]),
-        actions=np.array([[[1.0, -0.5], [0.0, 0.5]]]),
+        ball=np.array([[-30.0, 0.0], [20.0, 0.0]]),
+        actions=np.array([[[1.0, -0.5], [0.0, 0.5]]] * 2),
         own_goal=np.array([-50.0, 0.0]),
     )
-    assert values.shape == (1, len(T.STEP_METRICS))
+    assert values.shape == (2, len(T.STEP_METRICS))
     expected = {
         T.MOVE: 0.5,
         T.ROTATE: 0.0,
@@ -75,8 +77,11 @@ def test_step_metrics_columns() -> None:
         T.TEAMMATE_DISTANCE: 10.0,
         T.CLOSEST_TO_BALL: 0.0,
         T.CLOSEST_TO_OWN_GOAL: 10.0,
+        T.BALL_FORWARD: 0.0,
     }
     np.testing.assert_allclose(values[0], [expected[m] for m in T.STEP_METRICS])
+    forward = {**expected, T.BALL_DISTANCE: 55.0, T.CLOSEST_TO_BALL: 50.0, T.BALL_FORWARD: 1.0}
+    np.testing.assert_allclose(values[1], [forward[m] for m in T.STEP_METRICS])
 
 
 def test_metric_sums_average_over_steps() -> None:

@@ -175,6 +175,7 @@ def reference_metrics(
                 T.TEAMMATE_DISTANCE: np.mean(pairs),
                 T.CLOSEST_TO_BALL: min(to_ball),
                 T.CLOSEST_TO_OWN_GOAL: min(math.dist(p, (-50.0, 0.0)) for p in me),
+                T.BALL_FORWARD: 1.0 if b[0] > 0.0 else 0.0,
             }
             out[g] += [row[m] for m in T.STEP_METRICS]
     return out / len(states)

@@ -174,6 +174,7 @@ def team_metrics_markdown(result: TournamentResult, *, reference: str) -> str:
         f"-{p.half_length:g}): actions are the mean move and rotate components (rotate > 0 "
         f"turns clockwise) and the mean absolute rotate; distances are {units} (the pitch "
         f"is {p.pitch_length:g} x {p.pitch_width:g}), between teammates the mean over all "
-        "pairs, to the own goal from the centre of the goal line.",
+        "pairs, to the own goal from the centre of the goal line; the ball in the "
+        "opponents' half is the share of steps it was there.",
     ]
     return "\n".join(lines)
