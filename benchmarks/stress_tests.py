@@ -9,7 +9,7 @@ Each round is one `pytest` process over the files (one shared Ray cluster, as in
 `--busy` processes spin on the CPU at normal priority; a round that fails keeps its pytest
 output in `--out` (default: a temporary folder, printed). Prints one row per round and
 exits 1 if any failed. On a 2-core machine a round of the default files took 80 minutes
-beside a training run, a busy loop and another test suite (alone they take about 10).
+beside a training run, a busy loop and another test suite.
 """
 
 from __future__ import annotations
