@@ -191,6 +191,12 @@ def global_state(
     return {G_BALL: ball, G_TEAM: entities[own], G_OPPONENTS: entities[opp]}
 
 
+def _scatter(target: np.ndarray, at: list[tuple[int, int]], values: object) -> None:
+    """`target[i, j] = value` for each (i, j) of `at` (and its value), in one assignment."""
+    if at:
+        target[tuple(np.array(at).T)] = values
+
+
 def _zero_nan(values: np.ndarray) -> np.ndarray:
     """`values` (a fresh array of finite numbers and NaN) with 0 for NaN, in place."""
     values[np.isnan(values)] = 0.0
@@ -313,22 +319,18 @@ def see_view(
                 seen_at.append((i, j))
                 views.append(seen)
                 unknown_action.append((i, j))
-    if seen_at:  # every seen player's slot filled at once
-        at = tuple(np.array(seen_at).T)
-        known[at] = True
-        pos[at] = [seen.pos for seen in views]
-        with_vel = [k for k, seen in enumerate(views) if seen.vel is not None]
-        if with_vel:
-            vel[tuple(np.array([seen_at[k] for k in with_vel]).T)] = [
-                views[k].vel for k in with_vel
-            ]
-        with_body = [k for k, seen in enumerate(views) if seen.body is not None]
-        if with_body:
-            heading[tuple(np.array([seen_at[k] for k in with_body]).T)] = [
-                views[k].body for k in with_body
-            ]
-    if unknown_action:
-        action[tuple(np.array(unknown_action).T)] = 0.0
+    # every seen player's slot filled at once
+    _scatter(known, seen_at, True)
+    _scatter(pos, seen_at, [seen.pos for seen in views])
+    moving_seen = [
+        (at, seen.vel) for at, seen in zip(seen_at, views, strict=True) if seen.vel is not None
+    ]
+    _scatter(vel, [at for at, _ in moving_seen], [v for _, v in moving_seen])
+    facing_seen = [
+        (at, seen.body) for at, seen in zip(seen_at, views, strict=True) if seen.body is not None
+    ]
+    _scatter(heading, [at for at, _ in facing_seen], [h for _, h in facing_seen])
+    _scatter(action, unknown_action, 0.0)
     moving = ~np.isnan(ball_vel[:, 0])
     ball_pos[moving], ball_vel[moving] = ball_after(
         pos=ball_pos[moving], vel=ball_vel[moving], cycles=ages[moving], decay=scales.ball_decay

@@ -34,7 +34,7 @@ from rcss_bridge.protocol.messages import (
 )
 from rcss_bridge.protocol.sexp import ProtocolError, Quoted, SExpr
 from rcss_bridge.protocol.visual import (
-    LANDMARK_NAMES,
+    STANDARD_NAMES,
     as_card,
     as_side,
     global_player,
@@ -181,13 +181,12 @@ def read_see(text: str) -> See | None:
         if polar is None:
             return None  # the general path says what is wrong
         if kind == "f" or kind == "g" or kind == "l":
-            label = LANDMARK_NAMES.get(name)
-            if label is None:
+            if name not in STANDARD_NAMES:
                 return None
             if kind != "l":
-                landmarks.append(SeenLandmark(label, kind == "g", *polar))
+                landmarks.append(SeenLandmark(name, kind == "g", *polar))
             elif polar[2] is None:
-                lines.append(SeenLine(label, polar[0], polar[1]))
+                lines.append(SeenLine(name, polar[0], polar[1]))
             else:
                 return None
         elif kind == "F" or kind == "G":
@@ -213,10 +212,9 @@ def read_see_global(text: str) -> SeeGlobal | None:
             continue
         numbers = [_float(number) for number in values.split(" ")]
         if (kind == "g" or kind == "f") and len(numbers) == 2:
-            label = LANDMARK_NAMES.get(name)
-            if label is None:
+            if name not in STANDARD_NAMES:
                 return None
-            landmarks.append(GlobalLandmark(label, *numbers))
+            landmarks.append(GlobalLandmark(name, *numbers))
         elif name == "b" and len(numbers) == 4 and ball is None:
             ball = GlobalBall(*numbers)
         else:

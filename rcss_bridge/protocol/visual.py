@@ -74,8 +74,8 @@ def _name_parts(name: str) -> tuple[Atom, ...]:
 
 # ("f", "t", "l", 50) -> "f t l 50": the parsed name of every standard landmark and line.
 _NAME_KEYS: dict[tuple[object, ...], str] = {_name_parts(n): n for n in (*LANDMARKS, *LINES)}
-# the same by the name's text as the server writes it ("f t l 50"; rcss_bridge.protocol.fast)
-LANDMARK_NAMES: dict[str, str] = {name: name for name in (*LANDMARKS, *LINES)}
+# the same names as text, as the server writes them ("f t l 50"; rcss_bridge.protocol.fast)
+STANDARD_NAMES: frozenset[str] = frozenset(_NAME_KEYS.values())
 
 
 def as_side(value: SExpr) -> Side:
