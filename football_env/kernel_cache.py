@@ -47,7 +47,7 @@ def refresh(sources: Sequence[Path], folder: Path) -> int:
                 removed += 1
         stamp.write_text(current)
     except OSError:
-        return removed
+        pass  # a read-only cache folder: nothing more to do there
     return removed
 
 
